@@ -1,0 +1,55 @@
+//! The library's error type. Every message names the offending field, its
+//! value and what was expected, so that the binary can print it unchanged.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in the ODE analysis.
+#[derive(Debug, thiserror::Error)]
+pub enum OdeError {
+    /// A parameter or setting is out of its domain.
+    #[error("{name} = {value}: {expected}")]
+    Invalid {
+        /// Field name, spelled like the command-line flag (`mu`, `rho-min`).
+        name: &'static str,
+        /// The offending value as given.
+        value: String,
+        /// What was expected instead.
+        expected: String,
+    },
+    /// The step size of the integrator underflowed (should not happen for
+    /// valid parameters; reported rather than looping forever).
+    #[error("integration failed at t = {t}: step size {h:e} below the minimum")]
+    StepSize {
+        /// Time reached, in seconds.
+        t: f64,
+        /// Rejected step, in seconds.
+        h: f64,
+    },
+    /// Writing an output file failed.
+    #[error("writing {}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// Drawing a figure failed.
+    #[error("drawing {}: {msg}", path.display())]
+    Plot {
+        /// The figure file.
+        path: PathBuf,
+        /// The backend's message.
+        msg: String,
+    },
+}
+
+impl OdeError {
+    /// Shorthand for [`OdeError::Invalid`].
+    pub fn invalid(name: &'static str, value: impl ToString, expected: impl ToString) -> Self {
+        OdeError::Invalid {
+            name,
+            value: value.to_string(),
+            expected: expected.to_string(),
+        }
+    }
+}

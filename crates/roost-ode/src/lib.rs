@@ -1,0 +1,25 @@
+//! The macroscopic ODE model of aggregation with informed robots (SPEC §7)
+//! and its analysis: equilibria with stability, time integration,
+//! pseudo-arclength continuation in ρ_I with saddle-node (fold) detection,
+//! and two-parameter continuation of the folds. The `roost ode` subcommands
+//! are thin wrappers around this crate; docs/ODE.md holds the mathematics.
+//!
+//! Data flow: [`model`] (right-hand side, Jacobian, scalar reduction) →
+//! [`equilibria`] (certified root search) → [`continuation`] (branches and
+//! folds) → [`bifurcation`] (panels, cross-checks) and [`foldcurve`] →
+//! [`plot`] (figures). [`integrate`] is the stiff time integrator.
+#![warn(missing_docs)]
+
+pub mod bifurcation;
+pub mod continuation;
+pub mod equilibria;
+pub mod error;
+pub mod foldcurve;
+pub mod integrate;
+pub mod linalg;
+pub mod model;
+pub mod num;
+pub mod plot;
+
+pub use error::OdeError;
+pub use model::{Model, ModelKind, Params, System};
