@@ -153,7 +153,12 @@ pub fn roots<S: System>(s: &S, target: Target) -> Vec<f64> {
     // test only dropped cells *certainly* outside).
     found.retain(|&x| {
         let r = s.reduce(x);
-        r.slack.iter().all(|&sl| sl >= -1e-12)
+        let inside = r.slack.iter().all(|&sl| sl >= -1e-12);
+        match target {
+            Target::Level(_) => inside,
+            // The cell test only dropped cells *certainly* outside the window.
+            Target::Critical { lo, hi } => inside && (lo..=hi).contains(&r.rho),
+        }
     });
     found
 }
