@@ -1,0 +1,30 @@
+//! roost-core: the foot-bot aggregation simulator of `SPEC.md`.
+//!
+//! The pipeline of a tick, one module per stage:
+//! [`scenario`] (what is simulated) → [`world`] (robot columns) →
+//! [`sensors`] (proximity, ground, range-and-bearing) → [`controller`]
+//! (the probabilistic finite-state machine) → [`physics`] (drive and
+//! contacts) → [`metrics`] (aggregates, Phi_b, Phi_w) → [`run`] (one run
+//! from start to end). [`params`] holds every constant and the two
+//! profiles; [`rng`] the version-stable random streams; [`spatial`] the
+//! neighbour grid. This crate parses no command line and prints nothing.
+#![warn(missing_docs)]
+
+pub mod controller;
+pub mod error;
+pub mod metrics;
+pub mod params;
+pub mod physics;
+pub mod rng;
+pub mod run;
+pub mod scenario;
+pub mod sensors;
+pub mod spatial;
+pub mod world;
+
+pub use controller::{Motion, State};
+pub use error::ScenarioError;
+pub use params::{Params, Profile};
+pub use run::{run, run_observed, RunResult, Stepping};
+pub use scenario::{Colour, Experiment, Scenario, Site};
+pub use world::World;

@@ -1,0 +1,407 @@
+//! Model parameters: the robot, the range-and-bearing channel and the
+//! controller, each a plain struct with a documented unit and default.
+//!
+//! A *profile* (SPEC §8) is a named value of [`Params`], never a code path:
+//! [`Params::paper`] and [`Params::argos_2018`] differ only in field values,
+//! and every field can be overridden from a scenario file or a sweep axis.
+
+use serde::{Deserialize, Serialize};
+
+/// One simulated tick, in seconds (SPEC: 10 ticks per simulated second).
+pub const TICK_SECONDS: f64 = 0.1;
+
+/// The named parameter sets of SPEC §8.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Profile {
+    /// The paper's text (default).
+    #[serde(rename = "paper")]
+    Paper,
+    /// The authors' public ARGoS code of 2018.
+    #[serde(rename = "argos-2018")]
+    Argos2018,
+}
+
+impl Profile {
+    /// Every profile, in the order the CLI lists them.
+    pub const ALL: [Profile; 2] = [Profile::Paper, Profile::Argos2018];
+
+    /// The name used on the command line, in files and in the store.
+    pub fn name(self) -> &'static str {
+        match self {
+            Profile::Paper => "paper",
+            Profile::Argos2018 => "argos-2018",
+        }
+    }
+
+    /// Parses a profile name as written by [`Profile::name`].
+    pub fn from_name(name: &str) -> Option<Profile> {
+        Profile::ALL.into_iter().find(|p| p.name() == name)
+    }
+
+    /// The full parameter set of this profile.
+    pub fn params(self) -> Params {
+        match self {
+            Profile::Paper => Params::paper(),
+            Profile::Argos2018 => Params::argos_2018(),
+        }
+    }
+}
+
+impl std::fmt::Display for Profile {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The foot-bot's body, drive and sensors (SPEC §2).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RobotParams {
+    /// Body radius, m. Default 0.085036758.
+    pub body_radius: f64,
+    /// Distance between the wheels, m. Default 0.14.
+    pub wheel_distance: f64,
+    /// Wheel speed when cruising and when turning in place, m/s. Default 0.10.
+    pub wheel_speed: f64,
+    /// Proximity ray length beyond the body edge, m. Default 0.10.
+    pub proximity_range: f64,
+    /// A front ray reading above this value is an obstacle. Default 0.5.
+    pub obstacle_threshold: f64,
+    /// Ground sensor offsets in the body frame (x forward, y left), m.
+    /// Default (±0.063, ±0.0116).
+    pub ground_sensors: [[f64; 2]; 4],
+}
+
+impl Default for RobotParams {
+    fn default() -> Self {
+        RobotParams {
+            body_radius: 0.085036758,
+            wheel_distance: 0.14,
+            wheel_speed: 0.10,
+            proximity_range: 0.10,
+            obstacle_threshold: 0.5,
+            ground_sensors: [
+                [0.063, 0.0116],
+                [-0.063, 0.0116],
+                [-0.063, -0.0116],
+                [0.063, -0.0116],
+            ],
+        }
+    }
+}
+
+impl RobotParams {
+    /// Distance travelled per tick when cruising, m (1 cm by default).
+    pub fn step_length(&self) -> f64 {
+        self.wheel_speed * TICK_SECONDS
+    }
+
+    /// Heading change per tick when turning in place, rad (0.142857 by default).
+    pub fn turn_per_tick(&self) -> f64 {
+        2.0 * self.wheel_speed / self.wheel_distance * TICK_SECONDS
+    }
+}
+
+/// The range-and-bearing channel (SPEC §2).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RabParams {
+    /// Reception range between robot centres, m. Default 1.0 (the authors'
+    /// setting; ARGoS's default would be 3 m).
+    pub range: f64,
+    /// Whether a third robot's body on the segment between two robots blocks
+    /// their messages. Default true.
+    pub line_of_sight: bool,
+    /// Standard deviation of the multiplicative noise on the measured
+    /// distance (relative, dimensionless); a message whose noisy distance
+    /// exceeds the range is lost. Default 0.
+    pub distance_noise: f64,
+    /// Probability that a message is dropped, per message per tick. Default 0.
+    pub packet_drop: f64,
+}
+
+impl Default for RabParams {
+    fn default() -> Self {
+        RabParams {
+            range: 1.0,
+            line_of_sight: true,
+            distance_noise: 0.0,
+            packet_drop: 0.0,
+        }
+    }
+}
+
+/// How a robot reacts to an obstacle in front (SPEC §3 and §8).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", deny_unknown_fields)]
+pub enum ObstacleReaction {
+    /// Stop, turn in place by an angle uniform in [0, pi] in a random
+    /// direction, re-check (the paper).
+    #[serde(rename = "random-turn")]
+    RandomTurn,
+    /// Turn counter-clockwise in place for a uniform number of ticks in
+    /// `min_ticks..=max_ticks` with control suspended, re-check (the
+    /// authors' code: 10..=29).
+    #[serde(rename = "timed-ccw")]
+    TimedCcw {
+        /// Shortest turn, ticks.
+        min_ticks: u32,
+        /// Longest turn, ticks.
+        max_ticks: u32,
+    },
+}
+
+/// How a drawn random-walk turn angle becomes a number of turning ticks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum TurnExecution {
+    /// round(|theta| / turn_per_tick): the drawn angle (the paper).
+    #[serde(rename = "exact")]
+    Exact,
+    /// trunc(rint(40 |theta|) / pi) ticks: about 1.82 × the drawn angle
+    /// (the authors' code).
+    #[serde(rename = "argos-2018")]
+    Argos2018,
+}
+
+/// When a robot perceives a site from its four ground sensors.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Perception {
+    /// All four sensors off-grey, on the same site (the paper).
+    #[serde(rename = "all-sensors")]
+    AllSensors,
+    /// Any sensor off-grey (the authors' code).
+    #[serde(rename = "any-sensor")]
+    AnySensor,
+}
+
+/// What the random walk does while the robot is over an acceptable site.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum OverSiteWalk {
+    /// Steps and turns go on as anywhere else (the paper).
+    #[serde(rename = "continue")]
+    Continue,
+    /// The wheels keep their last command: no new step or turn starts until
+    /// the robot leaves the site or stops (the authors' code).
+    #[serde(rename = "hold-command")]
+    HoldCommand,
+}
+
+/// The probabilistic finite-state controller (SPEC §3).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerParams {
+    /// Length of a random-walk straight step, ticks. Default 50.
+    pub step_ticks: u32,
+    /// rho of the wrapped Cauchy turn distribution, in [0, 1). Default 0.5.
+    pub cauchy_rho: f64,
+    /// How a drawn turn angle is executed. Default `exact`.
+    pub turn_execution: TurnExecution,
+    /// Obstacle reaction. Default `random-turn`.
+    pub obstacle: ObstacleReaction,
+    /// When a site is perceived. Default `all-sensors`.
+    pub perception: Perception,
+    /// Random walk over an acceptable site. Default `continue`.
+    pub over_site_walk: OverSiteWalk,
+    /// P_stay = stay_base + stay_gain (1 − e^(−a n)): base. Default 0.03.
+    pub stay_base: f64,
+    /// P_stay gain. Default 0.48.
+    pub stay_gain: f64,
+    /// a in P_stay, per robot. Default 2.6.
+    pub a: f64,
+    /// b in P_leave = e^(−b n), per robot. Default 2.2.
+    pub b: f64,
+    /// Ticks between P_stay draws over an acceptable site. Default 20.
+    pub stay_period: u32,
+    /// Ticks between P_leave draws while standing. Default 20.
+    pub leave_period: u32,
+    /// Cap on n, the count of Stay messages; `None` (written `"none"` in
+    /// files) for no cap. Default 12.
+    #[serde(with = "n_cap_serde")]
+    pub n_cap: Option<u32>,
+    /// Minimum walk-in before the robot may stop, ticks. Default 40.
+    pub walk_in_min: u32,
+    /// Maximum walk-in, ticks. Default 500.
+    pub walk_in_max: u32,
+    /// Longest right turn at the site border during walk-in, ticks. Default 20.
+    pub border_turn_max: u32,
+    /// After a border turn the walk-in budget becomes this factor × the
+    /// ticks walked so far. Default 1.5.
+    pub border_budget_factor: f64,
+}
+
+impl Default for ControllerParams {
+    fn default() -> Self {
+        ControllerParams {
+            step_ticks: 50,
+            cauchy_rho: 0.5,
+            turn_execution: TurnExecution::Exact,
+            obstacle: ObstacleReaction::RandomTurn,
+            perception: Perception::AllSensors,
+            over_site_walk: OverSiteWalk::Continue,
+            stay_base: 0.03,
+            stay_gain: 0.48,
+            a: 2.6,
+            b: 2.2,
+            stay_period: 20,
+            leave_period: 20,
+            n_cap: Some(12),
+            walk_in_min: 40,
+            walk_in_max: 500,
+            border_turn_max: 20,
+            border_budget_factor: 1.5,
+        }
+    }
+}
+
+impl ControllerParams {
+    /// P_stay for n Stay messages (n already capped).
+    pub fn p_stay(&self, n: u32) -> f64 {
+        self.stay_base + self.stay_gain * (1.0 - libm::exp(-self.a * f64::from(n)))
+    }
+
+    /// P_leave for n Stay messages (n already capped).
+    pub fn p_leave(&self, n: u32) -> f64 {
+        libm::exp(-self.b * f64::from(n))
+    }
+
+    /// n after the cap.
+    pub fn capped(&self, n: u32) -> u32 {
+        self.n_cap.map_or(n, |cap| n.min(cap))
+    }
+}
+
+/// `n_cap` in files: an integer, or the string "none" (TOML has no null).
+mod n_cap_serde {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(cap: &Option<u32>, s: S) -> Result<S::Ok, S::Error> {
+        match cap {
+            Some(n) => s.serialize_u32(*n),
+            None => s.serialize_str("none"),
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<u32>, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            Count(u32),
+            Word(String),
+        }
+        match Raw::deserialize(d)? {
+            Raw::Count(n) => Ok(Some(n)),
+            Raw::Word(w) if w == "none" => Ok(None),
+            Raw::Word(w) => Err(serde::de::Error::custom(format!(
+                "n_cap = {w:?}: expected a non-negative integer or \"none\""
+            ))),
+        }
+    }
+}
+
+/// Where robots start (SPEC §4 and §8).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", deny_unknown_fields)]
+pub enum StartArea {
+    /// Uniform in the arena disc (the paper).
+    #[serde(rename = "disc")]
+    Disc,
+    /// Uniform in the square |x|, |y| ≤ half_side, m (the authors' code).
+    #[serde(rename = "square")]
+    Square {
+        /// Half the side of the square, m.
+        half_side: f64,
+    },
+}
+
+/// Everything that defines the model, apart from the arena and the swarm.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Params {
+    /// The robot.
+    pub robot: RobotParams,
+    /// The range-and-bearing channel.
+    pub rab: RabParams,
+    /// The controller.
+    pub controller: ControllerParams,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params::paper()
+    }
+}
+
+impl Params {
+    /// The `paper` profile: the published text.
+    pub fn paper() -> Params {
+        Params {
+            robot: RobotParams::default(),
+            rab: RabParams::default(),
+            controller: ControllerParams::default(),
+        }
+    }
+
+    /// The `argos-2018` profile: the authors' public code (SPEC §8). The
+    /// start area and arena radius of that profile depend on the arena and N
+    /// and live in [`crate::scenario`].
+    pub fn argos_2018() -> Params {
+        let mut p = Params::paper();
+        let c = &mut p.controller;
+        c.stay_period = 1;
+        c.leave_period = 2;
+        c.step_ticks = 1500;
+        c.turn_execution = TurnExecution::Argos2018;
+        c.obstacle = ObstacleReaction::TimedCcw {
+            min_ticks: 10,
+            max_ticks: 29,
+        };
+        c.perception = Perception::AnySensor;
+        c.n_cap = None;
+        c.walk_in_max = 1500;
+        c.over_site_walk = OverSiteWalk::HoldCommand;
+        p
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn p_stay_matches_spec_values() {
+        let c = ControllerParams::default();
+        assert!((c.p_stay(0) - 0.03).abs() < 1e-15);
+        // 0.03 + 0.48 (1 - e^-2.6) = 0.03 + 0.48 * 0.925726...
+        assert!((c.p_stay(1) - 0.474_348_5).abs() < 1e-6, "{}", c.p_stay(1));
+        assert!((c.p_stay(12) - 0.51).abs() < 1e-12);
+        assert_eq!(c.capped(40), 12);
+    }
+
+    #[test]
+    fn p_leave_matches_spec_values() {
+        let c = ControllerParams::default();
+        assert_eq!(c.p_leave(0), 1.0);
+        assert!((c.p_leave(1) - 0.110_803_2).abs() < 1e-6);
+        assert!((c.p_leave(3) - (-6.6f64).exp()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn turn_rate_is_one_point_four_rad_per_second() {
+        let r = RobotParams::default();
+        assert!((r.turn_per_tick() - 0.142_857_142_857).abs() < 1e-9);
+        assert!((r.step_length() - 0.01).abs() < 1e-15);
+    }
+
+    #[test]
+    fn argos_profile_differs_only_where_spec_says() {
+        let a = Params::argos_2018();
+        let p = Params::paper();
+        assert_eq!(a.robot, p.robot);
+        assert_eq!(a.rab, p.rab);
+        assert_eq!(a.controller.a, p.controller.a);
+        assert_eq!(a.controller.step_ticks, 1500);
+        assert_eq!(a.controller.n_cap, None);
+        assert_eq!(a.controller.stay_period, 1);
+        assert_eq!(a.controller.leave_period, 2);
+    }
+}

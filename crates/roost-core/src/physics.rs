@@ -1,0 +1,264 @@
+//! Actuation and physics: the kinematic differential drive and rigid-disc
+//! contacts with the other robots and the circular wall.
+//!
+//! The controller only ever drives straight at cruise speed or turns in
+//! place, so the kinematics are exact without sub-steps: a straight tick
+//! moves the centre 1 cm along the heading; a turning tick rotates the
+//! heading by 0.142857 rad and leaves the centre (and so the footprint) in
+//! place. Only robots that moved can create an overlap, so contact
+//! resolution starts from them; contacts push both discs apart along their
+//! normal by half the overlap each — no bounce, sliding allowed, and a
+//! standing robot can be pushed.
+
+use crate::controller::Motion;
+use crate::spatial::Grid;
+
+/// Largest overlap left after contact resolution, m (SPEC asks ≤ 1 mm).
+pub const OVERLAP_TOLERANCE: f64 = 1e-4;
+
+/// Most Jacobi iterations per tick. Crowds converge in a few; the cap only
+/// guards pathological input.
+const MAX_CONTACT_ITERATIONS: usize = 256;
+
+/// Constants of the drive.
+#[derive(Clone, Copy, Debug)]
+pub struct Drive {
+    /// Distance per straight tick, m.
+    pub step: f64,
+    /// cos of the heading change per turning tick.
+    pub turn_cos: f64,
+    /// sin of the heading change per turning tick.
+    pub turn_sin: f64,
+}
+
+impl Drive {
+    /// From the step length (m) and the turn per tick (rad).
+    pub fn new(step: f64, turn: f64) -> Drive {
+        Drive {
+            step,
+            turn_cos: libm::cos(turn),
+            turn_sin: libm::sin(turn),
+        }
+    }
+}
+
+/// Applies one tick of `motion` to a robot's pose. Returns whether the
+/// footprint moved.
+#[inline]
+pub fn actuate(
+    drive: &Drive,
+    motion: Motion,
+    x: &mut f64,
+    y: &mut f64,
+    hx: &mut f64,
+    hy: &mut f64,
+) -> bool {
+    match motion {
+        Motion::Still => false,
+        Motion::Forward => {
+            *x += drive.step * *hx;
+            *y += drive.step * *hy;
+            true
+        }
+        Motion::TurnLeft | Motion::TurnRight => {
+            let s = if motion == Motion::TurnLeft {
+                drive.turn_sin
+            } else {
+                -drive.turn_sin
+            };
+            let nx = *hx * drive.turn_cos - *hy * s;
+            let ny = *hx * s + *hy * drive.turn_cos;
+            // Renormalise so that headings never drift off the unit circle.
+            let inv = 1.0 / (nx * nx + ny * ny).sqrt();
+            *hx = nx * inv;
+            *hy = ny * inv;
+            false
+        }
+    }
+}
+
+/// Keeps a centre within `limit` of the arena centre (the wall's inner face
+/// minus a body radius), sliding along the wall.
+#[inline]
+pub fn clamp_to_wall(x: &mut f64, y: &mut f64, limit: f64) {
+    let d2 = *x * *x + *y * *y;
+    if d2 > limit * limit {
+        let k = limit / d2.sqrt();
+        *x *= k;
+        *y *= k;
+    }
+}
+
+/// Scratch buffers for contact resolution, allocated once per world.
+#[derive(Clone, Debug, Default)]
+pub struct ContactScratch {
+    active: Vec<u32>,
+    next_active: Vec<u32>,
+    touched: Vec<bool>,
+}
+
+impl ContactScratch {
+    /// Buffers for `robots` robots.
+    pub fn new(robots: usize) -> ContactScratch {
+        ContactScratch {
+            active: Vec::new(),
+            next_active: Vec::new(),
+            touched: vec![false; robots],
+        }
+    }
+
+    /// Bytes held (for memory reports).
+    pub fn heap_bytes(&self) -> usize {
+        self.touched.len() + 4 * (self.active.capacity() + self.next_active.capacity())
+    }
+}
+
+/// Separates overlapping discs, starting from the robots in `moved`.
+/// Returns the number of sweeps made.
+///
+/// Projected Gauss–Seidel: robots are visited in index order and each
+/// overlap is removed at once (both discs move half of it along the normal,
+/// then the wall clamp). Chains of contacts converge in a few sweeps,
+/// where a Jacobi scheme needs as many sweeps as the chain is long. The
+/// visiting order is the robots' index order, so the result is fixed by the
+/// state alone. `grid` holds the positions of the start of the tick;
+/// `slack` bounds how far any robot has moved since, so that a query with
+/// reach 2 r + slack still finds every disc that can touch.
+#[allow(clippy::too_many_arguments)]
+pub fn resolve_contacts(
+    moved: &[u32],
+    x: &mut [f64],
+    y: &mut [f64],
+    radius: f64,
+    wall_limit: f64,
+    grid: &Grid,
+    slack: f64,
+    scratch: &mut ContactScratch,
+) -> usize {
+    let ContactScratch {
+        active,
+        next_active,
+        touched,
+    } = scratch;
+    active.clear();
+    active.extend_from_slice(moved);
+    active.sort_unstable();
+    let min_dist = 2.0 * radius;
+    // Overlaps below this are left: far below the 1 mm tolerance, and
+    // chasing them would only cost sweeps.
+    let settle = min_dist - 0.1 * OVERLAP_TOLERANCE;
+    let reach = min_dist + slack;
+    let mut sweeps = 0;
+    while !active.is_empty() && sweeps < MAX_CONTACT_ITERATIONS {
+        sweeps += 1;
+        next_active.clear();
+        for &i in active.iter() {
+            let i = i as usize;
+            grid.for_each_near(x[i], y[i], reach, |j| {
+                let j = j as usize;
+                if j == i {
+                    return true;
+                }
+                let dx = x[j] - x[i];
+                let dy = y[j] - y[i];
+                let d2 = dx * dx + dy * dy;
+                if d2 >= settle * settle {
+                    return true;
+                }
+                let d = d2.sqrt();
+                let (nx, ny) = if d > 1e-12 {
+                    (dx / d, dy / d)
+                } else {
+                    // Coincident centres: separate along x.
+                    (1.0, 0.0)
+                };
+                let half = 0.5 * (min_dist - d);
+                x[i] -= half * nx;
+                y[i] -= half * ny;
+                x[j] += half * nx;
+                y[j] += half * ny;
+                for k in [i, j] {
+                    clamp_to_wall(&mut x[k], &mut y[k], wall_limit);
+                    if !touched[k] {
+                        touched[k] = true;
+                        next_active.push(k as u32);
+                    }
+                }
+                true
+            });
+        }
+        for &k in next_active.iter() {
+            touched[k as usize] = false;
+        }
+        next_active.sort_unstable();
+        std::mem::swap(active, next_active);
+    }
+    sweeps
+}
+
+/// The largest overlap between any two robots (brute force; for tests and
+/// invariant checks).
+pub fn max_overlap(x: &[f64], y: &[f64], radius: f64) -> f64 {
+    let mut worst: f64 = 0.0;
+    for i in 0..x.len() {
+        for j in i + 1..x.len() {
+            let d = (x[i] - x[j]).hypot(y[i] - y[j]);
+            worst = worst.max(2.0 * radius - d);
+        }
+    }
+    worst
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overlapping_discs_are_separated_without_bounce() {
+        let r = 0.085;
+        let mut x = vec![0.0, 0.16, 0.5];
+        let mut y = vec![0.0, 0.0, 0.0];
+        let mut grid = Grid::new(4.0, 3);
+        grid.rebuild(&x, &y);
+        let mut scratch = ContactScratch::new(3);
+        resolve_contacts(&[0], &mut x, &mut y, r, 4.0 - r, &grid, 0.05, &mut scratch);
+        let d = (x[1] - x[0]).hypot(y[1] - y[0]);
+        assert!((d - 2.0 * r).abs() < 1e-12, "{d}");
+        // Each moved half of the overlap, symmetric about the midpoint.
+        assert!((x[0] + x[1] - 0.16).abs() < 1e-12);
+        assert_eq!(x[2], 0.5);
+    }
+
+    #[test]
+    fn a_crowd_resolves_within_tolerance_and_inside_the_wall() {
+        let r = 0.085;
+        // A row of robots squeezed against the wall.
+        let n = 12;
+        let mut x: Vec<f64> = (0..n).map(|k| 1.0 - 0.15 * k as f64).collect();
+        let mut y = vec![0.0; n];
+        let mut grid = Grid::new(1.0 + r, n);
+        grid.rebuild(&x, &y);
+        let moved: Vec<u32> = (0..n as u32).collect();
+        let mut scratch = ContactScratch::new(n);
+        let sweeps = resolve_contacts(&moved, &mut x, &mut y, r, 1.0, &grid, 0.5, &mut scratch);
+        assert!(max_overlap(&x, &y, r) < 1e-3, "{} after {sweeps} sweeps: {x:?}", max_overlap(&x, &y, r));
+        assert!(x.iter().zip(&y).all(|(a, b)| a.hypot(*b) <= 1.0 + 1e-12));
+    }
+
+    #[test]
+    fn turning_keeps_headings_unit_and_position_fixed() {
+        let drive = Drive::new(0.01, 0.142857142857);
+        let (mut x, mut y, mut hx, mut hy) = (1.0, 2.0, 1.0, 0.0);
+        for _ in 0..100_000 {
+            assert!(!actuate(&drive, Motion::TurnLeft, &mut x, &mut y, &mut hx, &mut hy));
+        }
+        assert_eq!((x, y), (1.0, 2.0));
+        assert!((hx * hx + hy * hy - 1.0).abs() < 1e-12);
+        // 44 turning ticks ≈ 2 pi (44 × 0.142857 = 6.2857).
+        let (mut hx, mut hy) = (1.0, 0.0);
+        for _ in 0..44 {
+            actuate(&drive, Motion::TurnRight, &mut x, &mut y, &mut hx, &mut hy);
+        }
+        assert!((libm::atan2(hy, hx) - (6.2857142857 - 2.0 * std::f64::consts::PI) * -1.0).abs() < 1e-6);
+    }
+}

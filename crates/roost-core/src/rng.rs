@@ -1,0 +1,237 @@
+//! Random numbers: PCG-XSH-RR 64/32 ("pcg32", O'Neill 2014), one stream per
+//! robot, plus the samplers the controller needs.
+//!
+//! The generator is written out here rather than taken from a crate so that
+//! its output can never change with a dependency upgrade: a run is a pure
+//! function of (scenario, seed) for as long as this file is unchanged. Each
+//! robot draws only from its own stream, so the order in which robots are
+//! visited (or the thread that visits them) cannot change any draw.
+
+use std::f64::consts::PI;
+
+const PCG_MULTIPLIER: u64 = 6_364_136_223_846_793_005;
+
+/// PCG-XSH-RR with 64-bit state and 32-bit output.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Pcg32 {
+    state: u64,
+    increment: u64,
+}
+
+impl Pcg32 {
+    /// The reference seeding procedure (`pcg32_srandom_r`): `init_state`
+    /// picks the position, `stream` one of 2^63 independent sequences.
+    pub fn new(init_state: u64, stream: u64) -> Pcg32 {
+        let mut rng = Pcg32 {
+            state: 0,
+            increment: (stream << 1) | 1,
+        };
+        rng.next_u32();
+        rng.state = rng.state.wrapping_add(init_state);
+        rng.next_u32();
+        rng
+    }
+
+    /// The stream of robot `index` in a run seeded with `seed`.
+    pub fn for_robot(seed: u64, index: u32) -> Pcg32 {
+        Pcg32::new(mix64(seed ^ 0x726f_6f73_7400_0000), u64::from(index))
+    }
+
+    /// A stream for a run-level purpose (placement, …), distinct from every
+    /// robot stream.
+    pub fn for_purpose(seed: u64, purpose: u64) -> Pcg32 {
+        Pcg32::new(mix64(seed.wrapping_add(purpose)), (1u64 << 62) + purpose)
+    }
+
+    /// Next 32 random bits.
+    #[inline]
+    pub fn next_u32(&mut self) -> u32 {
+        let old = self.state;
+        self.state = old
+            .wrapping_mul(PCG_MULTIPLIER)
+            .wrapping_add(self.increment);
+        let xorshifted = (((old >> 18) ^ old) >> 27) as u32;
+        let rot = (old >> 59) as u32;
+        xorshifted.rotate_right(rot)
+    }
+
+    /// Uniform in [0, 1) with 53 random bits (two outputs).
+    #[inline]
+    pub fn uniform(&mut self) -> f64 {
+        let hi = u64::from(self.next_u32());
+        let lo = u64::from(self.next_u32());
+        let bits = ((hi << 32) | lo) >> 11;
+        bits as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
+    /// Uniform integer in `lo..=hi` (Lemire's unbiased method).
+    #[inline]
+    pub fn range_inclusive(&mut self, lo: u32, hi: u32) -> u32 {
+        debug_assert!(lo <= hi);
+        let span = u64::from(hi - lo) + 1;
+        if span > u64::from(u32::MAX) {
+            return self.next_u32();
+        }
+        let span = span as u32;
+        let threshold = span.wrapping_neg() % span;
+        loop {
+            let m = u64::from(self.next_u32()) * u64::from(span);
+            if (m as u32) >= threshold {
+                return lo + (m >> 32) as u32;
+            }
+        }
+    }
+
+    /// True with probability `p`.
+    #[inline]
+    pub fn chance(&mut self, p: f64) -> bool {
+        self.uniform() < p
+    }
+
+    /// A fair coin.
+    #[inline]
+    pub fn coin(&mut self) -> bool {
+        self.next_u32() & 1 == 1
+    }
+
+    /// Standard normal (Box–Muller; one value per call, for the rare RAB noise).
+    pub fn normal(&mut self) -> f64 {
+        let u1 = 1.0 - self.uniform();
+        let u2 = self.uniform();
+        libm::sqrt(-2.0 * libm::log(u1)) * libm::cos(2.0 * PI * u2)
+    }
+}
+
+/// SplitMix64's finaliser: a bijective 64-bit mixer used to derive seeds.
+pub fn mix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// A sample of the wrapped Cauchy distribution with mean 0 and
+/// concentration `rho` in [0, 1), in (−pi, pi], by inverting its CDF
+/// F(theta) = 1/2 + atan(((1+rho)/(1−rho)) tan(theta/2)) / pi.
+pub fn wrapped_cauchy(rng: &mut Pcg32, rho: f64) -> f64 {
+    let u = rng.uniform();
+    wrapped_cauchy_quantile(u, rho)
+}
+
+/// The quantile function of the wrapped Cauchy distribution (mean 0).
+pub fn wrapped_cauchy_quantile(u: f64, rho: f64) -> f64 {
+    let scale = (1.0 - rho) / (1.0 + rho);
+    2.0 * libm::atan(scale * libm::tan(PI * (u - 0.5)))
+}
+
+/// The CDF of the wrapped Cauchy distribution (mean 0) on (−pi, pi).
+pub fn wrapped_cauchy_cdf(theta: f64, rho: f64) -> f64 {
+    let scale = (1.0 + rho) / (1.0 - rho);
+    0.5 + libm::atan(scale * libm::tan(theta / 2.0)) / PI
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pcg32_matches_reference_output() {
+        // pcg32-global demo of the reference C implementation: seed 42, stream 54.
+        let mut rng = Pcg32::new(42, 54);
+        let got: Vec<u32> = (0..6).map(|_| rng.next_u32()).collect();
+        assert_eq!(
+            got,
+            [0xa15c02b7, 0x7b47f409, 0xba1d3330, 0x83d2f293, 0xbfa4784b, 0xcbed606e]
+        );
+    }
+
+    #[test]
+    fn uniform_is_in_unit_interval_with_right_mean() {
+        let mut rng = Pcg32::for_robot(7, 3);
+        let n = 100_000;
+        let mut sum = 0.0;
+        for _ in 0..n {
+            let u = rng.uniform();
+            assert!((0.0..1.0).contains(&u));
+            sum += u;
+        }
+        // Standard error of the mean is 1/sqrt(12 n) ≈ 0.0009.
+        assert!((sum / n as f64 - 0.5).abs() < 0.005);
+    }
+
+    #[test]
+    fn range_inclusive_covers_its_bounds_uniformly() {
+        let mut rng = Pcg32::for_purpose(1, 1);
+        let mut counts = [0u32; 20];
+        for _ in 0..200_000 {
+            let v = rng.range_inclusive(10, 29);
+            counts[(v - 10) as usize] += 1;
+        }
+        for c in counts {
+            // Expected 10,000 each; sd ≈ 97.
+            assert!((9_500..10_500).contains(&c), "{counts:?}");
+        }
+    }
+
+    #[test]
+    fn robot_streams_differ() {
+        let a: Vec<u32> = {
+            let mut r = Pcg32::for_robot(1, 0);
+            (0..4).map(|_| r.next_u32()).collect()
+        };
+        let b: Vec<u32> = {
+            let mut r = Pcg32::for_robot(1, 1);
+            (0..4).map(|_| r.next_u32()).collect()
+        };
+        assert_ne!(a, b);
+    }
+
+    /// One-sample Kolmogorov–Smirnov statistic against a CDF.
+    fn ks_statistic(mut sample: Vec<f64>, cdf: impl Fn(f64) -> f64) -> f64 {
+        sample.sort_by(f64::total_cmp);
+        let n = sample.len() as f64;
+        sample
+            .iter()
+            .enumerate()
+            .map(|(i, &x)| {
+                let f = cdf(x);
+                (f - i as f64 / n).abs().max((i as f64 + 1.0) / n - f)
+            })
+            .fold(0.0, f64::max)
+    }
+
+    fn check_wrapped_cauchy(rho: f64, seed: u64) {
+        let n = 20_000;
+        let mut rng = Pcg32::for_purpose(seed, 99);
+        let sample: Vec<f64> = (0..n).map(|_| wrapped_cauchy(&mut rng, rho)).collect();
+        assert!(sample.iter().all(|t| t.abs() <= PI));
+        let d = ks_statistic(sample, |t| wrapped_cauchy_cdf(t, rho));
+        // Critical value at alpha = 0.01: 1.628 / sqrt(n) = 0.0115.
+        assert!(d < 1.628 / (n as f64).sqrt(), "rho = {rho}: D = {d}");
+    }
+
+    #[test]
+    fn wrapped_cauchy_passes_ks_test_rho_half() {
+        check_wrapped_cauchy(0.5, 11);
+    }
+
+    #[test]
+    fn wrapped_cauchy_passes_ks_test_rho_zero_is_uniform() {
+        check_wrapped_cauchy(0.0, 12);
+        // rho = 0 is the uniform distribution on (−pi, pi).
+        for t in [-3.0, -1.0, 0.0, 0.5, 2.0] {
+            assert!((wrapped_cauchy_cdf(t, 0.0) - (t + PI) / (2.0 * PI)).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn ks_test_rejects_a_wrong_distribution() {
+        // The sampler at rho = 0.5 must fail against the rho = 0 CDF: the
+        // test above has power.
+        let n = 20_000;
+        let mut rng = Pcg32::for_purpose(3, 99);
+        let sample: Vec<f64> = (0..n).map(|_| wrapped_cauchy(&mut rng, 0.5)).collect();
+        let d = ks_statistic(sample, |t| wrapped_cauchy_cdf(t, 0.0));
+        assert!(d > 0.05, "D = {d}");
+    }
+}

@@ -1,0 +1,106 @@
+//! One run from start to end: build the world, step it, sample the metrics.
+//! The result is a pure function of (scenario, seed).
+
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::ScenarioError;
+use crate::metrics::{self, Series};
+use crate::scenario::{Colour, Scenario};
+use crate::world::World;
+
+/// What one run produces.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunResult {
+    /// The run's seed.
+    pub seed: u64,
+    /// Ticks simulated.
+    pub ticks: u64,
+    /// Swarm size.
+    pub robots: u32,
+    /// Informed robots, round(rho_I N).
+    pub informed: u32,
+    /// Per-site counts at the last tick.
+    pub final_counts: Vec<u32>,
+    /// Phi_b at the last tick.
+    pub phi_b: f64,
+    /// Phi_w at the last tick.
+    pub phi_w: f64,
+    /// First sampled tick at which the largest aggregate held more than
+    /// 90 % of the swarm.
+    pub first_tick_over_90: Option<u64>,
+    /// The sampled time course.
+    pub series: Series,
+    /// Wall time of the stepping alone (set-up excluded), s. Not part of
+    /// the run's identity: it varies between machines.
+    pub wall_seconds: f64,
+}
+
+impl RunResult {
+    /// Robot-ticks per second of wall time.
+    pub fn robot_ticks_per_second(&self) -> f64 {
+        f64::from(self.robots) * self.ticks as f64 / self.wall_seconds.max(1e-12)
+    }
+}
+
+/// How to step a run.
+#[derive(Clone, Copy, Debug, Default)]
+pub enum Stepping<'p> {
+    /// On the calling thread.
+    #[default]
+    Serial,
+    /// Sensing and control of large swarms spread over a pool.
+    Pool(&'p rayon::ThreadPool),
+}
+
+/// Runs `scenario` with `seed` to its end, calling `observe` after every
+/// tick (for recording or live viewing; pass `|_| {}` otherwise).
+pub fn run_observed(
+    scenario: &Scenario,
+    seed: u64,
+    stepping: Stepping,
+    mut observe: impl FnMut(&World),
+) -> Result<RunResult, ScenarioError> {
+    let mut world = World::new(scenario, seed)?;
+    let colours: Vec<Colour> = world.site_colours();
+    let sites = colours.len();
+    let mut series = Series::new(sites);
+    let mut counts = vec![0u32; sites];
+    let mut first_over = None;
+    let k = scenario.sample_every;
+    let start = Instant::now();
+    for tick in 1..=scenario.ticks {
+        match stepping {
+            Stepping::Serial => world.step(),
+            Stepping::Pool(pool) => world.step_in(pool),
+        }
+        observe(&world);
+        if tick % k == 0 || tick == scenario.ticks {
+            world.site_counts(&mut counts);
+            series.push(tick, &counts);
+            if first_over.is_none() && metrics::over_90(&counts, scenario.robots) {
+                first_over = Some(tick);
+            }
+        }
+    }
+    let wall_seconds = start.elapsed().as_secs_f64();
+    let (phi_b, phi_w) = metrics::phis(&counts, &colours, scenario.robots);
+    Ok(RunResult {
+        seed,
+        ticks: scenario.ticks,
+        robots: scenario.robots,
+        informed: scenario.informed_count(),
+        final_counts: counts,
+        phi_b,
+        phi_w,
+        first_tick_over_90: first_over,
+        series,
+        wall_seconds,
+    })
+}
+
+/// Runs `scenario` with `seed` on the calling thread.
+pub fn run(scenario: &Scenario, seed: u64) -> Result<RunResult, ScenarioError> {
+    run_observed(scenario, seed, Stepping::Serial, |_| {})
+}

@@ -1,0 +1,611 @@
+//! Sensing: what a robot perceives of the world at the start of a tick —
+//! the proximity ring, the four ground sensors and the range-and-bearing
+//! (RAB) messages of its neighbours.
+//!
+//! Everything here reads the tick's snapshot ([`View`]) and writes nothing,
+//! so robots can be sensed in any order or in parallel. The controller only
+//! ever needs three derived facts (is the front blocked? which site is
+//! perceived? are at least m neighbours in Stay?), and each is computed
+//! exactly but lazily, with early exits, instead of simulating all 24 rays
+//! and all messages for every robot on every tick.
+
+use std::f64::consts::PI;
+
+use crate::controller::State;
+use crate::params::{Perception, Params};
+use crate::rng::mix64;
+use crate::scenario::{Colour, Site, GREY_READING};
+use crate::spatial::Grid;
+
+/// Number of proximity rays.
+pub const PROXIMITY_RAYS: usize = 24;
+
+/// Angle of proximity ray `k` in the body frame, rad (7.5° + 15° k,
+/// counter-clockwise from straight ahead).
+pub fn ray_angle(k: usize) -> f64 {
+    (7.5 + 15.0 * k as f64).to_radians()
+}
+
+/// ARGoS's foot-bot proximity reading for an object at distance `d` (m)
+/// beyond the body edge; `None` for no hit within range.
+pub fn proximity_reading(d: Option<f64>) -> f64 {
+    match d {
+        None => 0.0,
+        Some(d) if d < 0.009_889_556 => 1.0,
+        Some(d) => (0.010_052_7 / (d + 0.000_163_144)).clamp(0.0, 1.0),
+    }
+}
+
+/// The largest hit distance beyond the body edge whose reading exceeds
+/// `threshold`, or `None` if no reading can (threshold ≥ 1).
+pub fn obstacle_distance(threshold: f64, range: f64) -> Option<f64> {
+    if threshold >= 1.0 {
+        None
+    } else if threshold <= 0.0 {
+        Some(range)
+    } else {
+        Some((0.010_052_7 / threshold - 0.000_163_144).min(range))
+    }
+}
+
+/// Distance along a ray (origin o, unit direction u) to a disc of radius
+/// `rad` centred at c; `Some(0)` if the origin is inside it.
+#[inline]
+pub fn ray_disc(ox: f64, oy: f64, ux: f64, uy: f64, cx: f64, cy: f64, rad: f64) -> Option<f64> {
+    let wx = cx - ox;
+    let wy = cy - oy;
+    let c = wx * wx + wy * wy - rad * rad;
+    if c <= 0.0 {
+        return Some(0.0);
+    }
+    let b = wx * ux + wy * uy;
+    if b <= 0.0 {
+        return None;
+    }
+    let disc = b * b - c;
+    if disc < 0.0 {
+        return None;
+    }
+    Some(b - disc.sqrt())
+}
+
+/// Distance along a ray from a point inside a circle (the wall) to it.
+#[inline]
+pub fn ray_wall(ox: f64, oy: f64, ux: f64, uy: f64, radius: f64) -> f64 {
+    let b = ox * ux + oy * uy;
+    let c = ox * ox + oy * oy - radius * radius;
+    // c ≤ 0 inside the wall, so the root is real and ≥ 0.
+    (-b + (b * b - c).max(0.0).sqrt()).max(0.0)
+}
+
+/// Constants derived once from the parameters for fast sensing.
+#[derive(Clone, Debug)]
+pub struct SensorConfig {
+    pub(crate) body_radius: f64,
+    /// Unit vectors of the rays in the body frame (x forward, y left).
+    pub(crate) rays: [[f64; 2]; PROXIMITY_RAYS],
+    /// Indices of the rays in the front half (−90°, 90°).
+    pub(crate) front_rays: Vec<usize>,
+    pub(crate) proximity_range: f64,
+    /// Hits closer than this (beyond the body edge) are obstacles.
+    pub(crate) obstacle_reach: Option<f64>,
+    pub(crate) ground: [[f64; 2]; 4],
+    /// max |ground sensor offset|, for the all-in / all-out shortcut.
+    pub(crate) ground_reach: f64,
+    pub(crate) perception: Perception,
+    pub(crate) rab_range: f64,
+    pub(crate) line_of_sight: bool,
+    pub(crate) rab_noise: f64,
+    pub(crate) rab_drop: f64,
+}
+
+impl SensorConfig {
+    /// Derives the sensing constants from the parameters.
+    pub fn new(params: &Params) -> SensorConfig {
+        let robot = &params.robot;
+        let rays = std::array::from_fn(|k| {
+            let a = ray_angle(k);
+            [libm::cos(a), libm::sin(a)]
+        });
+        let front_rays = (0..PROXIMITY_RAYS)
+            .filter(|&k| {
+                let a = ray_angle(k);
+                a < PI / 2.0 || a > 1.5 * PI
+            })
+            .collect();
+        let ground_reach = robot
+            .ground_sensors
+            .iter()
+            .map(|[x, y]| x.hypot(*y))
+            .fold(0.0, f64::max);
+        SensorConfig {
+            body_radius: robot.body_radius,
+            rays,
+            front_rays,
+            proximity_range: robot.proximity_range,
+            obstacle_reach: obstacle_distance(robot.obstacle_threshold, robot.proximity_range),
+            ground: robot.ground_sensors,
+            ground_reach,
+            perception: params.controller.perception,
+            rab_range: params.rab.range,
+            line_of_sight: params.rab.line_of_sight,
+            rab_noise: params.rab.distance_noise,
+            rab_drop: params.rab.packet_drop,
+        }
+    }
+}
+
+/// A read-only snapshot of the world at the start of a tick.
+#[derive(Clone, Copy)]
+pub struct View<'a> {
+    /// Sensing constants.
+    pub cfg: &'a SensorConfig,
+    /// Wall radius, m.
+    pub arena_radius: f64,
+    /// The sites.
+    pub sites: &'a [Site],
+    /// Centre x of every robot, m.
+    pub x: &'a [f64],
+    /// Centre y, m.
+    pub y: &'a [f64],
+    /// Heading unit vector, x component.
+    pub hx: &'a [f64],
+    /// Heading unit vector, y component.
+    pub hy: &'a [f64],
+    /// The state each robot broadcast on the previous tick.
+    pub broadcast: &'a [State],
+    /// Robots binned by position.
+    pub grid: &'a Grid,
+    /// Run seed (for the counter-based message noise).
+    pub seed: u64,
+    /// The tick being computed.
+    pub tick: u64,
+}
+
+/// What the ground sensors of a robot report.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Ground {
+    /// The site the robot perceives (according to the perception rule), if any.
+    pub site: Option<u16>,
+    /// At least one sensor reads grey.
+    pub any_grey: bool,
+}
+
+impl View<'_> {
+    /// Ray `k` of robot `i` in the world frame: origin on the body edge and
+    /// unit direction.
+    #[inline]
+    fn ray(&self, i: usize, k: usize) -> (f64, f64, f64, f64) {
+        let [cx, cy] = self.cfg.rays[k];
+        let ux = self.hx[i] * cx - self.hy[i] * cy;
+        let uy = self.hy[i] * cx + self.hx[i] * cy;
+        let r = self.cfg.body_radius;
+        (self.x[i] + r * ux, self.y[i] + r * uy, ux, uy)
+    }
+
+    /// Hit distance of ray k of robot i beyond the body edge, within
+    /// `reach`, against the wall and other robots.
+    fn ray_hit(&self, i: usize, k: usize, reach: f64) -> Option<f64> {
+        let (ox, oy, ux, uy) = self.ray(i, k);
+        let r = self.cfg.body_radius;
+        let mut best = ray_wall(ox, oy, ux, uy, self.arena_radius);
+        let (px, py) = (self.x[i], self.y[i]);
+        self.grid.for_each_near(px, py, 2.0 * r + reach, |j| {
+            let j = j as usize;
+            if j != i {
+                if let Some(t) = ray_disc(ox, oy, ux, uy, self.x[j], self.y[j], r) {
+                    best = best.min(t);
+                }
+            }
+            true
+        });
+        (best <= reach).then_some(best)
+    }
+
+    /// All 24 proximity readings of robot i (ARGoS's formula).
+    pub fn proximity(&self, i: usize) -> [f64; PROXIMITY_RAYS] {
+        let range = self.cfg.proximity_range;
+        std::array::from_fn(|k| proximity_reading(self.ray_hit(i, k, range)))
+    }
+
+    /// Whether any front-half ray of robot i reads above the obstacle
+    /// threshold. Exact: only objects within the obstacle reach can produce
+    /// such a reading, so only those are ray-cast.
+    pub fn obstacle(&self, i: usize) -> bool {
+        let Some(reach) = self.cfg.obstacle_reach else {
+            return false;
+        };
+        let r = self.cfg.body_radius;
+        let (px, py) = (self.x[i], self.y[i]);
+        let wall_near = px * px + py * py > (self.arena_radius - r - reach).max(0.0).powi(2);
+        let near = 2.0 * r + reach;
+        let mut robot_near = false;
+        self.grid.for_each_near(px, py, near, |j| {
+            let j = j as usize;
+            if j != i {
+                let dx = self.x[j] - px;
+                let dy = self.y[j] - py;
+                // Behind the robot cannot meet a front ray.
+                if dx * dx + dy * dy < near * near && dx * self.hx[i] + dy * self.hy[i] > -r {
+                    robot_near = true;
+                    return false;
+                }
+            }
+            true
+        });
+        if !wall_near && !robot_near {
+            return false;
+        }
+        self.cfg
+            .front_rays
+            .iter()
+            .any(|&k| self.ray_hit(i, k, reach).is_some_and(|d| d < reach))
+    }
+
+    /// Position of ground sensor s of robot i.
+    #[inline]
+    fn ground_point(&self, i: usize, s: usize) -> (f64, f64) {
+        let [gx, gy] = self.cfg.ground[s];
+        (
+            self.x[i] + self.hx[i] * gx - self.hy[i] * gy,
+            self.y[i] + self.hy[i] * gx + self.hx[i] * gy,
+        )
+    }
+
+    /// Site under each ground sensor of robot i.
+    pub fn ground_sites(&self, i: usize) -> [Option<u16>; 4] {
+        let (px, py) = (self.x[i], self.y[i]);
+        let reach = self.cfg.ground_reach;
+        let mut on_a_border = false;
+        for (k, site) in self.sites.iter().enumerate() {
+            let d = (px - site.x).hypot(py - site.y);
+            if d - reach > site.radius {
+                continue;
+            }
+            if d + reach < site.radius {
+                return [Some(k as u16); 4];
+            }
+            on_a_border = true;
+            break;
+        }
+        if !on_a_border {
+            return [None; 4];
+        }
+        // On a border: test each sensor against every site.
+        std::array::from_fn(|s| {
+            let (gx, gy) = self.ground_point(i, s);
+            self.sites
+                .iter()
+                .position(|site| site.contains(gx, gy))
+                .map(|k| k as u16)
+        })
+    }
+
+    /// Ground-sensor readings of robot i: 0 black, 1 white, 0.498 grey.
+    pub fn ground_readings(&self, i: usize) -> [f64; 4] {
+        self.ground_sites(i).map(|s| match s {
+            Some(k) => self.sites[k as usize].colour.reading(),
+            None => GREY_READING,
+        })
+    }
+
+    /// The site robot i perceives and whether any sensor reads grey.
+    pub fn ground(&self, i: usize) -> Ground {
+        let sites = self.ground_sites(i);
+        let any_grey = sites.iter().any(Option::is_none);
+        let site = match self.cfg.perception {
+            Perception::AllSensors => {
+                let first = sites[0];
+                (first.is_some() && sites.iter().all(|&s| s == first))
+                    .then_some(first)
+                    .flatten()
+            }
+            Perception::AnySensor => sites.iter().flatten().next().copied(),
+        };
+        Ground { site, any_grey }
+    }
+
+    /// Colour of site k.
+    pub fn colour(&self, site: u16) -> Colour {
+        self.sites[site as usize].colour
+    }
+
+    /// Whether a third robot's body blocks the segment between robots i and j.
+    fn blocked(&self, i: usize, j: usize, dist2: f64) -> bool {
+        let r = self.cfg.body_radius;
+        let (ax, ay) = (self.x[i], self.y[i]);
+        let (dx, dy) = (self.x[j] - ax, self.y[j] - ay);
+        let half_x = ax + 0.5 * dx;
+        let half_y = ay + 0.5 * dy;
+        let reach = 0.5 * dist2.sqrt() + r;
+        let mut blocked = false;
+        self.grid.for_each_near(half_x, half_y, reach, |k| {
+            let k = k as usize;
+            if k == i || k == j {
+                return true;
+            }
+            let wx = self.x[k] - ax;
+            let wy = self.y[k] - ay;
+            let t = ((wx * dx + wy * dy) / dist2).clamp(0.0, 1.0);
+            let ex = wx - t * dx;
+            let ey = wy - t * dy;
+            if ex * ex + ey * ey < r * r {
+                blocked = true;
+                return false;
+            }
+            true
+        });
+        blocked
+    }
+
+    /// Whether the message of j reaches i this tick, given their squared
+    /// distance; noise and drops come from a counter-based hash of
+    /// (seed, tick, i, j), so the result never depends on visiting order.
+    fn receives(&self, i: usize, j: usize, dist2: f64) -> bool {
+        let cfg = self.cfg;
+        if cfg.rab_drop > 0.0 || cfg.rab_noise > 0.0 {
+            let key = mix64(
+                self.seed
+                    ^ mix64(self.tick.wrapping_mul(0x9e37_79b9) ^ ((i as u64) << 32 | j as u64)),
+            );
+            let u = (key >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+            if u < cfg.rab_drop {
+                return false;
+            }
+            if cfg.rab_noise > 0.0 {
+                let key2 = mix64(key);
+                let v1 = 1.0 - (key2 >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+                let v2 = (mix64(key2) >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+                let z = libm::sqrt(-2.0 * libm::log(v1)) * libm::cos(2.0 * PI * v2);
+                let noisy = dist2.sqrt() * (1.0 + cfg.rab_noise * z);
+                if noisy >= cfg.rab_range {
+                    return false;
+                }
+            }
+        }
+        !cfg.line_of_sight || !self.blocked(i, j, dist2)
+    }
+
+    /// min(n, limit), where n is the number of Stay messages robot i
+    /// receives this tick (robots within RAB range, in line of sight, that
+    /// broadcast Stay on the previous tick; itself excluded). Stops as soon
+    /// as `limit` is reached: the controller asks only for as many as its
+    /// random draw needs.
+    pub fn stay_messages(&self, i: usize, limit: u32) -> u32 {
+        if limit == 0 {
+            return 0;
+        }
+        let range = self.cfg.rab_range;
+        let (px, py) = (self.x[i], self.y[i]);
+        let mut n = 0;
+        self.grid.for_each_near(px, py, range, |j| {
+            let j = j as usize;
+            if j == i || self.broadcast[j] != State::Stay {
+                return true;
+            }
+            let dx = self.x[j] - px;
+            let dy = self.y[j] - py;
+            let d2 = dx * dx + dy * dy;
+            if d2 < range * range && self.receives(i, j, d2) {
+                n += 1;
+            }
+            n < limit
+        });
+        n
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Params;
+    use crate::scenario::Colour;
+
+    struct Fixture {
+        cfg: SensorConfig,
+        x: Vec<f64>,
+        y: Vec<f64>,
+        hx: Vec<f64>,
+        hy: Vec<f64>,
+        states: Vec<State>,
+        grid: Grid,
+        sites: Vec<Site>,
+    }
+
+    impl Fixture {
+        fn new(robots: &[(f64, f64, f64)], states: Vec<State>) -> Fixture {
+            let params = Params::paper();
+            let x: Vec<f64> = robots.iter().map(|r| r.0).collect();
+            let y: Vec<f64> = robots.iter().map(|r| r.1).collect();
+            let mut grid = Grid::new(4.0, robots.len());
+            grid.rebuild(&x, &y);
+            Fixture {
+                cfg: SensorConfig::new(&params),
+                hx: robots.iter().map(|r| r.2.cos()).collect(),
+                hy: robots.iter().map(|r| r.2.sin()).collect(),
+                x,
+                y,
+                states,
+                grid,
+                sites: vec![
+                    Site {
+                        colour: Colour::Black,
+                        x: -1.5,
+                        y: 0.0,
+                        radius: 0.9,
+                    },
+                    Site {
+                        colour: Colour::White,
+                        x: 1.5,
+                        y: 0.0,
+                        radius: 0.9,
+                    },
+                ],
+            }
+        }
+
+        fn view(&self) -> View<'_> {
+            View {
+                cfg: &self.cfg,
+                arena_radius: 4.0,
+                sites: &self.sites,
+                x: &self.x,
+                y: &self.y,
+                hx: &self.hx,
+                hy: &self.hy,
+                broadcast: &self.states,
+                grid: &self.grid,
+                seed: 1,
+                tick: 0,
+            }
+        }
+    }
+
+    #[test]
+    fn proximity_formula_matches_argos() {
+        assert_eq!(proximity_reading(None), 0.0);
+        assert_eq!(proximity_reading(Some(0.0)), 1.0);
+        assert_eq!(proximity_reading(Some(0.005)), 1.0);
+        // Continuous at the knee.
+        assert!((proximity_reading(Some(0.009_889_556)) - 1.0).abs() < 1e-6);
+        let d = 0.05;
+        assert!((proximity_reading(Some(d)) - 0.010_052_7 / (d + 0.000_163_144)).abs() < 1e-15);
+        assert!((proximity_reading(Some(0.1)) - 0.1003).abs() < 1e-3);
+        // The obstacle threshold 0.5 is reached at about 2 cm.
+        let reach = obstacle_distance(0.5, 0.1).unwrap();
+        assert!((reach - 0.019_942_3).abs() < 1e-6);
+        assert!((proximity_reading(Some(reach)) - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn proximity_rays_see_robots_and_walls() {
+        let r = 0.085036758;
+        // Robot 1 straight ahead of robot 0 with a 3 cm gap between bodies.
+        let f = Fixture::new(
+            &[(0.0, 0.0, 0.0), (2.0 * r + 0.03, 0.0, 0.0)],
+            vec![State::RandomWalk; 2],
+        );
+        let v = f.view();
+        let p = v.proximity(0);
+        // Rays 0 and 23 (±7.5°) hit slightly beyond 3 cm.
+        assert!(p[0] > 0.25 && p[0] < 0.33, "{p:?}");
+        assert!((p[0] - p[23]).abs() < 1e-12);
+        // Rays pointing backwards see nothing.
+        assert_eq!(p[12], 0.0);
+        assert!(!v.obstacle(0), "3 cm is beyond the 2 cm obstacle reach");
+        // Robot 1 sees robot 0 behind it, not in front.
+        assert!(v.proximity(1)[12] > 0.25);
+        assert!(!v.obstacle(1));
+
+        let f = Fixture::new(
+            &[(0.0, 0.0, 0.0), (2.0 * r + 0.015, 0.0, 0.0)],
+            vec![State::RandomWalk; 2],
+        );
+        assert!(f.view().obstacle(0));
+        // Facing away from the neighbour: no obstacle.
+        let f = Fixture::new(
+            &[(0.0, 0.0, PI), (2.0 * r + 0.015, 0.0, 0.0)],
+            vec![State::RandomWalk; 2],
+        );
+        assert!(!f.view().obstacle(0));
+
+        // The wall 1.5 cm ahead is an obstacle; 5 cm ahead is seen but is not.
+        let f = Fixture::new(&[(4.0 - r - 0.015, 0.0, 0.0)], vec![State::RandomWalk]);
+        assert!(f.view().obstacle(0));
+        let f = Fixture::new(&[(4.0 - r - 0.05, 0.0, 0.0)], vec![State::RandomWalk]);
+        let v = f.view();
+        assert!(!v.obstacle(0));
+        assert!(v.proximity(0)[0] > 0.15);
+    }
+
+    #[test]
+    fn ground_sensors_on_grey_black_white_and_border() {
+        let f = Fixture::new(
+            &[
+                (0.0, 0.0, 0.0),
+                (-1.5, 0.0, 0.3),
+                (1.5, 0.2, 1.0),
+                (-1.5 + 0.9, 0.0, 0.0),
+            ],
+            vec![State::RandomWalk; 4],
+        );
+        let v = f.view();
+        assert_eq!(v.ground_readings(0), [GREY_READING; 4]);
+        assert_eq!(v.ground(0), Ground { site: None, any_grey: true });
+        assert_eq!(v.ground_readings(1), [0.0; 4]);
+        assert_eq!(v.ground(1), Ground { site: Some(0), any_grey: false });
+        assert_eq!(v.ground_readings(2), [1.0; 4]);
+        assert_eq!(v.colour(v.ground(2).site.unwrap()), Colour::White);
+        // On the border facing out: the front sensors are on grey, the back
+        // ones on black. The paper's rule does not perceive the site; the
+        // authors' "any sensor" rule does.
+        assert_eq!(
+            v.ground_readings(3),
+            [GREY_READING, 0.0, 0.0, GREY_READING]
+        );
+        assert_eq!(v.ground(3), Ground { site: None, any_grey: true });
+        let mut any = f.cfg.clone();
+        any.perception = Perception::AnySensor;
+        let v = View { cfg: &any, ..f.view() };
+        assert_eq!(v.ground(3), Ground { site: Some(0), any_grey: true });
+    }
+
+    #[test]
+    fn line_of_sight_is_blocked_by_a_robot_between_but_not_beside() {
+        use State::*;
+        // 0 listens; 1 is in Stay 0.8 m away; 2 sits between them.
+        let f = Fixture::new(
+            &[(0.0, 0.0, 0.0), (0.8, 0.0, 0.0), (0.4, 0.0, 0.0)],
+            vec![RandomWalk, Stay, RandomWalk],
+        );
+        assert_eq!(f.view().stay_messages(0, 12), 0);
+        // The same robot 0.2 m beside the line does not block.
+        let f = Fixture::new(
+            &[(0.0, 0.0, 0.0), (0.8, 0.0, 0.0), (0.4, 0.2, 0.0)],
+            vec![RandomWalk, Stay, RandomWalk],
+        );
+        assert_eq!(f.view().stay_messages(0, 12), 1);
+        // Grazing: 0.08 m beside the line, within a body radius, blocks.
+        let f = Fixture::new(
+            &[(0.0, 0.0, 0.0), (0.8, 0.0, 0.0), (0.4, 0.08, 0.0)],
+            vec![RandomWalk, Stay, RandomWalk],
+        );
+        assert_eq!(f.view().stay_messages(0, 12), 0);
+    }
+
+    #[test]
+    fn stay_messages_respect_range_state_and_limit() {
+        use State::*;
+        let f = Fixture::new(
+            &[
+                (0.0, 0.0, 0.0),
+                (0.0, 0.5, 0.0),
+                (0.0, -0.5, 0.0),
+                (0.5, 0.0, 0.0),
+                (-0.5, 0.0, 0.0),
+                (1.2, 0.0, 0.0),
+            ],
+            vec![Stay, Stay, Stay, Leave, Stay, Stay],
+        );
+        let v = f.view();
+        // 1, 2 and 4 are in Stay and in range; 3 is leaving; 5 is too far;
+        // 0 itself is excluded.
+        assert_eq!(v.stay_messages(0, 12), 3);
+        assert_eq!(v.stay_messages(0, 2), 2);
+        assert_eq!(v.stay_messages(0, 0), 0);
+    }
+
+    #[test]
+    fn packet_drop_one_silences_everyone() {
+        use State::*;
+        let mut f = Fixture::new(&[(0.0, 0.0, 0.0), (0.3, 0.0, 0.0)], vec![Stay, Stay]);
+        f.cfg.rab_drop = 1.0;
+        assert_eq!(f.view().stay_messages(0, 12), 0);
+        f.cfg.rab_drop = 0.0;
+        f.cfg.rab_noise = 0.2;
+        // With noise the count is random but bounded and reproducible.
+        let a = f.view().stay_messages(0, 12);
+        assert_eq!(a, f.view().stay_messages(0, 12));
+        assert!(a <= 1);
+    }
+}

@@ -1,0 +1,412 @@
+//! The world state of one run and its tick: robots as parallel columns, and
+//! the pipeline sensing → control → actuation → contacts → re-binning.
+//!
+//! Sensing reads the state at the start of tick t (positions, and the states
+//! robots broadcast at the end of tick t − 1: the RAB's one tick of latency);
+//! control writes each robot's own brain and wheel command; actuation and
+//! contacts then write tick t + 1. No robot reads another's half-updated
+//! state, so the order of robots — or the number of threads stepping them —
+//! cannot change a single bit.
+
+use rayon::prelude::*;
+
+use crate::controller::{Brain, ControllerConfig, Motion, Senses, State};
+use crate::error::ScenarioError;
+use crate::params::StartArea;
+use crate::physics::{self, ContactScratch, Drive};
+use crate::rng::Pcg32;
+use crate::scenario::{Colour, Scenario};
+use crate::sensors::{SensorConfig, View};
+use crate::spatial::Grid;
+
+/// Robots per parallel work item: large enough to amortise scheduling,
+/// small enough to balance two to a few dozen threads.
+const PARALLEL_CHUNK: usize = 4096;
+
+/// Swarms at least this large step in parallel when a pool is available.
+pub const PARALLEL_THRESHOLD: usize = 20_000;
+
+/// The state of one run.
+pub struct World {
+    scenario: Scenario,
+    seed: u64,
+    sensors: SensorConfig,
+    controller: ControllerConfig,
+    drive: Drive,
+    wall_limit: f64,
+    tick: u64,
+    /// Centre x, m.
+    x: Vec<f64>,
+    /// Centre y, m.
+    y: Vec<f64>,
+    /// Heading unit vector (cos, sin): turning rotates it, so no
+    /// trigonometry is needed per tick.
+    hx: Vec<f64>,
+    hy: Vec<f64>,
+    informed: Vec<bool>,
+    /// States as broadcast at the end of the previous tick.
+    broadcast: Vec<State>,
+    brains: Vec<Brain>,
+    motions: Vec<Motion>,
+    /// Commands that override the controller (tele-operation), if any.
+    driven: Vec<Option<Motion>>,
+    any_driven: bool,
+    grid: Grid,
+    moved: Vec<u32>,
+    contacts: ContactScratch,
+}
+
+impl World {
+    /// Places the swarm (uniform positions without overlap, uniform
+    /// headings) and initialises every controller. The scenario must be valid.
+    pub fn new(scenario: &Scenario, seed: u64) -> Result<World, ScenarioError> {
+        scenario.validate()?;
+        let n = scenario.robots as usize;
+        let params = &scenario.params;
+        let radius = params.robot.body_radius;
+        let controller = ControllerConfig::new(params, scenario.robots);
+        let (x, y, hx, hy) = place_robots(scenario, seed)?;
+        let informed_count = scenario.informed_count() as usize;
+        let mut grid = Grid::new(scenario.arena.radius, n);
+        grid.rebuild(&x, &y);
+        Ok(World {
+            seed,
+            sensors: SensorConfig::new(params),
+            drive: Drive::new(params.robot.step_length(), params.robot.turn_per_tick()),
+            wall_limit: scenario.arena.radius - radius,
+            tick: 0,
+            x,
+            y,
+            hx,
+            hy,
+            informed: (0..n).map(|i| i < informed_count).collect(),
+            broadcast: vec![State::RandomWalk; n],
+            brains: (0..n)
+                .map(|i| Brain::new(Pcg32::for_robot(seed, i as u32), &controller))
+                .collect(),
+            controller,
+            motions: vec![Motion::Still; n],
+            driven: vec![None; n],
+            any_driven: false,
+            grid,
+            moved: Vec::with_capacity(n),
+            contacts: ContactScratch::new(n),
+            scenario: scenario.clone(),
+        })
+    }
+
+    /// The scenario being run.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The run's seed.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// Ticks stepped so far.
+    pub fn tick(&self) -> u64 {
+        self.tick
+    }
+
+    /// Number of robots.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// Whether the swarm is empty (never, for a valid scenario).
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Centre x of every robot, m.
+    pub fn xs(&self) -> &[f64] {
+        &self.x
+    }
+
+    /// Centre y of every robot, m.
+    pub fn ys(&self) -> &[f64] {
+        &self.y
+    }
+
+    /// Heading of robot i, rad in (−pi, pi].
+    pub fn heading(&self, i: usize) -> f64 {
+        libm::atan2(self.hy[i], self.hx[i])
+    }
+
+    /// Heading unit vectors (x components, y components).
+    pub fn heading_vectors(&self) -> (&[f64], &[f64]) {
+        (&self.hx, &self.hy)
+    }
+
+    /// Controller state of every robot (as broadcast this tick).
+    pub fn states(&self) -> &[State] {
+        &self.broadcast
+    }
+
+    /// Which robots are informed.
+    pub fn informed(&self) -> &[bool] {
+        &self.informed
+    }
+
+    /// The controllers (for inspection and tests).
+    pub fn brains(&self) -> &[Brain] {
+        &self.brains
+    }
+
+    /// The sensing snapshot of the current tick.
+    pub fn view(&self) -> View<'_> {
+        View {
+            cfg: &self.sensors,
+            arena_radius: self.scenario.arena.radius,
+            sites: &self.scenario.arena.sites,
+            x: &self.x,
+            y: &self.y,
+            hx: &self.hx,
+            hy: &self.hy,
+            broadcast: &self.broadcast,
+            grid: &self.grid,
+            seed: self.seed,
+            tick: self.tick,
+        }
+    }
+
+    /// Marks robot i informed or not (viewer: human in the loop).
+    pub fn set_informed(&mut self, i: usize, informed: bool) {
+        self.informed[i] = informed;
+    }
+
+    /// Overrides robot i's controller with a fixed wheel command, or hands
+    /// it back with `None` (tele-operation).
+    pub fn drive(&mut self, i: usize, motion: Option<Motion>) {
+        self.driven[i] = motion;
+        self.any_driven = self.driven.iter().any(Option::is_some);
+    }
+
+    /// Moves robot i to (x, y) (dragging in the viewer), clamped inside the
+    /// wall; overlaps are resolved as for any move.
+    pub fn place(&mut self, i: usize, x: f64, y: f64) {
+        let (mut x, mut y) = (x, y);
+        physics::clamp_to_wall(&mut x, &mut y, self.wall_limit);
+        self.x[i] = x;
+        self.y[i] = y;
+        self.grid.rebuild(&self.x, &self.y);
+        let moved = [i as u32];
+        physics::resolve_contacts(
+            &moved,
+            &mut self.x,
+            &mut self.y,
+            self.sensors.body_radius,
+            self.wall_limit,
+            &self.grid,
+            0.1,
+            &mut self.contacts,
+        );
+        self.grid.rebuild(&self.x, &self.y);
+    }
+
+    /// Advances one tick on the calling thread.
+    pub fn step(&mut self) {
+        self.control(None);
+        self.finish_tick();
+    }
+
+    /// Advances one tick, sensing and control spread over `pool` for large
+    /// swarms. Bit-identical to [`World::step`] for any pool size.
+    pub fn step_in(&mut self, pool: &rayon::ThreadPool) {
+        self.control(Some(pool));
+        self.finish_tick();
+    }
+
+    fn control(&mut self, pool: Option<&rayon::ThreadPool>) {
+        let view = View {
+            cfg: &self.sensors,
+            arena_radius: self.scenario.arena.radius,
+            sites: &self.scenario.arena.sites,
+            x: &self.x,
+            y: &self.y,
+            hx: &self.hx,
+            hy: &self.hy,
+            broadcast: &self.broadcast,
+            grid: &self.grid,
+            seed: self.seed,
+            tick: self.tick,
+        };
+        let controller = &self.controller;
+        let informed = &self.informed;
+        let control_range = |offset: usize, brains: &mut [Brain], motions: &mut [Motion]| {
+            for (k, (brain, motion)) in brains.iter_mut().zip(motions.iter_mut()).enumerate() {
+                let i = offset + k;
+                let mut senses = Senses::new(&view, i);
+                *motion = brain.step(&mut senses, controller, informed[i]);
+            }
+        };
+        match pool {
+            Some(pool) if self.brains.len() >= PARALLEL_THRESHOLD && pool.current_num_threads() > 1 => {
+                pool.install(|| {
+                    self.brains
+                        .par_chunks_mut(PARALLEL_CHUNK)
+                        .zip(self.motions.par_chunks_mut(PARALLEL_CHUNK))
+                        .enumerate()
+                        .for_each(|(c, (b, m))| control_range(c * PARALLEL_CHUNK, b, m));
+                });
+            }
+            _ => control_range(0, &mut self.brains, &mut self.motions),
+        }
+        if self.any_driven {
+            for (motion, driven) in self.motions.iter_mut().zip(&self.driven) {
+                if let Some(d) = driven {
+                    *motion = *d;
+                }
+            }
+        }
+    }
+
+    fn finish_tick(&mut self) {
+        for (b, s) in self.brains.iter().zip(self.broadcast.iter_mut()) {
+            *s = b.state;
+        }
+        self.moved.clear();
+        for (i, motion) in self.motions.iter().enumerate() {
+            if physics::actuate(
+                &self.drive,
+                *motion,
+                &mut self.x[i],
+                &mut self.y[i],
+                &mut self.hx[i],
+                &mut self.hy[i],
+            ) {
+                physics::clamp_to_wall(&mut self.x[i], &mut self.y[i], self.wall_limit);
+                self.moved.push(i as u32);
+            }
+        }
+        if !self.moved.is_empty() {
+            // Pushes are at most half an overlap, itself at most one step.
+            let slack = 4.0 * self.drive.step + 0.01;
+            physics::resolve_contacts(
+                &self.moved,
+                &mut self.x,
+                &mut self.y,
+                self.sensors.body_radius,
+                self.wall_limit,
+                &self.grid,
+                slack,
+                &mut self.contacts,
+            );
+            self.grid.rebuild(&self.x, &self.y);
+        }
+        self.tick += 1;
+    }
+
+    /// Per-site counts of aggregated robots (SPEC §6): in Stay (walk-in
+    /// included) with the centre inside the site's disc.
+    pub fn site_counts(&self, counts: &mut [u32]) {
+        let sites = &self.scenario.arena.sites;
+        counts.fill(0);
+        for ((&s, &x), &y) in self.broadcast.iter().zip(&self.x).zip(&self.y) {
+            if s == State::Stay {
+                if let Some(k) = sites.iter().position(|site| site.contains(x, y)) {
+                    counts[k] += 1;
+                }
+            }
+        }
+    }
+
+    /// Colour of every site, in order.
+    pub fn site_colours(&self) -> Vec<Colour> {
+        self.scenario.arena.sites.iter().map(|s| s.colour).collect()
+    }
+
+    /// Approximate heap bytes held per robot (columns, controller, grid, scratch).
+    pub fn heap_bytes(&self) -> usize {
+        let n = self.len();
+        n * (4 * 8 + 1 + 1 + std::mem::size_of::<Brain>() + 1 + 1 + 4)
+            + self.grid.heap_bytes()
+            + self.contacts.heap_bytes()
+    }
+}
+
+/// Uniform positions without overlap (rejection sampling against a coarse
+/// grid, so a million robots place in well under a second) and uniform
+/// headings, from the run's placement stream.
+#[allow(clippy::type_complexity)]
+fn place_robots(
+    scenario: &Scenario,
+    seed: u64,
+) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>), ScenarioError> {
+    let n = scenario.robots as usize;
+    let r = scenario.params.robot.body_radius;
+    let wall = scenario.arena.radius - r;
+    let mut rng = Pcg32::for_purpose(seed, 1);
+    let (lo, hi) = match scenario.start {
+        StartArea::Disc => (-wall, wall),
+        StartArea::Square { half_side } => {
+            let h = (half_side - r).min(wall);
+            (-h, h)
+        }
+    };
+    let min_d2 = 4.0 * r * r;
+    // Cells of at least 2 r: a new robot can only overlap robots in the 3 × 3
+    // cells around it.
+    let extent = hi - lo;
+    let cell = (2.0 * r).max(extent / ((4 * n) as f64).sqrt());
+    let side = ((extent / cell).ceil() as usize).max(1);
+    let mut head = vec![u32::MAX; side * side];
+    let mut next = Vec::with_capacity(n);
+    let coord = |v: f64| (((v - lo) / cell) as usize).min(side - 1);
+    let mut x = Vec::with_capacity(n);
+    let mut y = Vec::with_capacity(n);
+    let max_attempts = 1000 * n as u64 + 100_000;
+    let mut attempts = 0u64;
+    while x.len() < n {
+        attempts += 1;
+        if attempts > max_attempts {
+            return Err(ScenarioError::Invalid {
+                field: "robots".into(),
+                value: n.to_string(),
+                expected: format!(
+                    "a swarm that fits the start area without overlap (placed {} before giving up)",
+                    x.len()
+                ),
+            });
+        }
+        let px = lo + extent * rng.uniform();
+        let py = lo + extent * rng.uniform();
+        if px * px + py * py > wall * wall {
+            continue;
+        }
+        let (cx, cy) = (coord(px), coord(py));
+        let mut free = true;
+        'cells: for gy in cy.saturating_sub(1)..=(cy + 1).min(side - 1) {
+            for gx in cx.saturating_sub(1)..=(cx + 1).min(side - 1) {
+                let mut j = head[gy * side + gx];
+                while j != u32::MAX {
+                    let dx: f64 = x[j as usize] - px;
+                    let dy: f64 = y[j as usize] - py;
+                    if dx * dx + dy * dy < min_d2 {
+                        free = false;
+                        break 'cells;
+                    }
+                    j = next[j as usize];
+                }
+            }
+        }
+        if !free {
+            continue;
+        }
+        let c = cy * side + cx;
+        next.push(head[c]);
+        head[c] = x.len() as u32;
+        x.push(px);
+        y.push(py);
+    }
+    let mut hx = Vec::with_capacity(n);
+    let mut hy = Vec::with_capacity(n);
+    for _ in 0..n {
+        let a = 2.0 * std::f64::consts::PI * rng.uniform();
+        hx.push(libm::cos(a));
+        hy.push(libm::sin(a));
+    }
+    Ok((x, y, hx, hy))
+}

@@ -1,0 +1,42 @@
+//! `roost`: the command-line front end. Thin by design: every subcommand parses
+//! its flags into a validated settings value and hands it to a library crate.
+//! Errors are printed as a chain (`{:#}`) and exit with code 2; nothing here
+//! panics on bad input.
+
+mod cmd;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// roost: self-organised aggregation of foot-bot swarms with informed robots.
+#[derive(Parser)]
+#[command(name = "roost", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate one run and print its result.
+    Run(cmd::run::RunArgs),
+    /// Analyse the macroscopic ODE model (equilibria, bifurcations, fold curves).
+    #[command(subcommand)]
+    Ode(cmd::ode::OdeCommand),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run(args) => cmd::run::main(args),
+        Command::Ode(args) => cmd::ode::main(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            ExitCode::from(2)
+        }
+    }
+}
