@@ -1,17 +1,13 @@
 use roost_ode::equilibria::*;
+use roost_ode::integrate::*;
 use roost_ode::*;
 fn main() {
-    for kind in [ModelKind::Paper, ModelKind::TwoPopulation] {
-    for (mu, gamma) in [(0.001, 1667.0), (0.001, 250.0), (0.001, 180.0), (1.5, 1667.0), (1.5, 50.0), (1.5, 20.0)] {
-        let m = Model::new(kind, Params { mu, gamma, ..Params::default() }).unwrap();
-        let t = std::time::Instant::now();
-        let xs = roots(&m, Target::Critical { lo: 0.0, hi: 1.0 });
-        let el = t.elapsed();
-        let f: Vec<_> = xs.iter().map(|&x| (m.reduce(x).rho, x)).collect();
-        let e0 = equilibria(&m, 0.0);
-        let e1 = equilibria(&m, 1.0);
-        println!("{kind:?} mu={mu} g={gamma}: folds {f:?} ({el:?})");
-        println!("   rho=0: {:?}", e0.iter().map(|e| (e.phi_b, e.phi_w, e.stability)).collect::<Vec<_>>());
-        println!("   rho=1: {:?}", e1.iter().map(|e| (e.phi_b, e.phi_w, e.stability)).collect::<Vec<_>>());
-    }}
+    let m = Model::new(ModelKind::Paper, Params::default()).unwrap();
+    let e = &equilibria(&m, 0.5)[0];
+    println!("{:?}", e);
+    for u0 in [[0.01, 0.89, 0.0], [0.0100354, 0.8931668, 0.0], [0.0101, 0.8932, 0.0]] {
+        let tr = integrate(&m, &u0, 0.5, 5e5, &Tolerances::default()).unwrap();
+        let k = tr.t.len();
+        for i in [1, 2, 5, 10, k / 4, k / 2, k - 1] { println!("{} {:?}", tr.t[i], tr.u[i]); }
+    }
 }

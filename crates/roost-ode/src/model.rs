@@ -187,8 +187,9 @@ impl Model {
                         1.0 - rho
                     ));
                 }
-                let lo = (phi_b + phi_w - (1.0 - rho)).max(0.0);
                 let hi = rho.min(phi_b);
+                // min(hi): phi_w within 1e-12 of 1 - rho may put lo a rounding error above hi.
+                let lo = (phi_b + phi_w - (1.0 - rho)).max(0.0).min(hi);
                 let b_i = (rho * phi_b).clamp(lo, hi);
                 Ok([b_i, phi_b - b_i, phi_w])
             }
