@@ -126,27 +126,36 @@ pub fn fold_curve(
                 }
             })
             .collect();
-        // Link each fold to the nearest open curve end (in (ρ, φ_b)), each
-        // curve taking at most one fold.
+        // Link folds to open curve ends by their position in (φ_b, φ_w),
+        // which moves slowly along a fold curve even where ρ races (near a
+        // cusp): closest pairs first, each end and fold used once.
+        let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+        for (k, &c) in open.iter().enumerate() {
+            let l = curves[c].last().unwrap();
+            for (i, f) in folds.iter().enumerate() {
+                let d = (l.phi_b - f.phi_b).abs() + (l.phi_w - f.phi_w).abs();
+                if d < 0.08 {
+                    pairs.push((d, k, i));
+                }
+            }
+        }
+        pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut end_used = vec![false; open.len()];
+        let mut target: Vec<Option<usize>> = vec![None; folds.len()];
+        for (_, k, i) in pairs {
+            if !end_used[k] && target[i].is_none() {
+                end_used[k] = true;
+                target[i] = Some(open[k]);
+            }
+        }
         let mut next_open = Vec::new();
-        let mut taken = vec![false; open.len()];
-        for f in folds {
-            let best = open
-                .iter()
-                .enumerate()
-                .filter(|(k, _)| !taken[*k])
-                .map(|(k, &c)| {
-                    let l = curves[c].last().unwrap();
-                    (k, c, (l.rho - f.rho).abs() + (l.phi_b - f.phi_b).abs())
-                })
-                .min_by(|a, b| a.2.total_cmp(&b.2));
-            match best {
-                Some((k, c, d)) if d < 0.1 => {
-                    taken[k] = true;
+        for (f, t) in folds.into_iter().zip(target) {
+            match t {
+                Some(c) => {
                     curves[c].push(f);
                     next_open.push(c);
                 }
-                _ => {
+                None => {
                     curves.push(vec![f]);
                     next_open.push(curves.len() - 1);
                 }

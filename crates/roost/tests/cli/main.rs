@@ -1,0 +1,3 @@
+//! Integration tests of the `roost` binary, one module per subcommand.
+
+mod ode;
