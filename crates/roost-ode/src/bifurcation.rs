@@ -62,7 +62,9 @@ fn state_of(e: &Equilibrium) -> State {
 }
 
 fn dist(a: &State, b: &State) -> f64 {
-    a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+    a.iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
 }
 
 /// Whether the equilibrium `u` at `rho` lies on one of the branches.
@@ -76,7 +78,11 @@ fn on_branches(branches: &[Branch], u: &State, rho: f64, tol: f64) -> bool {
             }
             // Linear interpolation is poor next to a fold, where ρ barely
             // moves along the segment: accept either end point as well.
-            let s = if c > a { (rho - p.rho) / (q.rho - p.rho) } else { 0.5 };
+            let s = if c > a {
+                (rho - p.rho) / (q.rho - p.rho)
+            } else {
+                0.5
+            };
             let mut v = [0.0; MAX_DIM];
             for i in 0..MAX_DIM {
                 v[i] = p.state[i] + s * (q.state[i] - p.state[i]);
@@ -88,7 +94,8 @@ fn on_branches(branches: &[Branch], u: &State, rho: f64, tol: f64) -> bool {
 
 fn trace_once<S: System>(s: &S, lo: f64, hi: f64, set: &Settings) -> Vec<Branch> {
     let mut branches: Vec<Branch> = Vec::new();
-    let mut seeds: Vec<(Equilibrium, f64)> = equilibria(s, lo).into_iter().map(|e| (e, 1.0)).collect();
+    let mut seeds: Vec<(Equilibrium, f64)> =
+        equilibria(s, lo).into_iter().map(|e| (e, 1.0)).collect();
     if hi > lo {
         seeds.extend(equilibria(s, hi).into_iter().map(|e| (e, -1.0)));
     }
@@ -144,9 +151,10 @@ pub fn diagram<S: System>(s: &S, lo: f64, hi: f64, set: &Settings) -> Diagram {
     for _attempt in 0..3 {
         branches = trace_once(s, lo, hi, &set);
         all_found = certified.iter().all(|(rho, u)| {
-            branches.iter().flat_map(|b| &b.folds).any(|f| {
-                (f.rho - rho).abs() < 1e-8 && dist(&f.state, u) < 1e-5
-            })
+            branches
+                .iter()
+                .flat_map(|b| &b.folds)
+                .any(|f| (f.rho - rho).abs() < 1e-8 && dist(&f.state, u) < 1e-5)
         });
         if all_found {
             break;
@@ -158,7 +166,10 @@ pub fn diagram<S: System>(s: &S, lo: f64, hi: f64, set: &Settings) -> Diagram {
     if !all_found {
         for (rho, u) in &certified {
             if !folds.iter().any(|f| (f.rho - rho).abs() < 1e-8) {
-                folds.push(refine_fold(s, u, *rho).unwrap_or(Fold { rho: *rho, state: *u }));
+                folds.push(refine_fold(s, u, *rho).unwrap_or(Fold {
+                    rho: *rho,
+                    state: *u,
+                }));
             }
         }
     }
@@ -298,13 +309,21 @@ mod tests {
 
     #[test]
     fn folds_near_both_window_ends_are_found() {
-        let s = TwoFolds { rho0: 0.5, delta: 0.005, x0: 0.5, w: 0.1 };
+        let s = TwoFolds {
+            rho0: 0.5,
+            delta: 0.005,
+            x0: 0.5,
+            w: 0.1,
+        };
         // Upper fold 0.001 below the upper end, lower fold 0.0015 above the lower end.
         let d = diagram(&s, 0.4960, 0.5035, &Settings::default());
         assert!(d.continuation_found_all_folds);
         let r: Vec<f64> = d.folds.iter().map(|f| f.rho).collect();
         assert_eq!(r.len(), 2, "{r:?}");
-        assert!((r[0] - 0.4975).abs() < 1e-9 && (r[1] - 0.5025).abs() < 1e-9, "{r:?}");
+        assert!(
+            (r[0] - 0.4975).abs() < 1e-9 && (r[1] - 0.5025).abs() < 1e-9,
+            "{r:?}"
+        );
     }
 
     /// The real model with γ = 180 has two folds ≈ 0.008 apart and within
@@ -313,12 +332,23 @@ mod tests {
     #[test]
     fn close_folds_of_the_real_model_near_rho_one() {
         for kind in [ModelKind::Paper, ModelKind::TwoPopulation] {
-            let m = Model::new(kind, Params { gamma: 180.0, ..Params::default() }).unwrap();
+            let m = Model::new(
+                kind,
+                Params {
+                    gamma: 180.0,
+                    ..Params::default()
+                },
+            )
+            .unwrap();
             let d = diagram(&m, 0.0, 1.0, &Settings::default());
             assert!(d.continuation_found_all_folds, "{kind:?}");
             assert_eq!(d.folds.len(), 2, "{kind:?}: {:?}", d.folds);
             let gap = d.folds[1].rho - d.folds[0].rho;
-            assert!(gap > 0.0 && gap < 0.01 && 1.0 - d.folds[1].rho < 0.02, "{:?}", d.folds);
+            assert!(
+                gap > 0.0 && gap < 0.01 && 1.0 - d.folds[1].rho < 0.02,
+                "{:?}",
+                d.folds
+            );
             for f in &d.folds {
                 let j = m.jacobian(&f.state, f.rho);
                 let scale = m.params.eps * m.params.eps;
@@ -338,7 +368,16 @@ mod tests {
             .into_iter()
             .map(|p| Model::new(ModelKind::Paper, p).unwrap())
             .collect();
-        models.push(Model::new(ModelKind::TwoPopulation, Params { gamma: 250.0, ..Params::default() }).unwrap());
+        models.push(
+            Model::new(
+                ModelKind::TwoPopulation,
+                Params {
+                    gamma: 250.0,
+                    ..Params::default()
+                },
+            )
+            .unwrap(),
+        );
         for m in models {
             let d = diagram(&m, 0.0, 1.0, &Settings::default());
             let grid = 10_000;
@@ -386,7 +425,10 @@ mod tests {
         for k in ["rho", "phi_b", "phi_w", "stability"] {
             assert!(pt.get(k).is_some(), "{k}");
         }
-        assert!(matches!(pt["stability"].as_str(), Some("stable" | "unstable")));
+        assert!(matches!(
+            pt["stability"].as_str(),
+            Some("stable" | "unstable")
+        ));
         assert_eq!(p.folds.len(), 1);
         assert!(validate_window(0.5, 0.2).is_err() && validate_window(-0.1, 1.0).is_err());
     }

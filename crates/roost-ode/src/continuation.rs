@@ -322,16 +322,10 @@ pub fn trace<S: System>(
                     points.push(point(s, &fz));
                     folds.push(f);
                 } else {
-                    folds.push(Fold {
-                        rho: gr,
-                        state: gu,
-                    });
+                    folds.push(Fold { rho: gr, state: gu });
                 }
             } else {
-                folds.push(Fold {
-                    rho: gr,
-                    state: gu,
-                });
+                folds.push(Fold { rho: gr, state: gu });
             }
         }
         // Leaving the window: end exactly on its edge.

@@ -244,15 +244,37 @@ mod tests {
     use crate::model::{fd_jacobian, Model, ModelKind, Params};
 
     fn paper(mu: f64, gamma: f64) -> Model {
-        Model::new(ModelKind::Paper, Params { mu, gamma, ..Params::default() }).unwrap()
+        Model::new(
+            ModelKind::Paper,
+            Params {
+                mu,
+                gamma,
+                ..Params::default()
+            },
+        )
+        .unwrap()
     }
 
     #[test]
     fn residuals_are_tiny_and_stability_agrees_with_finite_differences() {
         let mut count = 0;
         for kind in [ModelKind::Paper, ModelKind::TwoPopulation] {
-            for (mu, gamma) in [(0.001, 1667.0), (0.001, 250.0), (0.001, 180.0), (1.5, 50.0), (1.5, 20.0)] {
-                let m = Model::new(kind, Params { mu, gamma, ..Params::default() }).unwrap();
+            for (mu, gamma) in [
+                (0.001, 1667.0),
+                (0.001, 250.0),
+                (0.001, 180.0),
+                (1.5, 50.0),
+                (1.5, 20.0),
+            ] {
+                let m = Model::new(
+                    kind,
+                    Params {
+                        mu,
+                        gamma,
+                        ..Params::default()
+                    },
+                )
+                .unwrap();
                 for i in 0..=20 {
                     let rho = i as f64 / 20.0;
                     for e in equilibria(&m, rho) {

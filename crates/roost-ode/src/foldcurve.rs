@@ -179,7 +179,15 @@ mod tests {
 
     #[test]
     fn critical_rho_falls_with_gamma_and_matches_single_panels() {
-        let c = fold_curve(ModelKind::Paper, Params::default(), Vary::Gamma, 200.0, 5000.0, 200).unwrap();
+        let c = fold_curve(
+            ModelKind::Paper,
+            Params::default(),
+            Vary::Gamma,
+            200.0,
+            5000.0,
+            200,
+        )
+        .unwrap();
         let pts: usize = c.curves.iter().map(Vec::len).sum();
         assert!(pts >= 200, "{pts}");
         // The main curve passes through gamma = 1667 at the panel's fold.
@@ -194,6 +202,14 @@ mod tests {
         assert!((rho - 0.791).abs() < 0.01, "{rho}");
         // Stronger cohesion (larger gamma) needs more informed robots.
         assert!(main.windows(2).all(|w| w[1].rho >= w[0].rho - 1e-12));
-        assert!(fold_curve(ModelKind::Paper, Params::default(), Vary::Sigma, -1.0, 2.0, 10).is_err());
+        assert!(fold_curve(
+            ModelKind::Paper,
+            Params::default(),
+            Vary::Sigma,
+            -1.0,
+            2.0,
+            10
+        )
+        .is_err());
     }
 }

@@ -64,7 +64,11 @@ pub fn integrate<S: System>(
     // First step from the size of the derivative: a fixed fraction of the
     // time a component would need to move by its tolerance scale.
     let fmax = f0.iter().take(n).fold(0.0f64, |m, v| m.max(v.abs()));
-    let mut h = if fmax > 0.0 { (1e-3 / fmax).min(t_end) } else { t_end };
+    let mut h = if fmax > 0.0 {
+        (1e-3 / fmax).min(t_end)
+    } else {
+        t_end
+    };
     h = h.min(t_end).max(1e-12 * t_end);
     for _ in 0..tol.max_steps {
         if t >= t_end {
@@ -125,7 +129,11 @@ pub fn integrate<S: System>(
                 f0 = f2;
                 tr.t.push(t);
                 tr.u.push(y);
-                let fac = if err > 0.0 { 0.8 * err.powf(-1.0 / 3.0) } else { 5.0 };
+                let fac = if err > 0.0 {
+                    0.8 * err.powf(-1.0 / 3.0)
+                } else {
+                    5.0
+                };
                 h *= fac.clamp(0.2, 5.0);
             }
             Some((_, _, err)) if err.is_finite() => {
@@ -151,7 +159,11 @@ mod tests {
         let mut best = (f64::INFINITY, 0);
         for (i, e) in eq.iter().enumerate() {
             if e.stability == Stability::Stable {
-                let d = e.state.iter().zip(u).fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+                let d = e
+                    .state
+                    .iter()
+                    .zip(u)
+                    .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
                 if d < best.0 {
                     best = (d, i);
                 }
@@ -165,7 +177,8 @@ mod tests {
         // (mu, gamma, rho, start, which stable equilibrium by phi_b order):
         // beyond the fold only "black" remains; bistable cases go to the
         // state on their side; gamma = 20 is monostable.
-        let cases: [(f64, f64, f64, (f64, f64), Option<bool>); 6] = [
+        type Case = (f64, f64, f64, (f64, f64), Option<bool>);
+        let cases: [Case; 6] = [
             (0.001, 1667.0, 0.9, (0.05, 0.9), Some(true)),
             (0.001, 1667.0, 0.0, (0.8, 0.1), Some(true)),
             (0.001, 1667.0, 0.0, (0.1, 0.8), Some(false)),
@@ -175,16 +188,34 @@ mod tests {
         ];
         for kind in [ModelKind::Paper, ModelKind::TwoPopulation] {
             for &(mu, gamma, rho, (b, w), black) in &cases {
-                let m = Model::new(kind, Params { mu, gamma, ..Params::default() }).unwrap();
+                let m = Model::new(
+                    kind,
+                    Params {
+                        mu,
+                        gamma,
+                        ..Params::default()
+                    },
+                )
+                .unwrap();
                 // Informed robots never rest on white in the two-population model.
-                let w = if kind == ModelKind::TwoPopulation { w.min(1.0 - rho) } else { w };
+                let w = if kind == ModelKind::TwoPopulation {
+                    w.min(1.0 - rho)
+                } else {
+                    w
+                };
                 let u0 = m.state_from_phi(b, w, rho).unwrap();
                 let tr = integrate(&m, &u0, rho, 5e5, &Tolerances::default()).unwrap();
                 let end = tr.u.last().unwrap();
                 let (d, i) = nearest_stable(&m, rho, end);
-                assert!(d < 1e-5, "{kind:?} {mu} {gamma} rho={rho}: ended at {end:?}, {d}");
+                assert!(
+                    d < 1e-5,
+                    "{kind:?} {mu} {gamma} rho={rho}: ended at {end:?}, {d}"
+                );
                 let eq = equilibria(&m, rho);
-                let stable: Vec<_> = eq.iter().filter(|e| e.stability == Stability::Stable).collect();
+                let stable: Vec<_> = eq
+                    .iter()
+                    .filter(|e| e.stability == Stability::Stable)
+                    .collect();
                 // The prediction: the unique stable state if there is one,
                 // else the one on the start's side.
                 if stable.len() == 1 {
@@ -205,7 +236,14 @@ mod tests {
     fn matches_a_known_linear_decay() {
         // At rho = 1 with nobody on white the white equation is -w λ(w):
         // for gamma = 0 it is exact exponential decay at rate eps.
-        let m = Model::new(ModelKind::Paper, Params { gamma: 0.0, ..Params::default() }).unwrap();
+        let m = Model::new(
+            ModelKind::Paper,
+            Params {
+                gamma: 0.0,
+                ..Params::default()
+            },
+        )
+        .unwrap();
         let tr = integrate(&m, &[0.0, 0.5, 0.0], 1.0, 100.0, &Tolerances::default()).unwrap();
         let w = tr.u.last().unwrap()[1];
         assert!((w - 0.5 * (-1.0f64).exp()).abs() < 1e-6, "{w}");

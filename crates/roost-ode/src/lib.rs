@@ -9,6 +9,9 @@
 //! folds) → [`bifurcation`] (panels, cross-checks) and [`foldcurve`] →
 //! [`plot`] (figures). [`integrate`] is the stiff time integrator.
 #![warn(missing_docs)]
+// The small dense linear algebra and the stage loops of the integrator index
+// several arrays with one subscript; iterator chains would hide that.
+#![allow(clippy::needless_range_loop)]
 
 pub mod bifurcation;
 pub mod continuation;

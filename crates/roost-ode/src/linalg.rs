@@ -71,8 +71,7 @@ pub fn eigenvalues(a: &[[f64; 3]; 3], n: usize) -> Vec<Complex> {
         _ => {
             // Characteristic polynomial λ³ + c2 λ² + c1 λ + c0.
             let tr = a[0][0] + a[1][1] + a[2][2];
-            let m2 = a[0][0] * a[1][1] - a[0][1] * a[1][0] + a[0][0] * a[2][2]
-                - a[0][2] * a[2][0]
+            let m2 = a[0][0] * a[1][1] - a[0][1] * a[1][0] + a[0][0] * a[2][2] - a[0][2] * a[2][0]
                 + a[1][1] * a[2][2]
                 - a[1][2] * a[2][1];
             cubic(-tr, m2, -det(a, 3))
@@ -161,12 +160,18 @@ mod tests {
         let a = [[-1.0, 5.0, 2.0], [0.0, -3.0, 7.0], [0.0, 0.0, 2.0]];
         let ev = eigenvalues(&a, 3);
         for (got, want) in ev.iter().zip([2.0, -1.0, -3.0]) {
-            assert!((got.0 - want).abs() < 1e-12 && got.1.abs() < 1e-12, "{ev:?}");
+            assert!(
+                (got.0 - want).abs() < 1e-12 && got.1.abs() < 1e-12,
+                "{ev:?}"
+            );
         }
         // A rotation-like block: ±i plus a real -0.5.
         let r = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -0.5]];
         let ev = eigenvalues(&r, 3);
-        assert!(ev[0].0.abs() < 1e-12 && (ev[0].1.abs() - 1.0).abs() < 1e-12, "{ev:?}");
+        assert!(
+            ev[0].0.abs() < 1e-12 && (ev[0].1.abs() - 1.0).abs() < 1e-12,
+            "{ev:?}"
+        );
         assert!((ev[2].0 + 0.5).abs() < 1e-12);
         let q = eigenvalues(&[[1e-5, 0.0, 0.0], [0.0, -2e-3, 0.0], [0.0; 3]], 2);
         assert!((q[0].0 - 1e-5).abs() < 1e-18 && (q[1].0 + 2e-3).abs() < 1e-17);

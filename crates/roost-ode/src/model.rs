@@ -386,7 +386,12 @@ mod tests {
         let mut v = Vec::new();
         for kind in [ModelKind::Paper, ModelKind::TwoPopulation] {
             for (mu, gamma, sigma) in [(0.001, 1667.0, 2.0), (1.5, 20.0, 2.0), (0.01, 300.0, 0.6)] {
-                let params = Params { mu, eps: 0.01, gamma, sigma };
+                let params = Params {
+                    mu,
+                    eps: 0.01,
+                    gamma,
+                    sigma,
+                };
                 v.push(Model::new(kind, params).unwrap());
             }
         }
@@ -441,12 +446,21 @@ mod tests {
             let f = m.rhs(&[0.3, 0.1, 0.0], 0.0);
             let g = m.rhs(&[0.1, 0.3, 0.0], 0.0);
             // Equal up to the rounding of 1 - b - w in the two orders.
-            assert!((f[0] - g[1]).abs() < 1e-14 && (f[1] - g[0]).abs() < 1e-14, "{f:?} {g:?}");
+            assert!(
+                (f[0] - g[1]).abs() < 1e-14 && (f[1] - g[0]).abs() < 1e-14,
+                "{f:?} {g:?}"
+            );
         }
         // The two-population model at rho = 0 has no informed robots and is
         // the paper model in (b_U, w_U).
-        for m in models().into_iter().filter(|m| m.kind == ModelKind::TwoPopulation) {
-            let paper = Model { kind: ModelKind::Paper, ..m };
+        for m in models()
+            .into_iter()
+            .filter(|m| m.kind == ModelKind::TwoPopulation)
+        {
+            let paper = Model {
+                kind: ModelKind::Paper,
+                ..m
+            };
             let f = m.rhs(&[0.0, 0.3, 0.1], 0.0);
             let g = paper.rhs(&[0.3, 0.1, 0.0], 0.0);
             assert!(f[0] == 0.0 && (f[1] - g[0]).abs() < 1e-14 && (f[2] - g[1]).abs() < 1e-14);
@@ -455,10 +469,23 @@ mod tests {
 
     #[test]
     fn bad_parameters_are_named() {
-        let p = Params { sigma: -1.0, ..Params::default() };
-        assert_eq!(p.validate().unwrap_err().to_string(), "sigma = -1: must be > 0 and finite");
-        let p = Params { mu: -0.5, ..Params::default() };
-        assert!(p.validate().unwrap_err().to_string().starts_with("mu = -0.5"));
+        let p = Params {
+            sigma: -1.0,
+            ..Params::default()
+        };
+        assert_eq!(
+            p.validate().unwrap_err().to_string(),
+            "sigma = -1: must be > 0 and finite"
+        );
+        let p = Params {
+            mu: -0.5,
+            ..Params::default()
+        };
+        assert!(p
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .starts_with("mu = -0.5"));
         assert!(validate_rho("rho", 1.5).is_err() && validate_rho("rho", 1.0).is_ok());
     }
 }

@@ -62,7 +62,9 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> D
         for (s, pts) in runs(b) {
             match s {
                 Stability::Stable => {
-                    chart.draw_series(LineSeries::new(pts, stable)).map_err(err)?;
+                    chart
+                        .draw_series(LineSeries::new(pts, stable))
+                        .map_err(err)?;
                 }
                 Stability::Unstable => {
                     chart
@@ -87,19 +89,36 @@ pub fn bifurcation_figure(panels: &[Panel], svg: &Path, png: &Path) -> Result<()
     let cols = panels.len().clamp(1, 3);
     let rows = panels.len().div_ceil(3).max(1);
     let size = (420 * cols as u32, 360 * rows as u32);
-    fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, panels: &[Panel], rows: usize, cols: usize) -> DrawResult {
+    fn draw<DB: DrawingBackend>(
+        root: &DrawingArea<DB, Shift>,
+        panels: &[Panel],
+        rows: usize,
+        cols: usize,
+    ) -> DrawResult {
         root.fill(&WHITE).map_err(err)?;
         for (area, p) in root.split_evenly((rows, cols)).iter().zip(panels) {
             draw_panel(area, p)?;
         }
         Ok(())
     }
-    both_generic(svg, png, size, |r| draw(r, panels, rows, cols), |r| draw(r, panels, rows, cols))
+    both_generic(
+        svg,
+        png,
+        size,
+        |r| draw(r, panels, rows, cols),
+        |r| draw(r, panels, rows, cols),
+    )
 }
 
 /// Like [`both`] but with one closure per backend (closures cannot be
 /// generic over the backend).
-fn both_generic<F, G>(svg: &Path, png: &Path, size: (u32, u32), f_svg: F, f_png: G) -> Result<(), OdeError>
+fn both_generic<F, G>(
+    svg: &Path,
+    png: &Path,
+    size: (u32, u32),
+    f_svg: F,
+    f_png: G,
+) -> Result<(), OdeError>
 where
     F: Fn(&DrawingArea<SVGBackend, Shift>) -> DrawResult,
     G: Fn(&DrawingArea<BitMapBackend, Shift>) -> DrawResult,
@@ -117,12 +136,18 @@ where
         let root = SVGBackend::new(svg, size).into_drawing_area();
         f_svg(&root)
             .and_then(|_| root.present().map_err(err))
-            .map_err(|msg| OdeError::Plot { path: svg.to_path_buf(), msg })?;
+            .map_err(|msg| OdeError::Plot {
+                path: svg.to_path_buf(),
+                msg,
+            })?;
     }
     let root = BitMapBackend::new(png, size).into_drawing_area();
     f_png(&root)
         .and_then(|_| root.present().map_err(err))
-        .map_err(|msg| OdeError::Plot { path: png.to_path_buf(), msg })
+        .map_err(|msg| OdeError::Plot {
+            path: png.to_path_buf(),
+            msg,
+        })
 }
 
 /// Critical ρ_I against the varied parameter (log axis).
@@ -137,7 +162,11 @@ pub fn fold_curve_figure(fc: &FoldCurve, svg: &Path, png: &Path) -> Result<(), O
         };
         let mut chart = ChartBuilder::on(root)
             .caption(
-                format!("{}: critical rho_I (saddle-node) against {}", fc.model, fc.vary.name()),
+                format!(
+                    "{}: critical rho_I (saddle-node) against {}",
+                    fc.model,
+                    fc.vary.name()
+                ),
                 (FONT_FAMILY, 20),
             )
             .margin(10)
@@ -155,7 +184,10 @@ pub fn fold_curve_figure(fc: &FoldCurve, svg: &Path, png: &Path) -> Result<(), O
         for c in &fc.curves {
             let pts: Vec<(f64, f64)> = c.iter().map(|p| (p.value, p.rho)).collect();
             chart
-                .draw_series(LineSeries::new(pts, ShapeStyle::from(&BLUE).stroke_width(2)))
+                .draw_series(LineSeries::new(
+                    pts,
+                    ShapeStyle::from(&BLUE).stroke_width(2),
+                ))
                 .map_err(err)?;
         }
         Ok(())
@@ -164,18 +196,28 @@ pub fn fold_curve_figure(fc: &FoldCurve, svg: &Path, png: &Path) -> Result<(), O
 }
 
 /// φ_b and φ_w against time.
-pub fn trajectory_figure(m: &Model, rho: f64, tr: &Trajectory, svg: &Path, png: &Path) -> Result<(), OdeError> {
-    let series: Vec<(f64, f64, f64)> = tr
-        .t
-        .iter()
-        .zip(&tr.u)
-        .map(|(&t, u)| {
-            let (b, w) = m.phi(u);
-            (t, b, w)
-        })
-        .collect();
+pub fn trajectory_figure(
+    m: &Model,
+    rho: f64,
+    tr: &Trajectory,
+    svg: &Path,
+    png: &Path,
+) -> Result<(), OdeError> {
+    let series: Vec<(f64, f64, f64)> =
+        tr.t.iter()
+            .zip(&tr.u)
+            .map(|(&t, u)| {
+                let (b, w) = m.phi(u);
+                (t, b, w)
+            })
+            .collect();
     let t_end = tr.t.last().copied().unwrap_or(1.0).max(1e-9);
-    fn go<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &[(f64, f64, f64)], t_end: f64, title: &str) -> DrawResult {
+    fn go<DB: DrawingBackend>(
+        root: &DrawingArea<DB, Shift>,
+        s: &[(f64, f64, f64)],
+        t_end: f64,
+        title: &str,
+    ) -> DrawResult {
         root.fill(&WHITE).map_err(err)?;
         let mut chart = ChartBuilder::on(root)
             .caption(title, (FONT_FAMILY, 20))
@@ -192,12 +234,18 @@ pub fn trajectory_figure(m: &Model, rho: f64, tr: &Trajectory, svg: &Path, png: 
             .draw()
             .map_err(err)?;
         chart
-            .draw_series(LineSeries::new(s.iter().map(|p| (p.0, p.1)), ShapeStyle::from(&BLACK).stroke_width(2)))
+            .draw_series(LineSeries::new(
+                s.iter().map(|p| (p.0, p.1)),
+                ShapeStyle::from(&BLACK).stroke_width(2),
+            ))
             .map_err(err)?
             .label("Phi_b")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
         chart
-            .draw_series(LineSeries::new(s.iter().map(|p| (p.0, p.2)), ShapeStyle::from(&RGBColor(150, 150, 150)).stroke_width(2)))
+            .draw_series(LineSeries::new(
+                s.iter().map(|p| (p.0, p.2)),
+                ShapeStyle::from(&RGBColor(150, 150, 150)).stroke_width(2),
+            ))
             .map_err(err)?
             .label("Phi_w")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(150, 150, 150)));
@@ -211,8 +259,21 @@ pub fn trajectory_figure(m: &Model, rho: f64, tr: &Trajectory, svg: &Path, png: 
         Ok(())
     }
     let p = m.params;
-    let title = format!("{}: mu = {}, eps = {}, gamma = {}, sigma = {}, rho_I = {rho}", m.kind.name(), p.mu, p.eps, p.gamma, p.sigma);
-    both_generic(svg, png, (800, 500), |r| go(r, &series, t_end, &title), |r| go(r, &series, t_end, &title))
+    let title = format!(
+        "{}: mu = {}, eps = {}, gamma = {}, sigma = {}, rho_I = {rho}",
+        m.kind.name(),
+        p.mu,
+        p.eps,
+        p.gamma,
+        p.sigma
+    );
+    both_generic(
+        svg,
+        png,
+        (800, 500),
+        |r| go(r, &series, t_end, &title),
+        |r| go(r, &series, t_end, &title),
+    )
 }
 
 #[cfg(test)]

@@ -87,10 +87,20 @@ pub struct BifurcationArgs {
     #[command(flatten)]
     model: ModelArgs,
     /// Lower end of the rho_I window.
-    #[arg(long, value_name = "A", default_value_t = 0.0, allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "A",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
     rho_min: f64,
     /// Upper end of the rho_I window.
-    #[arg(long, value_name = "B", default_value_t = 1.0, allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "B",
+        default_value_t = 1.0,
+        allow_hyphen_values = true
+    )]
     rho_max: f64,
     /// Directory for bifurcation.svg and bifurcation.png.
     #[arg(long, value_name = "DIR", default_value = "roost-out/ode")]
@@ -128,7 +138,11 @@ pub struct IntegrateArgs {
     #[arg(long, value_name = "T", allow_hyphen_values = true)]
     until: f64,
     /// CSV file; the figure goes next to it (.svg, .png).
-    #[arg(long, value_name = "FILE.csv", default_value = "roost-out/ode/integrate.csv")]
+    #[arg(
+        long,
+        value_name = "FILE.csv",
+        default_value = "roost-out/ode/integrate.csv"
+    )]
     out: PathBuf,
 }
 
@@ -207,8 +221,16 @@ fn bifurcation(a: BifurcationArgs) -> Result<()> {
         println!("{}", serde_json::to_string(&v)?);
         return Ok(());
     }
-    println!("saddle-node points, model {} (rho_I in [{}, {}])", kind.name(), a.rho_min, a.rho_max);
-    println!("{:>8} {:>8} {:>8} {:>6}  folds: rho_I (Phi_b, Phi_w)", "mu", "eps", "gamma", "sigma");
+    println!(
+        "saddle-node points, model {} (rho_I in [{}, {}])",
+        kind.name(),
+        a.rho_min,
+        a.rho_max
+    );
+    println!(
+        "{:>8} {:>8} {:>8} {:>6}  folds: rho_I (Phi_b, Phi_w)",
+        "mu", "eps", "gamma", "sigma"
+    );
     for p in &panels {
         let folds = if p.folds.is_empty() {
             "none".to_string()
@@ -219,7 +241,10 @@ fn bifurcation(a: BifurcationArgs) -> Result<()> {
                 .collect::<Vec<_>>()
                 .join(", ")
         };
-        println!("{:>8} {:>8} {:>8} {:>6}  {folds}", p.mu, p.eps, p.gamma, p.sigma);
+        println!(
+            "{:>8} {:>8} {:>8} {:>6}  {folds}",
+            p.mu, p.eps, p.gamma, p.sigma
+        );
     }
     println!("figure: {} {}", svg.display(), png.display());
     Ok(())
@@ -246,26 +271,50 @@ fn equilibria_cmd(a: EquilibriaArgs) -> Result<()> {
         println!("{}", serde_json::to_string(&v)?);
         return Ok(());
     }
-    println!("{} equilibria at rho_I = {} ({} model)", eq.len(), a.rho, m.kind.name());
-    println!("{:>12} {:>12}  {:<9} {:>9}  eigenvalues (1/s)", "Phi_b", "Phi_w", "stability", "residual");
+    println!(
+        "{} equilibria at rho_I = {} ({} model)",
+        eq.len(),
+        a.rho,
+        m.kind.name()
+    );
+    println!(
+        "{:>12} {:>12}  {:<9} {:>9}  eigenvalues (1/s)",
+        "Phi_b", "Phi_w", "stability", "residual"
+    );
     for e in &eq {
         let ev: Vec<String> = e
             .eigenvalues
             .iter()
-            .map(|c| if c.1 == 0.0 { format!("{:.4e}", c.0) } else { format!("{:.4e}{:+.4e}i", c.0, c.1) })
+            .map(|c| {
+                if c.1 == 0.0 {
+                    format!("{:.4e}", c.0)
+                } else {
+                    format!("{:.4e}{:+.4e}i", c.0, c.1)
+                }
+            })
             .collect();
         let st = match e.stability {
             Stability::Stable => "stable",
             Stability::Unstable => "unstable",
         };
-        println!("{:>12.9} {:>12.9}  {st:<9} {:>9.1e}  {}", e.phi_b, e.phi_w, e.residual, ev.join(", "));
+        println!(
+            "{:>12.9} {:>12.9}  {st:<9} {:>9.1e}  {}",
+            e.phi_b,
+            e.phi_w,
+            e.residual,
+            ev.join(", ")
+        );
     }
     Ok(())
 }
 
 /// Parses `PHI_B,PHI_W`.
 fn parse_from(s: &str) -> Result<(f64, f64)> {
-    let bad = || anyhow!("--from {s:?}: expected PHI_B,PHI_W, two numbers separated by a comma (e.g. 0.1,0.8)");
+    let bad = || {
+        anyhow!(
+            "--from {s:?}: expected PHI_B,PHI_W, two numbers separated by a comma (e.g. 0.1,0.8)"
+        )
+    };
     let (b, w) = s.split_once(',').ok_or_else(bad)?;
     let b: f64 = b.trim().parse().map_err(|_| bad())?;
     let w: f64 = w.trim().parse().map_err(|_| bad())?;
@@ -299,7 +348,11 @@ fn integrate_cmd(a: IntegrateArgs) -> Result<()> {
     plot::trajectory_figure(&m, a.rho, &tr, &svg, &png).context("drawing the time course")?;
     let last = tr.u.last().copied().unwrap_or(u0);
     let (pb, pw) = m.phi(&last);
-    println!("t = {} s after {} steps: Phi_b = {pb:.9}, Phi_w = {pw:.9}", a.until, tr.t.len() - 1);
+    println!(
+        "t = {} s after {} steps: Phi_b = {pb:.9}, Phi_w = {pw:.9}",
+        a.until,
+        tr.t.len() - 1
+    );
     let eq = equilibria(&m, a.rho);
     if let Some(e) = eq.iter().min_by(|x, y| {
         let d = |e: &Equilibrium| (e.phi_b - pb).abs() + (e.phi_w - pw).abs();
@@ -316,7 +369,12 @@ fn integrate_cmd(a: IntegrateArgs) -> Result<()> {
             (e.phi_b - pb).abs() + (e.phi_w - pw).abs()
         );
     }
-    println!("wrote {} {} {}", a.out.display(), svg.display(), png.display());
+    println!(
+        "wrote {} {} {}",
+        a.out.display(),
+        svg.display(),
+        png.display()
+    );
     Ok(())
 }
 
@@ -333,21 +391,47 @@ fn fold_curve_cmd(a: FoldCurveArgs) -> Result<()> {
     // The varied parameter's base value is replaced along the curve; the
     // others come from the flags or their defaults.
     a.model.params().validate().map_err(flag)?;
-    let fc = fold_curve(a.model.kind(), a.model.params(), vary, a.from, a.to, a.points).map_err(flag)?;
+    let fc = fold_curve(
+        a.model.kind(),
+        a.model.params(),
+        vary,
+        a.from,
+        a.to,
+        a.points,
+    )
+    .map_err(flag)?;
     let stem = format!("fold-curve-{}", vary.name());
-    let (svg, png) = (a.out.join(format!("{stem}.svg")), a.out.join(format!("{stem}.png")));
+    let (svg, png) = (
+        a.out.join(format!("{stem}.svg")),
+        a.out.join(format!("{stem}.png")),
+    );
     plot::fold_curve_figure(&fc, &svg, &png).context("drawing the fold curve")?;
     if a.json {
         println!("{}", serde_json::to_string(&fc)?);
         return Ok(());
     }
-    println!("critical rho_I against {} ({} model), {} piece(s)", vary.name(), fc.model, fc.curves.len());
-    println!("{:>14} {:>14} {:>12} {:>9} {:>9}", vary.name(), "mu/eps", "rho_I", "Phi_b", "Phi_w");
+    println!(
+        "critical rho_I against {} ({} model), {} piece(s)",
+        vary.name(),
+        fc.model,
+        fc.curves.len()
+    );
+    println!(
+        "{:>14} {:>14} {:>12} {:>9} {:>9}",
+        vary.name(),
+        "mu/eps",
+        "rho_I",
+        "Phi_b",
+        "Phi_w"
+    );
     for c in &fc.curves {
         // Every tenth point keeps the table readable; --json has them all.
         for (i, p) in c.iter().enumerate() {
             if i % 10 == 0 || i + 1 == c.len() {
-                println!("{:>14.6} {:>14.6} {:>12.9} {:>9.4} {:>9.4}", p.value, p.mu_over_eps, p.rho, p.phi_b, p.phi_w);
+                println!(
+                    "{:>14.6} {:>14.6} {:>12.9} {:>9.4} {:>9.4}",
+                    p.value, p.mu_over_eps, p.rho, p.phi_b, p.phi_w
+                );
             }
         }
         println!();

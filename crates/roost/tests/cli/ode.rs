@@ -25,11 +25,24 @@ fn stdout_json(o: &Output) -> serde_json::Value {
 #[test]
 fn bifurcation_default_draws_six_panels_with_folds_and_figures() {
     let dir = tmp("bif");
-    let o = roost(&["ode", "bifurcation", "--json", "--out", dir.to_str().unwrap()]);
+    let o = roost(&[
+        "ode",
+        "bifurcation",
+        "--json",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
     let v = stdout_json(&o);
     let panels = v["panels"].as_array().unwrap();
     assert_eq!(panels.len(), 6);
-    let want = [(0.001, 1667.0), (0.001, 250.0), (0.001, 180.0), (1.5, 1667.0), (1.5, 50.0), (1.5, 20.0)];
+    let want = [
+        (0.001, 1667.0),
+        (0.001, 250.0),
+        (0.001, 180.0),
+        (1.5, 1667.0),
+        (1.5, 50.0),
+        (1.5, 20.0),
+    ];
     for (p, (mu, gamma)) in panels.iter().zip(want) {
         assert_eq!(p["mu"].as_f64(), Some(mu));
         assert_eq!(p["gamma"].as_f64(), Some(gamma));
@@ -39,7 +52,10 @@ fn bifurcation_default_draws_six_panels_with_folds_and_figures() {
         assert!(!branches.is_empty());
         for pt in branches[0].as_array().unwrap() {
             assert!(pt["rho"].is_f64() && pt["phi_b"].is_f64() && pt["phi_w"].is_f64());
-            assert!(matches!(pt["stability"].as_str(), Some("stable" | "unstable")));
+            assert!(matches!(
+                pt["stability"].as_str(),
+                Some("stable" | "unstable")
+            ));
         }
         for f in p["folds"].as_array().unwrap() {
             assert!(f["rho"].is_f64() && f["phi_b"].is_f64() && f["phi_w"].is_f64());
@@ -61,11 +77,30 @@ fn bifurcation_default_draws_six_panels_with_folds_and_figures() {
 #[test]
 fn bifurcation_table_and_single_panel() {
     let dir = tmp("one");
-    let o = roost(&["ode", "bifurcation", "--gamma", "250", "--out", dir.to_str().unwrap()]);
+    let o = roost(&[
+        "ode",
+        "bifurcation",
+        "--gamma",
+        "250",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
     assert!(o.status.success());
     let text = String::from_utf8(o.stdout).unwrap();
     assert!(text.contains("0.1506"), "{text}");
-    let o = roost(&["ode", "bifurcation", "--gamma", "250", "--rho-min", "0.1", "--rho-max", "0.2", "--json", "--out", dir.to_str().unwrap()]);
+    let o = roost(&[
+        "ode",
+        "bifurcation",
+        "--gamma",
+        "250",
+        "--rho-min",
+        "0.1",
+        "--rho-max",
+        "0.2",
+        "--json",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
     let v = stdout_json(&o);
     let p = &v["panels"].as_array().unwrap()[0];
     assert_eq!(v["panels"].as_array().unwrap().len(), 1);
@@ -79,13 +114,24 @@ fn equilibria_json_and_two_population() {
     let v = stdout_json(&roost(&["ode", "equilibria", "--rho", "0.5", "--json"]));
     let eq = v["equilibria"].as_array().unwrap();
     assert_eq!(eq.len(), 3);
-    let st: Vec<&str> = eq.iter().map(|e| e["stability"].as_str().unwrap()).collect();
+    let st: Vec<&str> = eq
+        .iter()
+        .map(|e| e["stability"].as_str().unwrap())
+        .collect();
     assert_eq!(st, ["stable", "unstable", "stable"]);
     for e in eq {
         assert!(e["residual"].as_f64().unwrap() < 1e-10);
         assert!(!e["eigenvalues"].as_array().unwrap().is_empty());
     }
-    let v = stdout_json(&roost(&["ode", "equilibria", "--model", "two-population", "--rho", "0.5", "--json"]));
+    let v = stdout_json(&roost(&[
+        "ode",
+        "equilibria",
+        "--model",
+        "two-population",
+        "--rho",
+        "0.5",
+        "--json",
+    ]));
     let eq = v["equilibria"].as_array().unwrap();
     assert_eq!(eq.len(), 1);
     assert_eq!(eq[0]["state"].as_array().unwrap().len(), 3);
@@ -95,7 +141,18 @@ fn equilibria_json_and_two_population() {
 fn integrate_writes_csv_and_figure_and_settles() {
     let dir = tmp("int");
     let csv = dir.join("run.csv");
-    let o = roost(&["ode", "integrate", "--rho", "0.9", "--from", "0.05,0.9", "--until", "100000", "--out", csv.to_str().unwrap()]);
+    let o = roost(&[
+        "ode",
+        "integrate",
+        "--rho",
+        "0.9",
+        "--from",
+        "0.05,0.9",
+        "--until",
+        "100000",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = std::fs::read_to_string(&csv).unwrap();
     let last = text.lines().last().unwrap();
@@ -110,12 +167,27 @@ fn integrate_writes_csv_and_figure_and_settles() {
 #[test]
 fn fold_curve_json() {
     let dir = tmp("fc");
-    let v = stdout_json(&roost(&["ode", "fold-curve", "--vary", "gamma", "--from", "250", "--to", "5000", "--json", "--out", dir.to_str().unwrap()]));
+    let v = stdout_json(&roost(&[
+        "ode",
+        "fold-curve",
+        "--vary",
+        "gamma",
+        "--from",
+        "250",
+        "--to",
+        "5000",
+        "--json",
+        "--out",
+        dir.to_str().unwrap(),
+    ]));
     let curves = v["curves"].as_array().unwrap();
     assert_eq!(curves.len(), 1);
     let c = curves[0].as_array().unwrap();
     assert_eq!(c.len(), 200);
-    let (first, last) = (c[0]["rho"].as_f64().unwrap(), c[199]["rho"].as_f64().unwrap());
+    let (first, last) = (
+        c[0]["rho"].as_f64().unwrap(),
+        c[199]["rho"].as_f64().unwrap(),
+    );
     assert!(first < 0.2 && last > 0.85, "{first} {last}");
     assert!(dir.join("fold-curve-gamma.png").exists() && dir.join("fold-curve-gamma.svg").exists());
     std::fs::remove_dir_all(&dir).ok();
@@ -124,18 +196,105 @@ fn fold_curve_json() {
 #[test]
 fn bad_input_exits_2_naming_flag_and_value() {
     let cases: &[(&[&str], &str)] = &[
-        (&["ode", "equilibria", "--rho", "0.5", "--mu", "-1"], "--mu: mu = -1"),
-        (&["ode", "equilibria", "--rho", "0.5", "--eps", "-0.01"], "--eps: eps = -0.01"),
-        (&["ode", "equilibria", "--rho", "0.5", "--sigma", "0"], "--sigma: sigma = 0"),
-        (&["ode", "equilibria", "--rho", "0.5", "--gamma", "-3"], "--gamma: gamma = -3"),
+        (
+            &["ode", "equilibria", "--rho", "0.5", "--mu", "-1"],
+            "--mu: mu = -1",
+        ),
+        (
+            &["ode", "equilibria", "--rho", "0.5", "--eps", "-0.01"],
+            "--eps: eps = -0.01",
+        ),
+        (
+            &["ode", "equilibria", "--rho", "0.5", "--sigma", "0"],
+            "--sigma: sigma = 0",
+        ),
+        (
+            &["ode", "equilibria", "--rho", "0.5", "--gamma", "-3"],
+            "--gamma: gamma = -3",
+        ),
         (&["ode", "equilibria", "--rho", "1.5"], "--rho: rho = 1.5"),
-        (&["ode", "bifurcation", "--rho-min", "-0.1"], "--rho-min: rho-min = -0.1"),
-        (&["ode", "integrate", "--rho", "0.5", "--from", "0.5", "--until", "10"], "--from \"0.5\""),
-        (&["ode", "integrate", "--rho", "0.5", "--from", "a,b", "--until", "10"], "--from \"a,b\""),
-        (&["ode", "integrate", "--rho", "0.5", "--from", "0.7,0.6", "--until", "10"], "--from: from = 0.7,0.6"),
-        (&["ode", "integrate", "--rho", "0.5", "--from", "-0.1,0.2", "--until", "10"], "simplex"),
-        (&["ode", "integrate", "--rho", "0.5", "--from", "0.1,0.2", "--until", "-5"], "--until: until = -5"),
-        (&["ode", "fold-curve", "--vary", "sigma", "--from", "-1", "--to", "2"], "--from: from = -1"),
+        (
+            &["ode", "bifurcation", "--rho-min", "-0.1"],
+            "--rho-min: rho-min = -0.1",
+        ),
+        (
+            &[
+                "ode",
+                "integrate",
+                "--rho",
+                "0.5",
+                "--from",
+                "0.5",
+                "--until",
+                "10",
+            ],
+            "--from \"0.5\"",
+        ),
+        (
+            &[
+                "ode",
+                "integrate",
+                "--rho",
+                "0.5",
+                "--from",
+                "a,b",
+                "--until",
+                "10",
+            ],
+            "--from \"a,b\"",
+        ),
+        (
+            &[
+                "ode",
+                "integrate",
+                "--rho",
+                "0.5",
+                "--from",
+                "0.7,0.6",
+                "--until",
+                "10",
+            ],
+            "--from: from = 0.7,0.6",
+        ),
+        (
+            &[
+                "ode",
+                "integrate",
+                "--rho",
+                "0.5",
+                "--from",
+                "-0.1,0.2",
+                "--until",
+                "10",
+            ],
+            "simplex",
+        ),
+        (
+            &[
+                "ode",
+                "integrate",
+                "--rho",
+                "0.5",
+                "--from",
+                "0.1,0.2",
+                "--until",
+                "-5",
+            ],
+            "--until: until = -5",
+        ),
+        (
+            &[
+                "ode",
+                "fold-curve",
+                "--vary",
+                "sigma",
+                "--from",
+                "-1",
+                "--to",
+                "2",
+            ],
+            "--from: from = -1",
+        ),
     ];
     for (args, want) in cases {
         let o = roost(args);
@@ -145,5 +304,8 @@ fn bad_input_exits_2_naming_flag_and_value() {
         assert!(o.stdout.is_empty(), "{args:?} printed to stdout");
     }
     // clap's own parse errors also exit with 2.
-    assert_eq!(roost(&["ode", "equilibria", "--rho", "abc"]).status.code(), Some(2));
+    assert_eq!(
+        roost(&["ode", "equilibria", "--rho", "abc"]).status.code(),
+        Some(2)
+    );
 }
