@@ -178,6 +178,14 @@ pub fn fold_curve_figure(fc: &FoldCurve, svg: &Path, png: &Path) -> Result<(), O
             .configure_mesh()
             .x_desc(xdesc)
             .y_desc("critical rho_I")
+            // plotters' default log-axis labels overlap; few and short ones.
+            .x_labels(6)
+            .x_label_formatter(&|v| {
+                format!("{:.3}", v)
+                    .trim_end_matches('0')
+                    .trim_end_matches('.')
+                    .to_string()
+            })
             .label_style((FONT_FAMILY, 14))
             .draw()
             .map_err(err)?;
