@@ -31,20 +31,20 @@ pub enum ScenarioError {
         supported: u32,
     },
     /// The file could not be read.
-    #[error("cannot read scenario file {path}: {source}")]
+    #[error("cannot read scenario file {path}: {cause}")]
     Io {
         /// The path as given.
         path: String,
         /// The operating system's error.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// Any of the above, in a file.
-    #[error("{path}: {source}")]
+    #[error("{path}: {inner}")]
     InFile {
         /// The path as given.
         path: String,
         /// The error.
-        source: Box<ScenarioError>,
+        inner: Box<ScenarioError>,
     },
 }
 
@@ -60,7 +60,7 @@ impl ScenarioError {
     pub(crate) fn in_file(self, path: &Path) -> ScenarioError {
         ScenarioError::InFile {
             path: path.display().to_string(),
-            source: Box::new(self),
+            inner: Box::new(self),
         }
     }
 }

@@ -1,0 +1,240 @@
+//! `roost run`: one simulation run, printed as a summary or one JSON object.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, ValueEnum};
+use roost_core::metrics;
+use roost_core::run::{run_observed, RunResult, Stepping};
+use roost_core::{Experiment, Profile, Scenario, World};
+
+/// The profiles, as the command line spells them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ProfileArg {
+    /// The paper's text (default).
+    Paper,
+    /// The authors' public ARGoS code of 2018.
+    #[value(name = "argos-2018")]
+    Argos2018,
+}
+
+impl From<ProfileArg> for Profile {
+    fn from(p: ProfileArg) -> Profile {
+        match p {
+            ProfileArg::Paper => Profile::Paper,
+            ProfileArg::Argos2018 => Profile::Argos2018,
+        }
+    }
+}
+
+/// What defines the simulated system: a paper preset or a scenario file.
+#[derive(Args, Clone, Debug)]
+pub struct ScenarioArgs {
+    /// The paper's experiment: 1, 2 or 3 (arenas I, II, III with 2, 3, 4 sites).
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=3), conflicts_with = "scenario")]
+    pub arena: Option<u8>,
+    /// Swarm size N [default: 20].
+    #[arg(long)]
+    pub robots: Option<u32>,
+    /// Proportion of informed robots rho_I in [0, 1] [default: 0].
+    #[arg(long)]
+    pub informed: Option<f64>,
+    /// Parameter profile [default: paper].
+    #[arg(long, value_enum, conflicts_with = "scenario")]
+    pub profile: Option<ProfileArg>,
+    /// A scenario file (TOML, versioned); the options above then override it.
+    #[arg(long, value_name = "FILE.toml")]
+    pub scenario: Option<PathBuf>,
+    /// Run length in ticks of 0.1 s [default: 100000].
+    #[arg(long)]
+    pub ticks: Option<u64>,
+    /// Metric sampling period in ticks [default: 100].
+    #[arg(long, value_name = "K")]
+    pub sample_every: Option<u64>,
+}
+
+impl ScenarioArgs {
+    /// The validated scenario these options describe.
+    pub fn scenario(&self) -> Result<Scenario> {
+        let mut scenario = match &self.scenario {
+            Some(path) => Scenario::from_file(path)?,
+            None => {
+                let experiment = Experiment::from_number(self.arena.unwrap_or(1))
+                    .expect("clap restricts --arena to 1..=3");
+                let profile = self.profile.map_or(Profile::Paper, Profile::from);
+                let robots = self.robots.unwrap_or(20);
+                if robots == 0 {
+                    bail!("--robots = 0: expected at least 1 robot");
+                }
+                Scenario::preset(experiment, robots, 0.0, profile)?
+            }
+        };
+        if let Some(n) = self.robots {
+            scenario.robots = n;
+        }
+        if let Some(rho) = self.informed {
+            scenario.informed = rho;
+        }
+        if let Some(t) = self.ticks {
+            scenario.ticks = t;
+        }
+        if let Some(k) = self.sample_every {
+            scenario.sample_every = k;
+        }
+        scenario.validate()?;
+        Ok(scenario)
+    }
+}
+
+/// `roost run` options.
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Seed of the run (the run is a pure function of scenario and seed).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Write the sampled time course as CSV (tick,phi_b,phi_w,site_0,...).
+    #[arg(long, value_name = "FILE.csv")]
+    pub series: Option<PathBuf>,
+    /// Print exactly one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Threads stepping one run (only swarms of 20,000 robots or more use
+    /// more than one); 0 = all cores.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+}
+
+pub fn main(args: RunArgs) -> Result<()> {
+    let scenario = args.scenario.scenario()?;
+    // Open output files before the run, so that a bad path fails at once
+    // instead of after hours of simulation.
+    let mut series_file = match &args.series {
+        Some(path) => Some(std::io::BufWriter::new(
+            std::fs::File::create(path)
+                .with_context(|| format!("--series {}: cannot create file", path.display()))?,
+        )),
+        None => None,
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads)
+        .build()
+        .context("cannot start worker threads")?;
+    let result = run_observed(&scenario, args.seed, Stepping::Pool(&pool), |_: &World| {})?;
+    if let Some(file) = series_file.as_mut() {
+        write_series(file, &scenario, &result)
+            .with_context(|| format!("--series {}: write failed", args.series.as_ref().unwrap().display()))?;
+    }
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    if args.json {
+        serde_json::to_writer(&mut out, &result_json(&scenario, &result))?;
+        writeln!(out)?;
+    } else {
+        write_summary(&mut out, &scenario, &result)?;
+    }
+    Ok(())
+}
+
+/// The JSON object of `roost run --json` (a stable contract for scripts).
+pub fn result_json(scenario: &Scenario, result: &RunResult) -> serde_json::Value {
+    let sites: Vec<serde_json::Value> = scenario
+        .arena
+        .sites
+        .iter()
+        .zip(&result.final_counts)
+        .map(|(s, &count)| {
+            serde_json::json!({
+                "colour": s.colour.name(),
+                "x": s.x,
+                "y": s.y,
+                "radius": s.radius,
+                "count": count,
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "roost_version": env!("CARGO_PKG_VERSION"),
+        "phi_b": result.phi_b,
+        "phi_w": result.phi_w,
+        "sites": sites,
+        "ticks": result.ticks,
+        "sample_every": scenario.sample_every,
+        "seed": result.seed,
+        "robots": result.robots,
+        "informed": result.informed,
+        "informed_fraction": scenario.informed,
+        "profile": scenario.profile.name(),
+        "arena": scenario.experiment.map(|e| e.roman()),
+        "arena_radius": scenario.arena.radius,
+        "first_tick_over_90": result.first_tick_over_90,
+        "wall_seconds": result.wall_seconds,
+        "robot_ticks_per_second": result.robot_ticks_per_second(),
+    })
+}
+
+fn write_series(out: &mut impl Write, scenario: &Scenario, result: &RunResult) -> std::io::Result<()> {
+    let colours: Vec<_> = scenario.arena.sites.iter().map(|s| s.colour).collect();
+    write!(out, "tick,phi_b,phi_w")?;
+    for k in 0..colours.len() {
+        write!(out, ",site_{k}")?;
+    }
+    writeln!(out)?;
+    let series = &result.series;
+    for s in 0..series.len() {
+        let counts = series.sample(s);
+        let (b, w) = metrics::phis(counts, &colours, scenario.robots);
+        write!(out, "{},{b},{w}", series.ticks[s])?;
+        for c in counts {
+            write!(out, ",{c}")?;
+        }
+        writeln!(out)?;
+    }
+    out.flush()
+}
+
+fn write_summary(out: &mut impl Write, scenario: &Scenario, result: &RunResult) -> std::io::Result<()> {
+    let arena = scenario
+        .experiment
+        .map_or_else(|| "custom".to_string(), |e| format!("{} ", e.roman()));
+    writeln!(
+        out,
+        "arena {arena}(R = {} m), N = {}, informed = {} ({}), profile {}, seed {}",
+        scenario.arena.radius,
+        scenario.robots,
+        result.informed,
+        scenario.informed,
+        scenario.profile,
+        result.seed
+    )?;
+    writeln!(
+        out,
+        "after {} ticks ({} s): Phi_b = {:.3}, Phi_w = {:.3}",
+        result.ticks,
+        result.ticks as f64 / 10.0,
+        result.phi_b,
+        result.phi_w
+    )?;
+    for (k, (site, count)) in scenario.arena.sites.iter().zip(&result.final_counts).enumerate() {
+        writeln!(
+            out,
+            "  site {k}: {:5} at ({:+.2}, {:+.2}) r = {:.2} m: {count} robots",
+            site.colour.name(),
+            site.x,
+            site.y,
+            site.radius
+        )?;
+    }
+    match result.first_tick_over_90 {
+        Some(t) => writeln!(out, "largest aggregate first above 90 % at tick {t}")?,
+        None => writeln!(out, "largest aggregate never above 90 %")?,
+    }
+    writeln!(
+        out,
+        "stepping took {:.3} s: {:.3e} robot-ticks/s",
+        result.wall_seconds,
+        result.robot_ticks_per_second()
+    )
+}
