@@ -7,9 +7,7 @@
 //! between draws senses nothing) and returns the wheel command for the
 //! tick. All randomness comes from the robot's own stream.
 
-use crate::params::{
-    ControllerParams, ObstacleReaction, OverSiteWalk, Params, TurnExecution,
-};
+use crate::params::{ControllerParams, ObstacleReaction, OverSiteWalk, Params, TurnExecution};
 use crate::rng::{wrapped_cauchy, Pcg32};
 use crate::scenario::Colour;
 use crate::sensors::{Ground, View};
@@ -104,13 +102,19 @@ impl ControllerConfig {
     /// Smallest n with P_stay(n) > u: the robot joins iff it receives at
     /// least that many Stay messages. `None`: it cannot join.
     fn join_threshold(&self, u: f64) -> Option<u32> {
-        self.stay_table.iter().position(|&p| u < p).map(|m| m as u32)
+        self.stay_table
+            .iter()
+            .position(|&p| u < p)
+            .map(|m| m as u32)
     }
 
     /// Smallest n with P_leave(n) ≤ u: the robot leaves iff it receives
     /// fewer. `None`: it leaves whatever n is.
     fn leave_threshold(&self, u: f64) -> Option<u32> {
-        self.leave_table.iter().position(|&p| u >= p).map(|m| m as u32)
+        self.leave_table
+            .iter()
+            .position(|&p| u >= p)
+            .map(|m| m as u32)
     }
 
     fn turn_ticks(&self, theta: f64) -> u32 {

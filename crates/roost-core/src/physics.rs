@@ -241,7 +241,11 @@ mod tests {
         let moved: Vec<u32> = (0..n as u32).collect();
         let mut scratch = ContactScratch::new(n);
         let sweeps = resolve_contacts(&moved, &mut x, &mut y, r, 1.0, &grid, 0.5, &mut scratch);
-        assert!(max_overlap(&x, &y, r) < 1e-3, "{} after {sweeps} sweeps: {x:?}", max_overlap(&x, &y, r));
+        assert!(
+            max_overlap(&x, &y, r) < 1e-3,
+            "{} after {sweeps} sweeps: {x:?}",
+            max_overlap(&x, &y, r)
+        );
         assert!(x.iter().zip(&y).all(|(a, b)| a.hypot(*b) <= 1.0 + 1e-12));
     }
 
@@ -250,7 +254,14 @@ mod tests {
         let drive = Drive::new(0.01, 0.142857142857);
         let (mut x, mut y, mut hx, mut hy) = (1.0, 2.0, 1.0, 0.0);
         for _ in 0..100_000 {
-            assert!(!actuate(&drive, Motion::TurnLeft, &mut x, &mut y, &mut hx, &mut hy));
+            assert!(!actuate(
+                &drive,
+                Motion::TurnLeft,
+                &mut x,
+                &mut y,
+                &mut hx,
+                &mut hy
+            ));
         }
         assert_eq!((x, y), (1.0, 2.0));
         assert!((hx * hx + hy * hy - 1.0).abs() < 1e-12);
@@ -259,6 +270,8 @@ mod tests {
         for _ in 0..44 {
             actuate(&drive, Motion::TurnRight, &mut x, &mut y, &mut hx, &mut hy);
         }
-        assert!((libm::atan2(hy, hx) - (6.2857142857 - 2.0 * std::f64::consts::PI) * -1.0).abs() < 1e-6);
+        assert!(
+            (libm::atan2(hy, hx) - (6.2857142857 - 2.0 * std::f64::consts::PI) * -1.0).abs() < 1e-6
+        );
     }
 }

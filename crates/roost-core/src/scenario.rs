@@ -655,11 +655,13 @@ impl ScenarioFile {
         });
         let preset = match arena_file.preset {
             None => None,
-            Some(n) => Some(Experiment::from_number(n).ok_or_else(|| ScenarioError::Invalid {
-                field: "arena.preset".into(),
-                value: n.to_string(),
-                expected: "1, 2 or 3 (experiments I, II, III)".into(),
-            })?),
+            Some(n) => Some(
+                Experiment::from_number(n).ok_or_else(|| ScenarioError::Invalid {
+                    field: "arena.preset".into(),
+                    value: n.to_string(),
+                    expected: "1, 2 or 3 (experiments I, II, III)".into(),
+                })?,
+            ),
         };
         let mut scenario = match preset {
             Some(exp) => {
@@ -797,7 +799,10 @@ mod tests {
         let e = err("version = 1\n[params.controller]\naa = 3\n");
         assert!(e.contains("aa"), "{e}");
         let e = err("version = 1\n[arena]\nradius = 3\n[[arena.sites]]\ncolour = \"black\"\nx = 2.5\ny = 0\nradius = 1\n");
-        assert!(e.contains("arena.sites[0]") && e.contains("inside the arena"), "{e}");
+        assert!(
+            e.contains("arena.sites[0]") && e.contains("inside the arena"),
+            "{e}"
+        );
         let e = err("version = 1\n[arena]\nradius = 5\n[[arena.sites]]\ncolour = \"black\"\nx = 0\ny = 0\nradius = 1\n[[arena.sites]]\ncolour = \"white\"\nx = 1.5\ny = 0\nradius = 1\n");
         assert!(e.contains("overlap"), "{e}");
         let e = err("version = 1\n[arena]\nradius = -1\n");

@@ -12,7 +12,7 @@
 use std::f64::consts::PI;
 
 use crate::controller::State;
-use crate::params::{Perception, Params};
+use crate::params::{Params, Perception};
 use crate::rng::mix64;
 use crate::scenario::{Colour, Site, GREY_READING};
 use crate::spatial::Grid;
@@ -531,23 +531,47 @@ mod tests {
         );
         let v = f.view();
         assert_eq!(v.ground_readings(0), [GREY_READING; 4]);
-        assert_eq!(v.ground(0), Ground { site: None, any_grey: true });
+        assert_eq!(
+            v.ground(0),
+            Ground {
+                site: None,
+                any_grey: true
+            }
+        );
         assert_eq!(v.ground_readings(1), [0.0; 4]);
-        assert_eq!(v.ground(1), Ground { site: Some(0), any_grey: false });
+        assert_eq!(
+            v.ground(1),
+            Ground {
+                site: Some(0),
+                any_grey: false
+            }
+        );
         assert_eq!(v.ground_readings(2), [1.0; 4]);
         assert_eq!(v.colour(v.ground(2).site.unwrap()), Colour::White);
         // On the border facing out: the front sensors are on grey, the back
         // ones on black. The paper's rule does not perceive the site; the
         // authors' "any sensor" rule does.
+        assert_eq!(v.ground_readings(3), [GREY_READING, 0.0, 0.0, GREY_READING]);
         assert_eq!(
-            v.ground_readings(3),
-            [GREY_READING, 0.0, 0.0, GREY_READING]
+            v.ground(3),
+            Ground {
+                site: None,
+                any_grey: true
+            }
         );
-        assert_eq!(v.ground(3), Ground { site: None, any_grey: true });
         let mut any = f.cfg.clone();
         any.perception = Perception::AnySensor;
-        let v = View { cfg: &any, ..f.view() };
-        assert_eq!(v.ground(3), Ground { site: Some(0), any_grey: true });
+        let v = View {
+            cfg: &any,
+            ..f.view()
+        };
+        assert_eq!(
+            v.ground(3),
+            Ground {
+                site: Some(0),
+                any_grey: true
+            }
+        );
     }
 
     #[test]

@@ -243,7 +243,9 @@ impl World {
             }
         };
         match pool {
-            Some(pool) if self.brains.len() >= PARALLEL_THRESHOLD && pool.current_num_threads() > 1 => {
+            Some(pool)
+                if self.brains.len() >= PARALLEL_THRESHOLD && pool.current_num_threads() > 1 =>
+            {
                 pool.install(|| {
                     self.brains
                         .par_chunks_mut(PARALLEL_CHUNK)

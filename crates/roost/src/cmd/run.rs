@@ -124,8 +124,12 @@ pub fn main(args: RunArgs) -> Result<()> {
         .context("cannot start worker threads")?;
     let result = run_observed(&scenario, args.seed, Stepping::Pool(&pool), |_: &World| {})?;
     if let Some(file) = series_file.as_mut() {
-        write_series(file, &scenario, &result)
-            .with_context(|| format!("--series {}: write failed", args.series.as_ref().unwrap().display()))?;
+        write_series(file, &scenario, &result).with_context(|| {
+            format!(
+                "--series {}: write failed",
+                args.series.as_ref().unwrap().display()
+            )
+        })?;
     }
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
@@ -175,7 +179,11 @@ pub fn result_json(scenario: &Scenario, result: &RunResult) -> serde_json::Value
     })
 }
 
-fn write_series(out: &mut impl Write, scenario: &Scenario, result: &RunResult) -> std::io::Result<()> {
+fn write_series(
+    out: &mut impl Write,
+    scenario: &Scenario,
+    result: &RunResult,
+) -> std::io::Result<()> {
     let colours: Vec<_> = scenario.arena.sites.iter().map(|s| s.colour).collect();
     write!(out, "tick,phi_b,phi_w")?;
     for k in 0..colours.len() {
@@ -195,7 +203,11 @@ fn write_series(out: &mut impl Write, scenario: &Scenario, result: &RunResult) -
     out.flush()
 }
 
-fn write_summary(out: &mut impl Write, scenario: &Scenario, result: &RunResult) -> std::io::Result<()> {
+fn write_summary(
+    out: &mut impl Write,
+    scenario: &Scenario,
+    result: &RunResult,
+) -> std::io::Result<()> {
     let arena = scenario
         .experiment
         .map_or_else(|| "custom".to_string(), |e| format!("{} ", e.roman()));
@@ -217,7 +229,13 @@ fn write_summary(out: &mut impl Write, scenario: &Scenario, result: &RunResult) 
         result.phi_b,
         result.phi_w
     )?;
-    for (k, (site, count)) in scenario.arena.sites.iter().zip(&result.final_counts).enumerate() {
+    for (k, (site, count)) in scenario
+        .arena
+        .sites
+        .iter()
+        .zip(&result.final_counts)
+        .enumerate()
+    {
         writeln!(
             out,
             "  site {k}: {:5} at ({:+.2}, {:+.2}) r = {:.2} m: {count} robots",

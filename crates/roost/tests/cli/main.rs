@@ -1,3 +1,4 @@
 //! Integration tests of the `roost` binary, one module per subcommand.
 
 mod ode;
+mod run;

@@ -1,0 +1,215 @@
+//! Whole-run properties of the simulator: invariants over long runs,
+//! bitwise determinism, and the behaviour SPEC §3 promises.
+
+use proptest::prelude::*;
+use roost_core::physics::{max_overlap, OVERLAP_TOLERANCE};
+use roost_core::{Colour, Experiment, Profile, Scenario, State, World};
+
+fn preset(exp: Experiment, n: u32, rho: f64, profile: Profile, ticks: u64) -> Scenario {
+    let mut s = Scenario::preset(exp, n, rho, profile).unwrap();
+    s.ticks = ticks;
+    s
+}
+
+/// Steps a world and checks every invariant every `every` ticks; returns
+/// the number of ticks an informed robot spent in Stay on white (must be 0).
+fn check_invariants(scenario: &Scenario, seed: u64, every: u64) {
+    let mut world = World::new(scenario, seed).unwrap();
+    let n = scenario.robots as usize;
+    let r = scenario.params.robot.body_radius;
+    let limit = scenario.arena.radius - r + 1e-9;
+    let sites = &scenario.arena.sites;
+    let colours = world.site_colours();
+    let mut counts = vec![0; sites.len()];
+    for tick in 1..=scenario.ticks {
+        world.step();
+        // Every tick: an informed robot is never in Stay on a white site.
+        for i in 0..n {
+            if world.informed()[i] && world.states()[i] == State::Stay {
+                let (x, y) = (world.xs()[i], world.ys()[i]);
+                let on_white = sites
+                    .iter()
+                    .any(|s| s.colour == Colour::White && s.contains(x, y));
+                assert!(
+                    !on_white,
+                    "tick {tick}: informed robot {i} in Stay on white"
+                );
+            }
+        }
+        if tick % every != 0 {
+            continue;
+        }
+        let (hx, hy) = world.heading_vectors();
+        for i in 0..n {
+            let (x, y) = (world.xs()[i], world.ys()[i]);
+            assert!(x.is_finite() && y.is_finite(), "tick {tick}: robot {i} NaN");
+            assert!(
+                x.hypot(y) <= limit,
+                "tick {tick}: robot {i} at radius {} beyond the wall limit {limit}",
+                x.hypot(y)
+            );
+            assert!((hx[i].hypot(hy[i]) - 1.0).abs() < 1e-9, "heading not unit");
+        }
+        let overlap = max_overlap(world.xs(), world.ys(), r);
+        assert!(
+            overlap <= OVERLAP_TOLERANCE.max(1e-3),
+            "tick {tick}: overlap {overlap} m (seed {seed})"
+        );
+        let by_state = [State::RandomWalk, State::Stay, State::Leave]
+            .map(|s| world.states().iter().filter(|&&t| t == s).count());
+        assert_eq!(by_state.iter().sum::<usize>(), n);
+        world.site_counts(&mut counts);
+        let (b, w) = roost_core::metrics::phis(&counts, &colours, scenario.robots);
+        assert!(b + w <= 1.0 && b >= 0.0 && w >= 0.0 && b.is_finite());
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 3, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn invariants_hold_in_arena_one(seed in 1u64..u64::MAX, rho in 0.0f64..=1.0) {
+        check_invariants(&preset(Experiment::I, 20, rho, Profile::Paper, 30_000), seed, 100);
+    }
+
+    #[test]
+    fn invariants_hold_in_arena_two(seed in 1u64..u64::MAX, rho in 0.0f64..=1.0) {
+        check_invariants(&preset(Experiment::II, 50, rho, Profile::Paper, 15_000), seed, 250);
+    }
+
+    #[test]
+    fn invariants_hold_in_arena_three(seed in 1u64..u64::MAX, rho in 0.0f64..=1.0) {
+        check_invariants(&preset(Experiment::III, 100, rho, Profile::Paper, 8_000), seed, 400);
+    }
+
+    #[test]
+    fn invariants_hold_with_the_authors_profile(seed in 1u64..u64::MAX, exp in 1u8..=3) {
+        let exp = Experiment::from_number(exp).unwrap();
+        check_invariants(&preset(exp, 50, 0.5, Profile::Argos2018, 15_000), seed, 250);
+    }
+}
+
+#[test]
+fn same_seed_same_bits_different_seed_different_run() {
+    let s = preset(Experiment::I, 20, 0.2, Profile::Paper, 20_000);
+    let a = roost_core::run(&s, 42).unwrap();
+    let b = roost_core::run(&s, 42).unwrap();
+    assert_eq!(a.series, b.series);
+    assert_eq!(a.final_counts, b.final_counts);
+    assert_eq!(a.first_tick_over_90, b.first_tick_over_90);
+    let c = roost_core::run(&s, 43).unwrap();
+    assert_ne!(a.series, c.series, "seeds 42 and 43 gave identical series");
+
+    // Bit for bit, positions included.
+    let mut w1 = World::new(&s, 7).unwrap();
+    let mut w2 = World::new(&s, 7).unwrap();
+    for _ in 0..5_000 {
+        w1.step();
+        w2.step();
+    }
+    let bits =
+        |w: &World| -> Vec<u64> { w.xs().iter().chain(w.ys()).map(|v| v.to_bits()).collect() };
+    assert_eq!(bits(&w1), bits(&w2));
+}
+
+#[test]
+fn parallel_stepping_is_bit_identical_for_any_thread_count() {
+    let s = preset(Experiment::I, 30_000, 0.1, Profile::Paper, 60);
+    let mut serial = World::new(&s, 5).unwrap();
+    let pools: Vec<rayon::ThreadPool> = [2, 3]
+        .iter()
+        .map(|&t| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(t)
+                .build()
+                .unwrap()
+        })
+        .collect();
+    let mut parallel: Vec<World> = pools.iter().map(|_| World::new(&s, 5).unwrap()).collect();
+    for tick in 1..=s.ticks {
+        serial.step();
+        for (w, pool) in parallel.iter_mut().zip(&pools) {
+            w.step_in(pool);
+        }
+        if tick % 20 == 0 {
+            for (w, pool) in parallel.iter().zip(&pools) {
+                let threads = pool.current_num_threads();
+                for i in 0..w.len() {
+                    assert!(
+                        w.xs()[i].to_bits() == serial.xs()[i].to_bits()
+                            && w.ys()[i].to_bits() == serial.ys()[i].to_bits()
+                            && w.states()[i] == serial.states()[i],
+                        "diverged at tick {tick} with {threads} threads, robot {i}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn all_informed_robots_aggregate_on_black() {
+    // SPEC §3: informed robots never rest on white. With rho_I = 1 in arena
+    // I (N = 20), most runs must end with more than 80 % on black.
+    let s = preset(Experiment::I, 20, 1.0, Profile::Paper, 100_000);
+    let runs = 10;
+    let on_black = (1..=runs)
+        .filter(|&seed| {
+            let r = roost_core::run(&s, seed).unwrap();
+            assert_eq!(
+                r.phi_w, 0.0,
+                "seed {seed}: informed robots aggregated on white"
+            );
+            r.phi_b > 0.8
+        })
+        .count();
+    assert!(
+        on_black >= 7,
+        "only {on_black}/{runs} runs ended > 80 % on black"
+    );
+}
+
+#[test]
+fn a_lone_robot_never_stays() {
+    // P_leave = 1 for n = 0: a lone robot leaves at its first draw, so it
+    // is never standing for more than one leave period.
+    let mut s = preset(Experiment::I, 1, 0.0, Profile::Paper, 30_000);
+    s.arena.radius = 2.0;
+    s.arena.sites = vec![roost_core::Site {
+        colour: Colour::Black,
+        x: 0.0,
+        y: 0.0,
+        radius: 1.5,
+    }];
+    let mut world = World::new(&s, 3).unwrap();
+    let mut stay_run = 0;
+    let mut longest = 0;
+    let mut ever = false;
+    for _ in 0..s.ticks {
+        world.step();
+        if world.states()[0] == State::Stay {
+            stay_run += 1;
+            ever = true;
+            longest = longest.max(stay_run);
+        } else {
+            stay_run = 0;
+        }
+    }
+    assert!(ever, "the robot never joined a site in 3,000 s");
+    let c = &s.params.controller;
+    assert!(
+        longest <= c.walk_in_max + c.leave_period,
+        "stayed {longest} ticks alone"
+    );
+}
+
+#[test]
+fn placement_has_no_overlap_and_a_million_robots_place() {
+    let s = preset(Experiment::II, 100, 0.0, Profile::Paper, 1);
+    let w = World::new(&s, 9).unwrap();
+    assert!(max_overlap(w.xs(), w.ys(), s.params.robot.body_radius) <= 0.0);
+    let s = preset(Experiment::I, 1_000_000, 0.1, Profile::Paper, 1);
+    let w = World::new(&s, 9).unwrap();
+    assert_eq!(w.len(), 1_000_000);
+    assert_eq!(w.informed().iter().filter(|&&b| b).count(), 100_000);
+}

@@ -1,0 +1,221 @@
+//! `roost run`: the JSON contract, the series CSV, and bad input.
+
+use std::process::Command;
+
+fn roost() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_roost"))
+}
+
+fn run_ok(args: &[&str]) -> String {
+    let out = roost().args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "roost {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// Runs roost expecting exit code 2; returns stderr.
+fn run_bad(args: &[&str]) -> String {
+    let out = roost().args(args).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    assert_eq!(out.status.code(), Some(2), "roost {args:?}: {stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    stderr
+}
+
+#[test]
+fn json_has_the_documented_keys() {
+    let out = run_ok(&[
+        "run",
+        "--arena",
+        "2",
+        "--robots",
+        "20",
+        "--informed",
+        "0.25",
+        "--ticks",
+        "3000",
+        "--json",
+    ]);
+    assert_eq!(out.lines().count(), 1, "exactly one JSON object: {out}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for key in [
+        "phi_b",
+        "phi_w",
+        "sites",
+        "ticks",
+        "seed",
+        "robots",
+        "informed",
+        "profile",
+        "first_tick_over_90",
+        "wall_seconds",
+        "robot_ticks_per_second",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}: {v}");
+    }
+    assert_eq!(v["ticks"], 3000);
+    assert_eq!(v["seed"], 1);
+    assert_eq!(v["robots"], 20);
+    assert_eq!(v["informed"], 5);
+    assert_eq!(v["profile"], "paper");
+    let sites = v["sites"].as_array().unwrap();
+    assert_eq!(sites.len(), 3);
+    for s in sites {
+        for key in ["colour", "x", "y", "radius", "count"] {
+            assert!(s.get(key).is_some(), "site without {key}: {s}");
+        }
+    }
+    assert_eq!(sites[0]["colour"], "black");
+    assert!(v["robot_ticks_per_second"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn same_seed_same_json_results() {
+    let args = [
+        "run",
+        "--robots",
+        "20",
+        "--ticks",
+        "4000",
+        "--seed",
+        "9",
+        "--json",
+        "--profile",
+        "argos-2018",
+    ];
+    let strip = |s: String| {
+        let mut v: serde_json::Value = serde_json::from_str(&s).unwrap();
+        v.as_object_mut().unwrap().remove("wall_seconds");
+        v.as_object_mut().unwrap().remove("robot_ticks_per_second");
+        v
+    };
+    assert_eq!(strip(run_ok(&args)), strip(run_ok(&args)));
+}
+
+#[test]
+fn series_csv_has_header_and_one_row_per_sample() {
+    let dir = std::env::temp_dir().join(format!("roost-run-series-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("s.csv");
+    run_ok(&[
+        "run",
+        "--arena",
+        "3",
+        "--robots",
+        "20",
+        "--ticks",
+        "1000",
+        "--sample-every",
+        "50",
+        "--series",
+        path.to_str().unwrap(),
+    ]);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("tick,phi_b,phi_w,site_0,site_1,site_2,site_3")
+    );
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 20);
+    assert!(rows[0].starts_with("50,"));
+    assert!(rows[19].starts_with("1000,"));
+    for row in rows {
+        assert_eq!(row.split(',').count(), 7);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn human_summary_names_the_result() {
+    let out = run_ok(&["run", "--robots", "20", "--ticks", "500"]);
+    assert!(out.contains("Phi_b"), "{out}");
+    assert!(out.contains("robot-ticks/s"), "{out}");
+}
+
+#[test]
+fn bad_command_line_values_exit_2_with_the_field_named() {
+    assert!(run_bad(&["run", "--arena", "4"]).contains("--arena"));
+    assert!(run_bad(&["run", "--profile", "fast"]).contains("--profile"));
+    assert!(run_bad(&["run", "--robots", "0"]).contains("robots = 0"));
+    assert!(run_bad(&["run", "--informed", "1.5"]).contains("informed = 1.5"));
+    assert!(run_bad(&["run", "--informed=-0.1"]).contains("informed = -0.1"));
+    assert!(run_bad(&["run", "--ticks", "0"]).contains("ticks = 0"));
+    assert!(run_bad(&["run", "--sample-every", "0"]).contains("sample_every = 0"));
+    let e = run_bad(&["run", "--ticks", "10", "--series", "/nonexistent-dir/s.csv"]);
+    assert!(e.contains("--series"), "{e}");
+}
+
+#[test]
+fn bad_scenario_files_exit_2_with_the_problem_named() {
+    let dir = std::env::temp_dir().join(format!("roost-run-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cases: &[(&str, &str, &[&str])] = &[
+        ("version.toml", "version = 7\n", &["version 7"]),
+        ("unknown.toml", "version = 1\nrobots = 20\nspeed = 3\n", &["unknown field `speed`", "line 3"]),
+        ("malformed.toml", "version = 1\nrobots = \n", &["line 2", "column"]),
+        ("crowded.toml", "version = 1\nrobots = 500\n[arena]\nradius = 2.0\n", &["robots = 500", "at most"]),
+        (
+            "outside.toml",
+            "version = 1\n[arena]\nradius = 3.0\n[[arena.sites]]\ncolour = \"black\"\nx = 2.5\ny = 0.0\nradius = 1.0\n",
+            &["arena.sites[0]", "inside the arena"],
+        ),
+        (
+            "overlap.toml",
+            "version = 1\n[arena]\nradius = 5.0\n[[arena.sites]]\ncolour = \"black\"\nx = 0.0\ny = 0.0\nradius = 1.0\n[[arena.sites]]\ncolour = \"white\"\nx = 1.0\ny = 0.0\nradius = 1.0\n",
+            &["arena.sites[1]", "overlap"],
+        ),
+        (
+            "radius.toml",
+            "version = 1\n[arena]\nradius = 3.0\n[[arena.sites]]\ncolour = \"black\"\nx = 0.0\ny = 0.0\nradius = -1.0\n",
+            &["arena.sites[0].radius = -1"],
+        ),
+        ("wallradius.toml", "version = 1\n[arena]\nradius = 0\n", &["arena.radius = 0"]),
+        ("param.toml", "version = 1\n[params.controller]\ncauchy_rho = 1.5\n", &["cauchy_rho = 1.5"]),
+        ("paramkey.toml", "version = 1\n[params.controller]\nbeta = 1.5\n", &["unknown field `beta`"]),
+    ];
+    for (name, text, needles) in cases {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        let e = run_bad(&["run", "--scenario", path.to_str().unwrap(), "--ticks", "10"]);
+        for needle in *needles {
+            assert!(e.contains(needle), "{name}: expected {needle:?} in: {e}");
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn scenario_file_runs_and_options_override_it() {
+    let dir = std::env::temp_dir().join(format!("roost-run-scen-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("s.toml");
+    std::fs::write(
+        &path,
+        "version = 1\nprofile = \"argos-2018\"\nrobots = 30\ninformed = 0.5\n[arena]\nradius = 4.0\n\
+         [[arena.sites]]\ncolour = \"black\"\nx = 0.0\ny = 1.5\nradius = 1.0\n\
+         [[arena.sites]]\ncolour = \"white\"\nx = 0.0\ny = -1.5\nradius = 0.7\n\
+         [[arena.sites]]\ncolour = \"white\"\nx = 2.5\ny = 0.0\nradius = 0.5\n\
+         [params.controller]\na = 3.0\n",
+    )
+    .unwrap();
+    let out = run_ok(&[
+        "run",
+        "--scenario",
+        path.to_str().unwrap(),
+        "--ticks",
+        "2000",
+        "--robots",
+        "25",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["robots"], 25);
+    assert_eq!(v["informed"], 13);
+    assert_eq!(v["profile"], "argos-2018");
+    assert_eq!(v["sites"].as_array().unwrap().len(), 3);
+    std::fs::remove_dir_all(&dir).ok();
+}
