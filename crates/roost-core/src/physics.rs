@@ -95,35 +95,47 @@ pub struct ContactScratch {
     active: Vec<u32>,
     next_active: Vec<u32>,
     touched: Vec<bool>,
+    found: Vec<u32>,
+    pushed: Vec<u32>,
 }
 
 impl ContactScratch {
     /// Buffers for `robots` robots.
     pub fn new(robots: usize) -> ContactScratch {
         ContactScratch {
-            active: Vec::new(),
-            next_active: Vec::new(),
             touched: vec![false; robots],
+            ..ContactScratch::default()
         }
+    }
+
+    /// The robots the last resolution pushed (possibly with repeats).
+    pub fn pushed(&self) -> &[u32] {
+        &self.pushed
     }
 
     /// Bytes held (for memory reports).
     pub fn heap_bytes(&self) -> usize {
-        self.touched.len() + 4 * (self.active.capacity() + self.next_active.capacity())
+        self.touched.len()
+            + 4 * (self.active.capacity()
+                + self.next_active.capacity()
+                + self.found.capacity()
+                + self.pushed.capacity())
     }
 }
 
 /// Separates overlapping discs, starting from the robots in `moved`.
-/// Returns the number of sweeps made.
+/// Returns the number of sweeps made; `scratch.pushed()` lists the robots
+/// it moved.
 ///
-/// Projected Gauss–Seidel: robots are visited in index order and each
-/// overlap is removed at once (both discs move half of it along the normal,
-/// then the wall clamp). Chains of contacts converge in a few sweeps,
-/// where a Jacobi scheme needs as many sweeps as the chain is long. The
-/// visiting order is the robots' index order, so the result is fixed by the
-/// state alone. `grid` holds the positions of the start of the tick;
-/// `slack` bounds how far any robot has moved since, so that a query with
-/// reach 2 r + slack still finds every disc that can touch.
+/// Projected Gauss–Seidel: robots are visited in index order, and each
+/// robot's overlapping neighbours in index order, each overlap removed at
+/// once (both discs move half of it along the normal, then the wall
+/// clamp). Chains of contacts converge in a few sweeps, where a Jacobi
+/// scheme needs as many sweeps as the chain is long. Every order involved
+/// is an index order, so the result is fixed by the state alone, not by the
+/// grid's internal order. `grid` may be stale by the motion of this tick;
+/// `slack` bounds how far any robot has moved since it was binned, so that
+/// a query with reach 2 r + slack still finds every disc that can touch.
 #[allow(clippy::too_many_arguments)]
 pub fn resolve_contacts(
     moved: &[u32],
@@ -139,7 +151,10 @@ pub fn resolve_contacts(
         active,
         next_active,
         touched,
+        found,
+        pushed,
     } = scratch;
+    pushed.clear();
     active.clear();
     active.extend_from_slice(moved);
     active.sort_unstable();
@@ -154,16 +169,27 @@ pub fn resolve_contacts(
         next_active.clear();
         for &i in active.iter() {
             let i = i as usize;
-            grid.for_each_near(x[i], y[i], reach, |j| {
-                let j = j as usize;
-                if j == i {
-                    return true;
+            found.clear();
+            let (px, py) = (x[i], y[i]);
+            grid.for_each_near(px, py, reach, |j| {
+                let dx = x[j as usize] - px;
+                let dy = y[j as usize] - py;
+                if j as usize != i && dx * dx + dy * dy < settle * settle {
+                    found.push(j);
                 }
+                true
+            });
+            if found.is_empty() {
+                continue;
+            }
+            found.sort_unstable();
+            for &j in found.iter() {
+                let j = j as usize;
                 let dx = x[j] - x[i];
                 let dy = y[j] - y[i];
                 let d2 = dx * dx + dy * dy;
                 if d2 >= settle * settle {
-                    return true;
+                    continue;
                 }
                 let d = d2.sqrt();
                 let (nx, ny) = if d > 1e-12 {
@@ -184,12 +210,12 @@ pub fn resolve_contacts(
                         next_active.push(k as u32);
                     }
                 }
-                true
-            });
+            }
         }
         for &k in next_active.iter() {
             touched[k as usize] = false;
         }
+        pushed.extend_from_slice(next_active);
         next_active.sort_unstable();
         std::mem::swap(active, next_active);
     }

@@ -258,11 +258,14 @@ impl View<'_> {
         let reach = self.cfg.ground_reach;
         let mut on_a_border = false;
         for (k, site) in self.sites.iter().enumerate() {
-            let d = (px - site.x).hypot(py - site.y);
-            if d - reach > site.radius {
+            let (dx, dy) = (px - site.x, py - site.y);
+            let d2 = dx * dx + dy * dy;
+            let outer = site.radius + reach;
+            if d2 > outer * outer {
                 continue;
             }
-            if d + reach < site.radius {
+            let inner = site.radius - reach;
+            if inner > 0.0 && d2 < inner * inner {
                 return [Some(k as u16); 4];
             }
             on_a_border = true;

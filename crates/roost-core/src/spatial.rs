@@ -1,11 +1,19 @@
 //! A uniform grid over the arena's bounding square for neighbour queries.
 //!
-//! Rebuilt once per tick by a counting sort, so that robots of one cell lie
-//! contiguously (cache-friendly scans) and, within a cell, in index order
-//! (deterministic iteration). The cell side is at least the obstacle and
-//! contact reach, so those queries touch 3 × 3 cells; for very large arenas
-//! the side grows so that the grid never has more than a few cells per robot
-//! (memory stays linear in N).
+//! Each cell holds an intrusive doubly-linked list of the robots whose
+//! centre lies in it. A robot that crosses a cell border is moved in O(1),
+//! so a tick costs time in proportion to the robots that moved, not to the
+//! number of cells: rebuilding a dense grid every tick cost 80 % of a
+//! 100-robot run. The order of robots within a cell depends on history, so
+//! every query made through the grid must be order-independent (counts,
+//! minima, any-of); contact resolution sorts what it finds.
+//!
+//! The cell side is at least the obstacle and contact reach, so those
+//! queries touch at most 3 × 3 cells; for very large arenas the side grows
+//! so that the grid never holds more than a few cells per robot (memory
+//! stays linear in N).
+
+const NONE: u32 = u32::MAX;
 
 /// Robots binned by cell; see the module documentation.
 #[derive(Clone, Debug)]
@@ -14,9 +22,9 @@ pub struct Grid {
     inv_cell: f64,
     cell: f64,
     side: usize,
-    /// `starts[c]..starts[c + 1]` indexes `items` for cell c.
-    starts: Vec<u32>,
-    items: Vec<u32>,
+    head: Vec<u32>,
+    next: Vec<u32>,
+    prev: Vec<u32>,
     cell_of: Vec<u32>,
 }
 
@@ -28,8 +36,8 @@ impl Grid {
     /// A grid for an arena of wall radius `radius` holding `robots` robots.
     pub fn new(radius: f64, robots: usize) -> Grid {
         let extent = 2.0 * radius;
-        // At most max(8 N, 4096) cells: a fine grid for the paper's arenas,
-        // a bounded one (≈ 32 bytes per robot) for a million robots.
+        // At most max(8 N, 4096) cells: fine for the paper's arenas, bounded
+        // (≈ 32 bytes per robot) for a million robots.
         let max_cells = (8 * robots).max(4096) as f64;
         let cell = MIN_CELL.max(extent / max_cells.sqrt());
         let side = ((extent / cell).ceil() as usize).max(1);
@@ -38,9 +46,10 @@ impl Grid {
             inv_cell: 1.0 / cell,
             cell,
             side,
-            starts: vec![0; side * side + 1],
-            items: vec![0; robots],
-            cell_of: vec![0; robots],
+            head: vec![NONE; side * side],
+            next: vec![NONE; robots],
+            prev: vec![NONE; robots],
+            cell_of: vec![NONE; robots],
         }
     }
 
@@ -55,36 +64,61 @@ impl Grid {
         c.clamp(0, self.side as isize - 1) as usize
     }
 
+    #[inline]
+    fn cell_at(&self, x: f64, y: f64) -> u32 {
+        (self.coord(y) * self.side + self.coord(x)) as u32
+    }
+
+    #[inline]
+    fn link(&mut self, i: usize, c: u32) {
+        let h = self.head[c as usize];
+        self.next[i] = h;
+        self.prev[i] = NONE;
+        if h != NONE {
+            self.prev[h as usize] = i as u32;
+        }
+        self.head[c as usize] = i as u32;
+        self.cell_of[i] = c;
+    }
+
+    #[inline]
+    fn unlink(&mut self, i: usize) {
+        let (p, n) = (self.prev[i], self.next[i]);
+        if p != NONE {
+            self.next[p as usize] = n;
+        } else {
+            self.head[self.cell_of[i] as usize] = n;
+        }
+        if n != NONE {
+            self.prev[n as usize] = p;
+        }
+    }
+
     /// Re-bins every robot from its position.
     pub fn rebuild(&mut self, x: &[f64], y: &[f64]) {
         debug_assert_eq!(x.len(), self.cell_of.len());
-        self.starts.fill(0);
-        let (origin, inv, side) = (self.origin, self.inv_cell, self.side);
-        let coord = |v: f64| (((v - origin) * inv) as isize).clamp(0, side as isize - 1) as usize;
-        for ((cell, &xi), &yi) in self.cell_of.iter_mut().zip(x).zip(y) {
-            let c = coord(yi) * side + coord(xi);
-            *cell = c as u32;
-            self.starts[c + 1] += 1;
+        self.head.fill(NONE);
+        // Linked in reverse so that each cell lists its robots in index order.
+        for i in (0..x.len()).rev() {
+            let c = self.cell_at(x[i], y[i]);
+            self.link(i, c);
         }
-        for c in 0..self.side * self.side {
-            self.starts[c + 1] += self.starts[c];
+    }
+
+    /// Re-bins robot i after it moved to (x, y).
+    #[inline]
+    pub fn update(&mut self, i: usize, x: f64, y: f64) {
+        let c = self.cell_at(x, y);
+        if c != self.cell_of[i] {
+            self.unlink(i);
+            self.link(i, c);
         }
-        // Scatter in index order; `starts[c]` is used as the cursor of cell c
-        // and ends at the start of cell c + 1, so shift back afterwards.
-        for (i, &c) in self.cell_of.iter().enumerate() {
-            let slot = &mut self.starts[c as usize];
-            self.items[*slot as usize] = i as u32;
-            *slot += 1;
-        }
-        for c in (1..=self.side * self.side).rev() {
-            self.starts[c] = self.starts[c - 1];
-        }
-        self.starts[0] = 0;
     }
 
     /// Calls `visit(j)` for every robot binned in a cell that overlaps the
-    /// square of half side `reach` around (px, py). Callers filter by exact
-    /// distance. Stops early when `visit` returns false.
+    /// square of half side `reach` around (px, py), in no particular order.
+    /// Callers filter by exact distance. Stops early when `visit` returns
+    /// false.
     #[inline]
     pub fn for_each_near(&self, px: f64, py: f64, reach: f64, mut visit: impl FnMut(u32) -> bool) {
         let x0 = self.coord(px - reach);
@@ -93,12 +127,13 @@ impl Grid {
         let y1 = self.coord(py + reach);
         for cy in y0..=y1 {
             let row = cy * self.side;
-            // Cells of one row are contiguous in `items`.
-            let lo = self.starts[row + x0] as usize;
-            let hi = self.starts[row + x1 + 1] as usize;
-            for &j in &self.items[lo..hi] {
-                if !visit(j) {
-                    return;
+            for cx in x0..=x1 {
+                let mut j = self.head[row + cx];
+                while j != NONE {
+                    if !visit(j) {
+                        return;
+                    }
+                    j = self.next[j as usize];
                 }
             }
         }
@@ -106,7 +141,7 @@ impl Grid {
 
     /// Bytes held by the grid (for memory reports).
     pub fn heap_bytes(&self) -> usize {
-        4 * (self.starts.len() + self.items.len() + self.cell_of.len())
+        4 * (self.head.len() + self.next.len() + self.prev.len() + self.cell_of.len())
     }
 }
 
@@ -143,9 +178,42 @@ mod tests {
     }
 
     #[test]
+    fn incremental_updates_match_a_rebuild() {
+        let mut rng = Pcg32::new(6, 6);
+        let n = 300;
+        let mut x: Vec<f64> = (0..n).map(|_| 8.0 * rng.uniform() - 4.0).collect();
+        let mut y: Vec<f64> = (0..n).map(|_| 8.0 * rng.uniform() - 4.0).collect();
+        let mut grid = Grid::new(4.0, n);
+        grid.rebuild(&x, &y);
+        for _ in 0..50 {
+            for i in 0..n {
+                if rng.coin() {
+                    x[i] = (x[i] + 0.3 * (rng.uniform() - 0.5)).clamp(-4.0, 4.0);
+                    y[i] = (y[i] + 0.3 * (rng.uniform() - 0.5)).clamp(-4.0, 4.0);
+                    grid.update(i, x[i], y[i]);
+                }
+            }
+        }
+        let mut fresh = Grid::new(4.0, n);
+        fresh.rebuild(&x, &y);
+        for i in (0..n).step_by(7) {
+            let collect = |g: &Grid| {
+                let mut v = Vec::new();
+                g.for_each_near(x[i], y[i], 0.7, |j| {
+                    v.push(j);
+                    true
+                });
+                v.sort_unstable();
+                v
+            };
+            assert_eq!(collect(&grid), collect(&fresh));
+        }
+    }
+
+    #[test]
     fn large_arenas_bound_the_cell_count() {
         let g = Grid::new(894.0, 1_000_000);
-        assert!(g.starts.len() <= 8_000_001 + 4 * 2000);
+        assert!(g.head.len() <= 8_000_000 + 4 * 2000);
         assert!(g.cell_size() >= MIN_CELL);
     }
 }

@@ -191,7 +191,7 @@ impl World {
         physics::clamp_to_wall(&mut x, &mut y, self.wall_limit);
         self.x[i] = x;
         self.y[i] = y;
-        self.grid.rebuild(&self.x, &self.y);
+        self.grid.update(i, x, y);
         let moved = [i as u32];
         physics::resolve_contacts(
             &moved,
@@ -203,7 +203,10 @@ impl World {
             0.1,
             &mut self.contacts,
         );
-        self.grid.rebuild(&self.x, &self.y);
+        for &k in self.contacts.pushed() {
+            let k = k as usize;
+            self.grid.update(k, self.x[k], self.y[k]);
+        }
     }
 
     /// Advances one tick on the calling thread.
@@ -296,7 +299,10 @@ impl World {
                 slack,
                 &mut self.contacts,
             );
-            self.grid.rebuild(&self.x, &self.y);
+            for &i in self.moved.iter().chain(self.contacts.pushed()) {
+                let i = i as usize;
+                self.grid.update(i, self.x[i], self.y[i]);
+            }
         }
         self.tick += 1;
     }
