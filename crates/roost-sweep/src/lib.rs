@@ -1,1 +1,26 @@
-//! placeholder
+//! `roost-sweep`: sweeps of many runs. A [`plan::Plan`] expands into runs
+//! with stable identities and seeds; [`run_sweep`] runs the missing ones in
+//! parallel and writes each finished run to the SQLite [`store`] in its own
+//! transaction, so that a sweep can be interrupted (Ctrl-C, `kill -9`,
+//! power cut) and resumed with bit-identical results. Shards, merge, Slurm
+//! job arrays and CSV/Parquet export build on the same store.
+#![warn(missing_docs)]
+
+pub mod export;
+pub mod merge;
+pub mod plan;
+mod progress;
+pub mod seed;
+pub mod slurm;
+pub mod store;
+mod sweep;
+
+pub use sweep::{request_stop, run_sweep, SweepError, SweepOptions, SweepSummary};
+
+/// The roost version stored in the `sweep` table.
+pub const ROOST_VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// The git commit this library was built from, if known.
+pub fn git_commit() -> Option<&'static str> {
+    option_env!("ROOST_GIT_COMMIT")
+}

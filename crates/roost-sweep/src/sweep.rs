@@ -1,0 +1,290 @@
+//! Running a plan: the missing runs of the chosen shard go to a rayon pool;
+//! each finished run travels over a channel to a single writer thread that
+//! commits it to the store in its own transaction. Results never depend on
+//! the number of threads, the shard split or interruptions, because a run
+//! is a pure function of (scenario, seed) and its seed of its identity.
+
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+use std::sync::{mpsc, Arc, OnceLock};
+use std::time::Instant;
+
+use rayon::prelude::*;
+use roost_core::{RunResult, ScenarioError};
+
+use crate::plan::{Plan, RunSpec};
+use crate::progress::Progress;
+use crate::store::{CellRow, RunRow, Store, StoreError, SweepInfo};
+
+/// Hidden test hook: milliseconds to sleep before each run, so that tests
+/// can interrupt a sweep of tiny runs reliably.
+pub const TEST_DELAY_ENV: &str = "ROOST_SWEEP_TEST_DELAY_MS";
+
+/// How to run a sweep.
+#[derive(Clone, Debug, Default)]
+pub struct SweepOptions {
+    /// Worker threads; 0 = all cores.
+    pub jobs: usize,
+    /// `Some((i, k))`: only the runs with id ≡ i (mod k).
+    pub shard: Option<(u32, u32)>,
+    /// Report progress on stderr (a bar on a terminal, log lines otherwise).
+    pub progress: bool,
+    /// The command line, stored in the sweep table.
+    pub command: String,
+}
+
+/// What a sweep did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepSummary {
+    /// Runs finished and stored by this call.
+    pub done_now: u64,
+    /// Runs of this shard found in the store already.
+    pub already_present: u64,
+    /// Runs in this shard (the whole plan without a shard).
+    pub total: u64,
+    /// Runs in the whole plan.
+    pub plan_total: u64,
+    /// Wall time of this call, s.
+    pub wall_seconds: f64,
+    /// Robot-ticks simulated by this call.
+    pub robot_ticks: u64,
+    /// Stopped early by Ctrl-C (the runs in flight were finished and stored).
+    pub interrupted: bool,
+}
+
+/// Why a sweep failed. Finished runs are in the store regardless.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// The store could not be opened or written.
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    /// `--shard I/K` out of range.
+    #[error("--shard {index}/{count}: expected 0 <= I < K and K >= 1")]
+    Shard {
+        /// I.
+        index: u32,
+        /// K.
+        count: u32,
+    },
+    /// The worker pool could not start.
+    #[error("cannot start {jobs} worker threads: {message}")]
+    Threads {
+        /// Requested threads.
+        jobs: usize,
+        /// The reason.
+        message: String,
+    },
+    /// A run failed (cannot happen for a validated plan; kept for safety).
+    #[error("run {run_id} ({key}): {source}")]
+    Run {
+        /// The run id.
+        run_id: u64,
+        /// Its key.
+        key: String,
+        /// What the core said.
+        source: ScenarioError,
+    },
+}
+
+/// Ctrl-C presses seen by the handler (process-wide: one handler per process).
+static INTERRUPTS: AtomicU32 = AtomicU32::new(0);
+static HANDLER: OnceLock<bool> = OnceLock::new();
+
+/// Asks running sweeps to stop after their runs in flight (what Ctrl-C does).
+pub fn request_stop() {
+    INTERRUPTS.fetch_add(1, Ordering::SeqCst);
+}
+
+fn install_handler() {
+    HANDLER.get_or_init(|| {
+        ctrlc::set_handler(|| {
+            // A second Ctrl-C means "now": committed runs are safe anyway.
+            if INTERRUPTS.fetch_add(1, Ordering::SeqCst) >= 1 {
+                eprintln!("sweep: interrupted again; stopping now (runs in flight are lost)");
+                std::process::exit(130);
+            }
+            eprintln!("sweep: interrupted; finishing the runs in flight (Ctrl-C again to stop now)");
+        })
+        .is_ok()
+    });
+}
+
+fn row_for(plan: &Plan, spec: &RunSpec, r: &RunResult) -> RunRow {
+    let cell = &plan.cell_specs()[spec.cell];
+    RunRow {
+        run_id: spec.run_id,
+        cell: cell.key.clone(),
+        arena: cell.arena.clone(),
+        robots: cell.robots,
+        informed: cell.informed,
+        informed_count: cell.informed_count,
+        profile: cell.profile.clone(),
+        replicate: spec.replicate,
+        seed: spec.seed,
+        ticks: r.ticks,
+        sample_every: cell.scenario.sample_every,
+        params: cell.params.clone(),
+        phi_b: r.phi_b,
+        phi_w: r.phi_w,
+        first_tick_over_90: r.first_tick_over_90,
+        final_counts: r.final_counts.clone(),
+        site_colours: cell.scenario.arena.sites.iter().map(|s| s.colour).collect(),
+        wall_seconds: r.wall_seconds,
+    }
+}
+
+/// The `sweep` row a new store of `plan` gets.
+pub fn sweep_info(plan: &Plan, command: &str) -> SweepInfo {
+    SweepInfo {
+        plan_toml: plan.to_toml(),
+        plan_hash: plan.hash(),
+        roost_version: crate::ROOST_VERSION.to_string(),
+        git_commit: crate::git_commit().map(str::to_string),
+        master_seed: plan.master_seed,
+        total_runs: plan.total_runs(),
+        created_at: crate::store::now_rfc3339(),
+        command: command.to_string(),
+    }
+}
+
+/// Opens (or creates) the store of `plan` at `path` for writing.
+pub fn open_store(plan: &Plan, path: &Path, command: &str) -> Result<Store, StoreError> {
+    let tomls: Vec<String> = plan.cell_specs().iter().map(|c| c.scenario.to_toml()).collect();
+    let cells: Vec<CellRow> = plan
+        .cell_specs()
+        .iter()
+        .zip(tomls)
+        .map(|(c, scenario_toml)| CellRow {
+            cell: &c.key,
+            index: c.index,
+            arena: c.arena.as_deref(),
+            robots: c.robots,
+            informed: c.informed,
+            informed_count: c.informed_count,
+            profile: &c.profile,
+            replicates: c.replicates,
+            params: &c.params,
+            scenario_toml,
+        })
+        .collect();
+    Store::open_or_create(path, &sweep_info(plan, command), &cells)
+}
+
+/// Runs the runs of `plan` (or of one shard) that `store` lacks. Resumable:
+/// rerunning it after an interruption runs only what is missing.
+pub fn run_sweep(plan: &Plan, store: &Path, opts: &SweepOptions) -> Result<SweepSummary, SweepError> {
+    let started = Instant::now();
+    if let Some((index, count)) = opts.shard {
+        if count == 0 || index >= count {
+            return Err(SweepError::Shard { index, count });
+        }
+    }
+    let mut db = open_store(plan, store, &opts.command)?;
+    let present = db.run_ids()?;
+    let runs = match opts.shard {
+        Some((i, k)) => plan.shard_runs(i, k),
+        None => plan.runs(),
+    };
+    let total = runs.len() as u64;
+    let pending: Vec<RunSpec> = runs.into_iter().filter(|r| !present.contains(&r.run_id)).collect();
+    let already_present = total - pending.len() as u64;
+    let mut summary = SweepSummary {
+        done_now: 0,
+        already_present,
+        total,
+        plan_total: plan.total_runs(),
+        wall_seconds: 0.0,
+        robot_ticks: 0,
+        interrupted: false,
+    };
+    if pending.is_empty() {
+        summary.wall_seconds = started.elapsed().as_secs_f64();
+        return Ok(summary);
+    }
+    install_handler();
+    INTERRUPTS.store(0, Ordering::SeqCst);
+    let jobs = if opts.jobs == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        opts.jobs
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .thread_name(|i| format!("roost-sweep-{i}"))
+        .build()
+        .map_err(|e| SweepError::Threads {
+            jobs,
+            message: e.to_string(),
+        })?;
+    let delay = std::env::var(TEST_DELAY_ENV)
+        .ok()
+        .and_then(|v| v.parse::<u64>().ok())
+        .map(std::time::Duration::from_millis);
+
+    // Set when the writer fails: workers stop taking new runs.
+    let abort = Arc::new(AtomicBool::new(false));
+    type Msg = (RunSpec, Result<RunResult, ScenarioError>);
+    // Bounded, so that a slow disk holds workers back instead of piling
+    // results up in memory.
+    let (tx, rx) = mpsc::sync_channel::<Msg>(jobs * 4);
+    let mut progress = Progress::new(opts.progress, total, already_present);
+    let cells = plan.cell_specs();
+    let stop = || abort.load(Ordering::SeqCst) || INTERRUPTS.load(Ordering::SeqCst) > 0;
+    let (write_result, done, robot_ticks) = std::thread::scope(|scope| {
+        let writer = scope.spawn(|| {
+            let mut done = 0u64;
+            let mut robot_ticks = 0u64;
+            let mut first_error = None;
+            for (spec, result) in rx {
+                if first_error.is_some() {
+                    continue; // drain, so that workers never block on a full channel
+                }
+                let outcome = result
+                    .map_err(|source| SweepError::Run {
+                        run_id: spec.run_id,
+                        key: spec.key.clone(),
+                        source,
+                    })
+                    .and_then(|r| {
+                        let row = row_for(plan, &spec, &r);
+                        db.insert_run(&row, &spec.key, &r.series)?;
+                        Ok(u64::from(r.robots) * r.ticks)
+                    });
+                match outcome {
+                    Ok(rt) => {
+                        done += 1;
+                        robot_ticks += rt;
+                        progress.run_done(rt);
+                    }
+                    Err(e) => {
+                        abort.store(true, Ordering::SeqCst);
+                        first_error = Some(e);
+                    }
+                }
+            }
+            progress.finish();
+            (first_error.map_or(Ok(()), Err), done, robot_ticks)
+        });
+        pool.install(|| {
+            pending.par_iter().for_each_with(tx, |tx, spec| {
+                if stop() {
+                    return;
+                }
+                if let Some(d) = delay {
+                    std::thread::sleep(d);
+                }
+                let result = roost_core::run(&cells[spec.cell].scenario, spec.seed);
+                // The writer only hangs up after we all have; ignore a send
+                // error rather than panic in a worker.
+                let _ = tx.send((spec.clone(), result));
+            });
+        });
+        writer.join().expect("the store writer does not panic")
+    });
+    write_result?;
+    summary.done_now = done;
+    summary.robot_ticks = robot_ticks;
+    summary.interrupted = INTERRUPTS.load(Ordering::SeqCst) > 0 && already_present + done < total;
+    summary.wall_seconds = started.elapsed().as_secs_f64();
+    Ok(summary)
+}
