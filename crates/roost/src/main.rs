@@ -24,6 +24,10 @@ enum Command {
     /// Analyse the macroscopic ODE model (equilibria, bifurcations, fold curves).
     #[command(subcommand)]
     Ode(cmd::ode::OdeCommand),
+    /// Watch and steer a run live in the browser, or replay a recorded one.
+    View(cmd::view::ViewArgs),
+    /// Render a run to an animated GIF (and PNG frames), without a display.
+    Render(cmd::render::RenderArgs),
 }
 
 fn main() -> ExitCode {
@@ -31,6 +35,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(args) => cmd::run::main(args),
         Command::Ode(args) => cmd::ode::main(args),
+        Command::View(args) => cmd::view::main(args),
+        Command::Render(args) => cmd::render::main(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,4 +1,6 @@
 //! One module per subcommand: flag parsing, validation, and output formatting.
 
 pub mod ode;
+pub mod render;
 pub mod run;
+pub mod view;

@@ -8,6 +8,7 @@ use clap::{Args, ValueEnum};
 use roost_core::metrics;
 use roost_core::run::{run_observed, RunResult, Stepping};
 use roost_core::{Experiment, Profile, Scenario, World};
+use roost_view::record::Recorder;
 
 /// The profiles, as the command line spells them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -105,6 +106,13 @@ pub struct RunArgs {
     /// more than one); 0 = all cores.
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
+    /// Record the trajectory for `roost view --replay` (format: roost-view's
+    /// `record` module).
+    #[arg(long, value_name = "FILE")]
+    pub record: Option<PathBuf>,
+    /// Ticks between recorded frames.
+    #[arg(long, value_name = "K", default_value_t = 10, requires = "record")]
+    pub record_every: u64,
 }
 
 pub fn main(args: RunArgs) -> Result<()> {
@@ -122,7 +130,42 @@ pub fn main(args: RunArgs) -> Result<()> {
         .num_threads(args.threads)
         .build()
         .context("cannot start worker threads")?;
-    let result = run_observed(&scenario, args.seed, Stepping::Pool(&pool), |_: &World| {})?;
+    let mut recorder = match &args.record {
+        Some(path) => {
+            let file = std::fs::File::create(path)
+                .with_context(|| format!("--record {}: cannot create file", path.display()))?;
+            let rec = Recorder::create(
+                std::io::BufWriter::new(file),
+                &scenario,
+                args.seed,
+                args.record_every,
+            )
+            .with_context(|| format!("--record {}", path.display()))?;
+            Some(rec)
+        }
+        None => None,
+    };
+    // The first write error is kept and reported after the run (the
+    // observer cannot stop it).
+    let mut record_error = None;
+    let result = run_observed(
+        &scenario,
+        args.seed,
+        Stepping::Pool(&pool),
+        |world: &World| {
+            if let (Some(rec), None) = (recorder.as_mut(), &record_error) {
+                record_error = rec.observe(world).err();
+            }
+        },
+    )?;
+    if let Some(path) = &args.record {
+        let written = match (recorder.take(), record_error) {
+            (_, Some(e)) => Err(e),
+            (Some(rec), None) => rec.finish().map(drop),
+            (None, None) => Ok(()),
+        };
+        written.with_context(|| format!("--record {}: write failed", path.display()))?;
+    }
     if let Some(file) = series_file.as_mut() {
         write_series(file, &scenario, &result).with_context(|| {
             format!(

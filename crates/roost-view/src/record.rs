@@ -1,0 +1,340 @@
+//! The trajectory file: `roost run --record FILE` writes it, `roost view
+//! --replay FILE` plays it back.
+//!
+//! Format, version 1, all integers little-endian:
+//!
+//! | offset | type | field |
+//! |---|---|---|
+//! | 0 | 8 bytes | magic `ROOSTTRJ` |
+//! | 8 | `u16` | format version, 1 |
+//! | 10 | `u16` | the paper's arena (1–3), 0 for a custom one (the TOML does not carry it) |
+//! | 12 | `u32` | N, robots |
+//! | 16 | `u64` | seed |
+//! | 24 | `u32` | K, ticks between frames |
+//! | 28 | `f64` | scale, metres per position unit |
+//! | 36 | `u32` | L, bytes of the scenario TOML |
+//! | 40 | L bytes | the scenario as TOML (`Scenario::to_toml`), UTF-8 |
+//! | 40 + L | frames | each: `u64` tick, then the robot columns of [`crate::frame`] (6N bytes) |
+//!
+//! The first frame is tick 0 (the start positions), then every K ticks.
+//! The frame count is implied by the file length, so a recorder streams
+//! frames without seeking back. A run of 100,000 ticks with 20 robots
+//! recorded every 10 ticks takes 1.3 MB.
+
+use std::io::{self, Write};
+use std::path::{Path, PathBuf};
+
+use roost_core::{Scenario, ScenarioError, World};
+
+use crate::frame;
+
+/// The magic bytes that open a trajectory file.
+pub const MAGIC: &[u8; 8] = b"ROOSTTRJ";
+/// The trajectory format version this crate writes and reads.
+pub const VERSION: u16 = 1;
+const FIXED_HEADER: usize = 40;
+
+/// What can go wrong reading or writing a trajectory file.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// The file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: io::Error,
+    },
+    /// Not a trajectory file.
+    #[error("not a roost trajectory file (expected magic ROOSTTRJ)")]
+    Magic,
+    /// A format version this build does not read.
+    #[error("trajectory format version {0}: this roost reads version {VERSION}")]
+    Version(u16),
+    /// The header or a frame is cut short.
+    #[error("trajectory file truncated: {0}")]
+    Truncated(String),
+    /// The embedded scenario is invalid.
+    #[error("embedded scenario: {0}")]
+    Scenario(#[from] ScenarioError),
+    /// The header contradicts itself.
+    #[error("trajectory header: {0}")]
+    Header(String),
+}
+
+/// Streams a run into a trajectory file, one frame every K ticks.
+pub struct Recorder<W: Write> {
+    out: W,
+    every: u64,
+    scale: f64,
+    buf: Vec<u8>,
+    frames: u64,
+}
+
+impl<W: Write> Recorder<W> {
+    /// Writes the header and the tick-0 frame (the start positions, which
+    /// `World::new` reproduces exactly from scenario and seed). `every` ≥ 1.
+    pub fn create(
+        mut out: W,
+        scenario: &Scenario,
+        seed: u64,
+        every: u64,
+    ) -> Result<Self, RecordError> {
+        let every = every.max(1);
+        let every32 = u32::try_from(every).map_err(|_| {
+            RecordError::Header(format!("record every {every} ticks: at most {}", u32::MAX))
+        })?;
+        let scale = frame::scale_for(scenario.arena.radius);
+        let toml = scenario.to_toml();
+        let mut head = Vec::with_capacity(FIXED_HEADER + toml.len());
+        head.extend_from_slice(MAGIC);
+        head.extend_from_slice(&VERSION.to_le_bytes());
+        head.extend_from_slice(
+            &u16::from(scenario.experiment.map_or(0, |e| e.number())).to_le_bytes(),
+        );
+        head.extend_from_slice(&scenario.robots.to_le_bytes());
+        head.extend_from_slice(&seed.to_le_bytes());
+        head.extend_from_slice(&every32.to_le_bytes());
+        head.extend_from_slice(&scale.to_le_bytes());
+        head.extend_from_slice(&(toml.len() as u32).to_le_bytes());
+        head.extend_from_slice(toml.as_bytes());
+        out.write_all(&head).map_err(io_err)?;
+        let mut rec = Recorder {
+            out,
+            every,
+            scale,
+            buf: Vec::new(),
+            frames: 0,
+        };
+        let world = World::new(scenario, seed)?;
+        rec.write_frame(&world).map_err(io_err)?;
+        Ok(rec)
+    }
+
+    /// Called after every tick: writes a frame when the tick is a multiple
+    /// of K.
+    pub fn observe(&mut self, world: &World) -> io::Result<()> {
+        if world.tick() % self.every == 0 {
+            self.write_frame(world)?;
+        }
+        Ok(())
+    }
+
+    fn write_frame(&mut self, world: &World) -> io::Result<()> {
+        self.buf.clear();
+        self.buf.extend_from_slice(&world.tick().to_le_bytes());
+        frame::encode_columns(world, self.scale, &[], &mut self.buf);
+        self.frames += 1;
+        self.out.write_all(&self.buf)
+    }
+
+    /// Frames written so far.
+    pub fn frames(&self) -> u64 {
+        self.frames
+    }
+
+    /// Flushes and returns the writer.
+    pub fn finish(mut self) -> io::Result<W> {
+        self.out.flush()?;
+        Ok(self.out)
+    }
+}
+
+fn io_err(source: io::Error) -> RecordError {
+    RecordError::Io {
+        path: PathBuf::from("<trajectory>"),
+        source,
+    }
+}
+
+/// A trajectory file read into memory.
+#[derive(Clone, Debug)]
+pub struct Replay {
+    /// The recorded scenario.
+    pub scenario: Scenario,
+    /// The run's seed.
+    pub seed: u64,
+    /// Ticks between frames.
+    pub every: u64,
+    /// Metres per position unit.
+    pub scale: f64,
+    data: Vec<u8>,
+    frame_bytes: usize,
+}
+
+impl Replay {
+    /// Reads and checks a trajectory file.
+    pub fn open(path: &Path) -> Result<Replay, RecordError> {
+        let bytes = std::fs::read(path).map_err(|source| RecordError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Replay::from_bytes(&bytes)
+    }
+
+    /// Parses a trajectory held in memory.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Replay, RecordError> {
+        if bytes.len() < 8 || &bytes[..8] != MAGIC {
+            return Err(RecordError::Magic);
+        }
+        if bytes.len() < FIXED_HEADER {
+            return Err(RecordError::Truncated(format!(
+                "{} header bytes of {FIXED_HEADER}",
+                bytes.len()
+            )));
+        }
+        let u32_at = |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().unwrap());
+        let version = u16::from_le_bytes([bytes[8], bytes[9]]);
+        if version != VERSION {
+            return Err(RecordError::Version(version));
+        }
+        let robots = u32_at(12);
+        let seed = u64::from_le_bytes(bytes[16..24].try_into().unwrap());
+        let every = u64::from(u32_at(24));
+        let scale = f64::from_le_bytes(bytes[28..36].try_into().unwrap());
+        let toml_len = u32_at(36) as usize;
+        let body = FIXED_HEADER
+            .checked_add(toml_len)
+            .filter(|&b| b <= bytes.len())
+            .ok_or_else(|| RecordError::Truncated(format!("scenario of {toml_len} bytes")))?;
+        let toml = std::str::from_utf8(&bytes[FIXED_HEADER..body])
+            .map_err(|e| RecordError::Header(format!("scenario is not UTF-8: {e}")))?;
+        let mut scenario = Scenario::from_toml_str(toml)?;
+        let arena = u16::from_le_bytes([bytes[10], bytes[11]]);
+        scenario.experiment = u8::try_from(arena)
+            .ok()
+            .and_then(roost_core::Experiment::from_number);
+        if scenario.robots != robots {
+            return Err(RecordError::Header(format!(
+                "N = {robots} but the scenario has {} robots",
+                scenario.robots
+            )));
+        }
+        if every == 0 || !(scale.is_finite() && scale > 0.0) {
+            return Err(RecordError::Header(format!(
+                "every = {every}, scale = {scale}"
+            )));
+        }
+        let frame_bytes = 8 + frame::columns_len(robots as usize);
+        let data = bytes[body..].to_vec();
+        if data.len() % frame_bytes != 0 {
+            return Err(RecordError::Truncated(format!(
+                "{} frame bytes is not a whole number of {frame_bytes}-byte frames",
+                data.len()
+            )));
+        }
+        if data.is_empty() {
+            return Err(RecordError::Truncated("no frames".into()));
+        }
+        Ok(Replay {
+            scenario,
+            seed,
+            every,
+            scale,
+            data,
+            frame_bytes,
+        })
+    }
+
+    /// Number of frames.
+    pub fn len(&self) -> usize {
+        self.data.len() / self.frame_bytes
+    }
+
+    /// Always false: a replay holds at least one frame.
+    pub fn is_empty(&self) -> bool {
+        self.data.is_empty()
+    }
+
+    /// Robots per frame.
+    pub fn robots(&self) -> usize {
+        self.scenario.robots as usize
+    }
+
+    /// Frame `k`: its tick and its robot columns.
+    pub fn frame(&self, k: usize) -> (u64, &[u8]) {
+        let f = &self.data[k * self.frame_bytes..(k + 1) * self.frame_bytes];
+        (u64::from_le_bytes(f[..8].try_into().unwrap()), &f[8..])
+    }
+
+    /// Phi_b and Phi_w of every frame, for the replay chart.
+    pub fn phis(&self) -> Vec<(u64, f64, f64)> {
+        (0..self.len())
+            .map(|k| {
+                let (tick, cols) = self.frame(k);
+                let (b, w) = frame::phis_from_columns(
+                    cols,
+                    self.robots(),
+                    self.scale,
+                    &self.scenario.arena.sites,
+                );
+                (tick, b, w)
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use roost_core::{Experiment, Profile};
+
+    #[test]
+    fn round_trip_matches_the_run() {
+        let mut scenario = Scenario::preset(Experiment::II, 20, 0.3, Profile::Paper).unwrap();
+        scenario.ticks = 95;
+        let mut rec = Recorder::create(Vec::new(), &scenario, 11, 10).unwrap();
+        let mut snapshots = Vec::new();
+        roost_core::run_observed(&scenario, 11, roost_core::Stepping::Serial, |w: &World| {
+            rec.observe(w).unwrap();
+            if w.tick() % 10 == 0 {
+                snapshots.push((w.tick(), w.xs().to_vec(), w.states().to_vec()));
+            }
+        })
+        .unwrap();
+        assert_eq!(rec.frames(), 10);
+        let bytes = rec.finish().unwrap();
+        let replay = Replay::from_bytes(&bytes).unwrap();
+        assert_eq!(replay.scenario, scenario);
+        assert_eq!((replay.seed, replay.every, replay.len()), (11, 10, 10));
+        assert_eq!(replay.frame(0).0, 0);
+        let start = World::new(&scenario, 11).unwrap();
+        let d0 = frame::decode_columns(replay.frame(0).1, 20, replay.scale).unwrap();
+        assert!((d0.x[5] - start.xs()[5]).abs() <= replay.scale);
+        for (k, (tick, xs, states)) in snapshots.iter().enumerate() {
+            let (t, cols) = replay.frame(k + 1);
+            assert_eq!(t, *tick);
+            let d = frame::decode_columns(cols, 20, replay.scale).unwrap();
+            for i in 0..20 {
+                assert!((d.x[i] - xs[i]).abs() <= replay.scale);
+                assert_eq!(d.state[i], states[i] as u8);
+            }
+            assert_eq!(d.informed.iter().filter(|&&b| b).count(), 6);
+        }
+        assert_eq!(replay.phis().len(), 10);
+    }
+
+    #[test]
+    fn damaged_files_are_refused_with_a_reason() {
+        let scenario = Scenario::preset(Experiment::I, 20, 0.0, Profile::Paper).unwrap();
+        let bytes = Recorder::create(Vec::new(), &scenario, 1, 10)
+            .unwrap()
+            .finish()
+            .unwrap();
+        assert!(matches!(
+            Replay::from_bytes(b"PNG"),
+            Err(RecordError::Magic)
+        ));
+        assert!(matches!(
+            Replay::from_bytes(&bytes[..bytes.len() - 1]),
+            Err(RecordError::Truncated(_))
+        ));
+        let mut v2 = bytes.clone();
+        v2[8] = 2;
+        assert!(matches!(
+            Replay::from_bytes(&v2),
+            Err(RecordError::Version(2))
+        ));
+        assert!(Replay::from_bytes(&bytes).is_ok());
+    }
+}

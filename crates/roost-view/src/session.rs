@@ -1,0 +1,527 @@
+//! One page's simulation: a live [`World`] (or a loaded replay) driven by
+//! [`Command`]s and turned into frames. No networking here, so the
+//! behaviour of every command can be tested directly.
+
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use roost_core::{Colour, Scenario, World};
+
+use crate::frame::{self, Header};
+use crate::protocol::{Command, Speed};
+use crate::record::Replay;
+use crate::MAX_ROBOTS;
+
+/// Speed a session starts with: real time, 10 ticks per second.
+pub const DEFAULT_SPEED: Speed = Speed::TicksPerSecond(10);
+
+enum Source {
+    Live {
+        world: Box<World>,
+        scenario: Scenario,
+        colours: Vec<Colour>,
+        counts: Vec<u32>,
+    },
+    Replay {
+        replay: Arc<Replay>,
+        frame: usize,
+    },
+}
+
+/// A simulation (or replay) owned by one WebSocket connection.
+pub struct Session {
+    source: Source,
+    seed: u64,
+    playing: bool,
+    speed: Speed,
+    selected: Option<u32>,
+    driven: Vec<bool>,
+    /// Ticks (live) or frames (replay) owed by the pacing but not yet run.
+    due: f64,
+    phis: (f64, f64),
+    dirty: bool,
+}
+
+fn check_robots(scenario: &Scenario) -> Result<(), String> {
+    if scenario.robots > MAX_ROBOTS {
+        return Err(format!(
+            "robots = {}: the viewer simulates at most {MAX_ROBOTS} robots",
+            scenario.robots
+        ));
+    }
+    Ok(())
+}
+
+impl Session {
+    /// A live run of `scenario` with `seed`, paused at tick 0.
+    pub fn live(scenario: Scenario, seed: u64) -> Result<Session, String> {
+        let (source, n) = live_source(scenario, seed)?;
+        let mut s = Session {
+            source,
+            seed,
+            playing: false,
+            speed: DEFAULT_SPEED,
+            selected: None,
+            driven: vec![false; n],
+            due: 0.0,
+            phis: (0.0, 0.0),
+            dirty: true,
+        };
+        s.update_phis();
+        Ok(s)
+    }
+
+    /// A replay of a recorded run, paused at its first frame.
+    pub fn replay(replay: Arc<Replay>) -> Session {
+        let seed = replay.seed;
+        let mut s = Session {
+            source: Source::Replay { replay, frame: 0 },
+            seed,
+            playing: false,
+            speed: DEFAULT_SPEED,
+            selected: None,
+            driven: Vec::new(),
+            due: 0.0,
+            phis: (0.0, 0.0),
+            dirty: true,
+        };
+        s.update_phis();
+        s
+    }
+
+    fn restart(&mut self, scenario: Scenario, seed: u64) -> Result<(), String> {
+        let (source, n) = live_source(scenario, seed)?;
+        self.source = source;
+        self.driven = vec![false; n];
+        self.seed = seed;
+        self.selected = None;
+        self.due = 0.0;
+        self.dirty = true;
+        self.update_phis();
+        Ok(())
+    }
+
+    /// Is this a replay?
+    pub fn is_replay(&self) -> bool {
+        matches!(self.source, Source::Replay { .. })
+    }
+
+    /// Playing (not paused)?
+    pub fn playing(&self) -> bool {
+        self.playing
+    }
+
+    /// The scenario being shown.
+    pub fn scenario(&self) -> &Scenario {
+        match &self.source {
+            Source::Live { scenario, .. } => scenario,
+            Source::Replay { replay, .. } => &replay.scenario,
+        }
+    }
+
+    /// The current tick.
+    pub fn tick(&self) -> u64 {
+        match &self.source {
+            Source::Live { world, .. } => world.tick(),
+            Source::Replay { replay, frame } => replay.frame(*frame).0,
+        }
+    }
+
+    /// The live world (`None` in a replay).
+    pub fn world(&self) -> Option<&World> {
+        match &self.source {
+            Source::Live { world, .. } => Some(world),
+            Source::Replay { .. } => None,
+        }
+    }
+
+    fn robots(&self) -> u32 {
+        self.scenario().robots
+    }
+
+    fn update_phis(&mut self) {
+        self.phis = match &mut self.source {
+            Source::Live {
+                world,
+                scenario,
+                colours,
+                counts,
+            } => {
+                world.site_counts(counts);
+                roost_core::metrics::phis(counts, colours, scenario.robots)
+            }
+            Source::Replay { replay, frame } => {
+                let (_, cols) = replay.frame(*frame);
+                frame::phis_from_columns(
+                    cols,
+                    replay.robots(),
+                    replay.scale,
+                    &replay.scenario.arena.sites,
+                )
+            }
+        };
+    }
+
+    /// The JSON text message that describes the run (sent on connect and
+    /// after every restart; the page clears its chart on it).
+    pub fn describe(&self) -> String {
+        let sc = self.scenario();
+        let sites: Vec<_> = sc
+            .arena
+            .sites
+            .iter()
+            .map(|s| serde_json::json!({"colour": s.colour.name(), "x": s.x, "y": s.y, "radius": s.radius}))
+            .collect();
+        let (frames, every) = match &self.source {
+            Source::Replay { replay, .. } => (replay.len(), replay.every),
+            Source::Live { .. } => (0, 0),
+        };
+        serde_json::json!({
+            "type": "scenario",
+            "mode": if self.is_replay() { "replay" } else { "live" },
+            "arena": sc.experiment.map(|e| e.number()),
+            "radius": sc.arena.radius,
+            "sites": sites,
+            "robots": sc.robots,
+            "informed": sc.informed,
+            "informed_count": sc.informed_count(),
+            "profile": sc.profile.name(),
+            "seed": self.seed,
+            "body_radius": sc.params.robot.body_radius,
+            "ticks": sc.ticks,
+            "frames": frames,
+            "every": every,
+            "max_robots": MAX_ROBOTS,
+            "speed": match self.speed { Speed::Max => 0, Speed::TicksPerSecond(s) => s },
+        })
+        .to_string()
+    }
+
+    /// Replay only: the Phi series of the whole recording, for the chart.
+    pub fn series(&self) -> Option<String> {
+        let Source::Replay { replay, .. } = &self.source else {
+            return None;
+        };
+        let p = replay.phis();
+        Some(
+            serde_json::json!({
+                "type": "series",
+                "ticks": p.iter().map(|s| s.0).collect::<Vec<_>>(),
+                "phi_b": p.iter().map(|s| (s.1 * 1e4).round() / 1e4).collect::<Vec<_>>(),
+                "phi_w": p.iter().map(|s| (s.2 * 1e4).round() / 1e4).collect::<Vec<_>>(),
+            })
+            .to_string(),
+        )
+    }
+
+    fn robot(&self, robot: u32) -> Result<usize, String> {
+        if robot >= self.robots() {
+            return Err(format!(
+                "robot {robot} does not exist: N = {}",
+                self.robots()
+            ));
+        }
+        Ok(robot as usize)
+    }
+
+    fn live_world(&mut self, what: &str) -> Result<&mut World, String> {
+        match &mut self.source {
+            Source::Live { world, .. } => Ok(world),
+            Source::Replay { .. } => Err(format!("{what}: a replay is read-only")),
+        }
+    }
+
+    /// Applies a command. `Ok(true)`: the run restarted (send
+    /// [`Session::describe`] again). `Err`: the reply for the page; the
+    /// session is unchanged.
+    pub fn apply(&mut self, cmd: Command) -> Result<bool, String> {
+        self.dirty = true;
+        match cmd {
+            Command::Play => self.playing = true,
+            Command::Pause => self.playing = false,
+            Command::Speed(s) => {
+                self.speed = s;
+                self.due = 0.0;
+            }
+            Command::Step(n) => {
+                self.playing = false;
+                match &mut self.source {
+                    Source::Live { world, .. } => {
+                        for _ in 0..n {
+                            world.step();
+                        }
+                    }
+                    Source::Replay { replay, frame } => {
+                        *frame = (*frame + n as usize).min(replay.len() - 1)
+                    }
+                }
+                self.update_phis();
+            }
+            Command::Reset(seed) => {
+                let scenario = self.live_scenario("reset")?;
+                let seed = seed.unwrap_or(self.seed.wrapping_add(1));
+                self.restart(scenario, seed)?;
+                return Ok(true);
+            }
+            Command::Configure(c) => {
+                let old = self.live_scenario("configure")?;
+                let mut scenario =
+                    roost_core::Scenario::preset(c.arena, c.robots, c.informed, c.profile)
+                        .map_err(|e| e.to_string())?;
+                scenario.ticks = old.ticks;
+                scenario.sample_every = old.sample_every;
+                self.restart(scenario, c.seed.unwrap_or(self.seed))?;
+                return Ok(true);
+            }
+            Command::Select(r) => {
+                if let Some(r) = r {
+                    self.robot(r)?;
+                }
+                self.selected = r;
+            }
+            Command::Place { robot, x, y } => {
+                let i = self.robot(robot)?;
+                self.live_world("place")?.place(i, x, y);
+                self.update_phis();
+            }
+            Command::Drive { robot, motion } => {
+                let i = self.robot(robot)?;
+                self.live_world("drive")?.drive(i, Some(motion));
+                self.driven[i] = true;
+            }
+            Command::SetInformed { robot, informed } => {
+                let i = self.robot(robot)?;
+                self.live_world("informed")?.set_informed(i, informed);
+            }
+            Command::Release(robot) => {
+                let i = self.robot(robot)?;
+                self.live_world("release")?.drive(i, None);
+                self.driven[i] = false;
+            }
+            Command::Seek(k) => match &mut self.source {
+                Source::Replay { replay, frame } => {
+                    if k as usize >= replay.len() {
+                        return Err(format!(
+                            "seek frame {k}: the replay has {} frames",
+                            replay.len()
+                        ));
+                    }
+                    *frame = k as usize;
+                    self.update_phis();
+                }
+                Source::Live { .. } => return Err("seek: only a replay can seek".into()),
+            },
+        }
+        Ok(false)
+    }
+
+    fn live_scenario(&self, what: &str) -> Result<Scenario, String> {
+        match &self.source {
+            Source::Live { scenario, .. } => Ok(scenario.clone()),
+            Source::Replay { .. } => Err(format!("{what}: a replay is read-only")),
+        }
+    }
+
+    /// Runs what the pacing owes for `dt` of wall time, spending at most
+    /// `budget` stepping (the backlog is dropped rather than carried, so a
+    /// slow machine shows fewer ticks per second instead of freezing).
+    /// Returns whether anything changed since the last frame.
+    pub fn advance(&mut self, dt: Duration, budget: Duration) -> bool {
+        if self.playing {
+            let start = Instant::now();
+            match &mut self.source {
+                Source::Live {
+                    world, scenario, ..
+                } => {
+                    let end = scenario.ticks;
+                    let mut n = match self.speed {
+                        Speed::Max => u64::MAX,
+                        Speed::TicksPerSecond(s) => {
+                            self.due += f64::from(s) * dt.as_secs_f64();
+                            self.due.floor() as u64
+                        }
+                    };
+                    let mut ran = 0u64;
+                    while n > 0 {
+                        world.step();
+                        ran += 1;
+                        n -= 1;
+                        if world.tick() == end {
+                            // The run's nominal end: pause there once;
+                            // play continues past it.
+                            self.playing = false;
+                            break;
+                        }
+                        if ran % 4 == 0 && start.elapsed() >= budget {
+                            break;
+                        }
+                    }
+                    self.due = if n == 0 || n == u64::MAX {
+                        (self.due - ran as f64).max(0.0)
+                    } else {
+                        0.0
+                    };
+                    if ran > 0 {
+                        self.dirty = true;
+                    }
+                }
+                Source::Replay { replay, frame } => {
+                    let fps = match self.speed {
+                        Speed::Max => f64::INFINITY,
+                        Speed::TicksPerSecond(s) => f64::from(s) / replay.every as f64,
+                    };
+                    self.due += fps * dt.as_secs_f64();
+                    let step = if self.due.is_finite() {
+                        self.due.floor()
+                    } else {
+                        1.0
+                    };
+                    self.due -= step.min(self.due);
+                    if step >= 1.0 {
+                        *frame = (*frame + step as usize).min(replay.len() - 1);
+                        if *frame + 1 == replay.len() {
+                            self.playing = false;
+                        }
+                        self.dirty = true;
+                    }
+                }
+            }
+            if self.dirty {
+                self.update_phis();
+            }
+        }
+        self.dirty
+    }
+
+    /// The binary frame of the current instant (clears the change flag).
+    pub fn frame(&mut self) -> Vec<u8> {
+        self.dirty = false;
+        let sc = self.scenario();
+        let n = sc.robots as usize;
+        let mut out = Vec::with_capacity(frame::HEADER_BYTES + frame::columns_len(n));
+        let (scale, frame_index, frames) = match &self.source {
+            Source::Live { scenario, .. } => (frame::scale_for(scenario.arena.radius), 0, 0),
+            Source::Replay { replay, frame } => (replay.scale, *frame as u32, replay.len() as u32),
+        };
+        Header {
+            playing: self.playing,
+            replay: self.is_replay(),
+            robots: n as u32,
+            tick: self.tick(),
+            scale,
+            phi_b: self.phis.0,
+            phi_w: self.phis.1,
+            selected: self.selected,
+            frame: frame_index,
+            frames,
+        }
+        .write(&mut out);
+        match &self.source {
+            Source::Live { world, .. } => {
+                frame::encode_columns(world, scale, &self.driven, &mut out)
+            }
+            Source::Replay { replay, frame } => out.extend_from_slice(replay.frame(*frame).1),
+        }
+        out
+    }
+}
+
+fn live_source(scenario: Scenario, seed: u64) -> Result<(Source, usize), String> {
+    check_robots(&scenario)?;
+    scenario.validate().map_err(|e| e.to_string())?;
+    let world = World::new(&scenario, seed).map_err(|e| e.to_string())?;
+    let colours = world.site_colours();
+    let counts = vec![0; colours.len()];
+    let n = world.len();
+    let source = Source::Live {
+        world: Box::new(world),
+        scenario,
+        colours,
+        counts,
+    };
+    Ok((source, n))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::protocol::parse;
+    use roost_core::{Experiment, Profile};
+
+    fn session(n: u32) -> Session {
+        Session::live(
+            Scenario::preset(Experiment::I, n, 0.0, Profile::Paper).unwrap(),
+            1,
+        )
+        .unwrap()
+    }
+
+    fn cmd(s: &mut Session, text: &str) -> Result<bool, String> {
+        s.apply(parse(text).map_err(|e| e.0)?)
+    }
+
+    #[test]
+    fn frames_have_the_documented_size() {
+        let mut s = session(50);
+        assert_eq!(s.frame().len(), frame::HEADER_BYTES + 6 * 50);
+    }
+
+    #[test]
+    fn step_place_drive_and_informed() {
+        let mut s = session(20);
+        cmd(&mut s, r#"{"type":"step","ticks":5}"#).unwrap();
+        assert_eq!(s.tick(), 5);
+        cmd(&mut s, r#"{"type":"place","robot":2,"x":0.5,"y":-0.25}"#).unwrap();
+        let w = s.world().unwrap();
+        assert!((w.xs()[2] - 0.5).abs() < 0.2 && (w.ys()[2] + 0.25).abs() < 0.2);
+        cmd(&mut s, r#"{"type":"informed","robot":4,"value":true}"#).unwrap();
+        assert!(s.world().unwrap().informed()[4]);
+        cmd(&mut s, r#"{"type":"drive","robot":4,"motion":"forward"}"#).unwrap();
+        let f = s.frame();
+        assert_eq!(
+            f[frame::HEADER_BYTES + 5 * 20 + 4] & (frame::FLAG_DRIVEN | frame::FLAG_INFORMED),
+            12
+        );
+        cmd(&mut s, r#"{"type":"release","robot":4}"#).unwrap();
+        assert!(cmd(&mut s, r#"{"type":"place","robot":20,"x":0,"y":0}"#)
+            .unwrap_err()
+            .contains("N = 20"));
+        assert!(cmd(&mut s, r#"{"type":"seek","frame":1}"#).is_err());
+    }
+
+    #[test]
+    fn configure_restarts_and_bounds_n() {
+        let mut s = session(20);
+        cmd(&mut s, r#"{"type":"step","ticks":3}"#).unwrap();
+        let restarted = cmd(
+            &mut s,
+            r#"{"type":"configure","arena":2,"robots":30,"informed":0.5,"profile":"paper"}"#,
+        )
+        .unwrap();
+        assert!(restarted);
+        assert_eq!((s.tick(), s.world().unwrap().len()), (0, 30));
+        assert_eq!(
+            s.world().unwrap().informed().iter().filter(|&&b| b).count(),
+            15
+        );
+        let e = cmd(
+            &mut s,
+            r#"{"type":"configure","arena":1,"robots":50000,"informed":0,"profile":"paper"}"#,
+        )
+        .unwrap_err();
+        assert!(e.contains("20000"), "{e}");
+        assert_eq!(s.world().unwrap().len(), 30);
+    }
+
+    #[test]
+    fn pacing_runs_the_owed_ticks() {
+        let mut s = session(20);
+        s.apply(Command::Play).unwrap();
+        s.apply(Command::Speed(Speed::TicksPerSecond(100))).unwrap();
+        s.advance(Duration::from_millis(100), Duration::from_secs(1));
+        assert_eq!(s.tick(), 10);
+        s.apply(Command::Speed(Speed::Max)).unwrap();
+        s.advance(Duration::from_millis(10), Duration::from_millis(5));
+        assert!(s.tick() > 10);
+    }
+}

@@ -1,0 +1,59 @@
+//! `roost render`: a run as an animated GIF (and PNG frames), headless.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use roost_view::render::{self, RenderOptions};
+
+use super::run::ScenarioArgs;
+
+/// `roost render` options.
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Seed of the run.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// The animated GIF to write.
+    #[arg(long, value_name = "FILE.gif")]
+    pub out: PathBuf,
+    /// Also write every frame as a PNG into this folder (created if needed).
+    #[arg(long, value_name = "DIR")]
+    pub frames: Option<PathBuf>,
+    /// Ticks between frames.
+    #[arg(long, value_name = "K", default_value_t = 100)]
+    pub every: u64,
+    /// Image side in pixels (16..=4096).
+    #[arg(long, value_name = "PX", default_value_t = 480)]
+    pub size: usize,
+    /// Delay between GIF frames in hundredths of a second.
+    #[arg(long, value_name = "CS", default_value_t = 4)]
+    pub delay: u16,
+}
+
+pub fn main(args: RenderArgs) -> Result<()> {
+    let scenario = args.scenario.scenario()?;
+    if let Some(dir) = &args.frames {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("--frames {}: cannot create folder", dir.display()))?;
+    }
+    let file = std::fs::File::create(&args.out)
+        .with_context(|| format!("--out {}: cannot create file", args.out.display()))?;
+    let opts = RenderOptions {
+        size: args.size,
+        every: args.every,
+        delay_cs: args.delay,
+        frames_dir: args.frames.clone(),
+    };
+    let frames = render::render_gif(&scenario, args.seed, &opts, std::io::BufWriter::new(file))
+        .with_context(|| format!("--out {}", args.out.display()))?;
+    println!(
+        "roost render: {frames} frames ({} ticks every {}) to {}",
+        scenario.ticks,
+        args.every,
+        args.out.display()
+    );
+    Ok(())
+}

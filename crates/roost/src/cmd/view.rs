@@ -1,0 +1,76 @@
+//! `roost view`: the live browser viewer, or the replay of a recorded run.
+
+use std::net::{IpAddr, Ipv4Addr, SocketAddr};
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use roost_view::record::Replay;
+use roost_view::server::{self, Source};
+use roost_view::MAX_ROBOTS;
+
+use super::run::ScenarioArgs;
+
+/// `roost view` options.
+#[derive(Args, Debug)]
+pub struct ViewArgs {
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Seed of the first run (each tab starts with it; Reset draws new ones).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Port to listen on; 0 picks a free one.
+    #[arg(long, default_value_t = 0)]
+    pub port: u16,
+    /// Address to listen on. Anything but loopback exposes the viewer (and
+    /// its simulations) to the network.
+    #[arg(long, default_value_t = IpAddr::V4(Ipv4Addr::LOCALHOST))]
+    pub bind: IpAddr,
+    /// Play a trajectory file written by `roost run --record` instead of
+    /// simulating.
+    #[arg(long, value_name = "FILE")]
+    pub replay: Option<PathBuf>,
+}
+
+pub fn main(args: ViewArgs) -> Result<()> {
+    let source = match &args.replay {
+        Some(path) => {
+            let replay =
+                Replay::open(path).with_context(|| format!("--replay {}", path.display()))?;
+            Source::Replay(Arc::new(replay))
+        }
+        None => {
+            let scenario = args.scenario.scenario()?;
+            if scenario.robots > MAX_ROBOTS {
+                bail!(
+                    "--robots {}: the viewer simulates at most {MAX_ROBOTS} robots (use `roost render` for larger swarms)",
+                    scenario.robots
+                );
+            }
+            Source::Live {
+                scenario: Box::new(scenario),
+                seed: args.seed,
+            }
+        }
+    };
+    if !args.bind.is_loopback() {
+        eprintln!(
+            "warning: --bind {}: the viewer is reachable from the network; it has no authentication",
+            args.bind
+        );
+    }
+    let bind = SocketAddr::new(args.bind, args.port);
+    server::run_blocking(bind, source, |addr| {
+        // The first stdout line is a contract: tests and scripts parse it.
+        let host = match addr.ip() {
+            IpAddr::V6(ip) => format!("[{ip}]"),
+            IpAddr::V4(ip) => ip.to_string(),
+        };
+        println!("roost view: http://{host}:{}/", addr.port());
+        use std::io::Write;
+        let _ = std::io::stdout().flush();
+        eprintln!("(Ctrl-C stops the server)");
+    })
+    .with_context(|| format!("cannot serve on {bind}"))
+}
