@@ -1,1 +1,417 @@
-//! Export (stub).
+//! Export of a store as tidy tables for tools that do not read SQLite:
+//! `runs` (one row per run) to OUT and `series` (one row per run × sample)
+//! to OUT with `.series` inserted before the extension (`out.csv` →
+//! `out.series.csv`, `out.parquet` → `out.series.parquet`).
+//!
+//! Runs columns: run_id, run_key, cell, arena, robots, informed,
+//! informed_count, profile, replicate, seed, ticks, sample_every, one column
+//! per further axis (named by its key), phi_b, phi_w, first_tick_over_90
+//! (empty if never), site_0.. (final counts; empty where an arena has fewer
+//! sites), site_colours (`black;white;...`), wall_seconds (last, so that
+//! timing is easy to drop when comparing exports).
+//! Series columns: run_id, tick, phi_b, phi_w, site_0...
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use arrow_array::builder::{Float64Builder, StringBuilder, UInt32Builder, UInt64Builder};
+use arrow_array::{ArrayRef, RecordBatch};
+use arrow_schema::{DataType, Field, Schema};
+use roost_core::metrics;
+
+use crate::store::{self, RunRow, StoreError};
+
+/// Output formats.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// Comma-separated values with a header row.
+    Csv,
+    /// Apache Parquet (Snappy-compressed).
+    Parquet,
+}
+
+/// What an export wrote.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ExportSummary {
+    /// The runs table.
+    pub runs_path: PathBuf,
+    /// The series table.
+    pub series_path: PathBuf,
+    /// Rows in the runs table.
+    pub runs: u64,
+    /// Rows in the series table.
+    pub samples: u64,
+}
+
+/// Why an export failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    /// Reading the store failed.
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    /// Writing an output file failed.
+    #[error("cannot write {path}: {cause}")]
+    Io {
+        /// The output file.
+        path: String,
+        /// The operating system's error.
+        cause: std::io::Error,
+    },
+    /// Parquet encoding failed.
+    #[error("cannot write {path}: {message}")]
+    Parquet {
+        /// The output file.
+        path: String,
+        /// The encoder's message.
+        message: String,
+    },
+}
+
+/// `out` with `.series` inserted before its extension.
+pub fn series_path(out: &Path) -> PathBuf {
+    let stem = out.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = match out.extension() {
+        Some(ext) => format!("{stem}.series.{}", ext.to_string_lossy()),
+        None => format!("{stem}.series"),
+    };
+    out.with_file_name(name)
+}
+
+const FIXED: [&str; 4] = ["arena", "robots", "informed", "profile"];
+
+/// The axis keys beyond the fixed columns, in order of first appearance.
+fn param_keys(rows: &[RunRow]) -> Vec<String> {
+    let mut keys: Vec<String> = Vec::new();
+    for r in rows {
+        if let serde_json::Value::Object(m) = &r.params {
+            for k in m.keys() {
+                if !FIXED.contains(&k.as_str()) && !keys.contains(k) {
+                    keys.push(k.clone());
+                }
+            }
+        }
+    }
+    keys
+}
+
+fn param_text(r: &RunRow, key: &str) -> Option<String> {
+    match r.params.get(key)? {
+        serde_json::Value::String(s) => Some(s.clone()),
+        serde_json::Value::Null => None,
+        v => Some(v.to_string()),
+    }
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// Writes the store at `store` as two tables (see the module docs).
+pub fn export(store: &Path, format: Format, out: &Path) -> Result<ExportSummary, ExportError> {
+    let conn = store::open_read(store)?;
+    let rows = store::query_runs(&conn, store, "")?;
+    let keys = param_keys(&rows);
+    let max_sites = rows.iter().map(|r| r.final_counts.len()).max().unwrap_or(0);
+    let series_out = series_path(out);
+    let samples = match format {
+        Format::Csv => {
+            write_runs_csv(&rows, &keys, max_sites, out)?;
+            write_series_csv(&conn, store, &rows, max_sites, &series_out)?
+        }
+        Format::Parquet => {
+            write_runs_parquet(&rows, &keys, max_sites, out)?;
+            write_series_parquet(&conn, store, &rows, max_sites, &series_out)?
+        }
+    };
+    Ok(ExportSummary {
+        runs_path: out.to_path_buf(),
+        series_path: series_out,
+        runs: rows.len() as u64,
+        samples,
+    })
+}
+
+fn create(path: &Path) -> Result<std::io::BufWriter<std::fs::File>, ExportError> {
+    std::fs::File::create(path)
+        .map(std::io::BufWriter::new)
+        .map_err(|cause| ExportError::Io {
+            path: path.display().to_string(),
+            cause,
+        })
+}
+
+fn io_err(path: &Path) -> impl Fn(std::io::Error) -> ExportError + '_ {
+    move |cause| ExportError::Io {
+        path: path.display().to_string(),
+        cause,
+    }
+}
+
+fn write_runs_csv(rows: &[RunRow], keys: &[String], max_sites: usize, out: &Path) -> Result<(), ExportError> {
+    let mut w = create(out)?;
+    let e = io_err(out);
+    let mut header: Vec<String> = [
+        "run_id", "run_key", "cell", "arena", "robots", "informed", "informed_count", "profile", "replicate", "seed",
+        "ticks", "sample_every",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    header.extend(keys.iter().cloned());
+    header.extend(["phi_b", "phi_w", "first_tick_over_90"].iter().map(|s| s.to_string()));
+    header.extend((0..max_sites).map(|k| format!("site_{k}")));
+    header.extend(["site_colours", "wall_seconds"].iter().map(|s| s.to_string()));
+    writeln!(w, "{}", header.iter().map(|h| csv_field(h)).collect::<Vec<_>>().join(",")).map_err(&e)?;
+    for r in rows {
+        let mut f: Vec<String> = vec![
+            r.run_id.to_string(),
+            format!("{};rep={}", r.cell, r.replicate),
+            r.cell.clone(),
+            r.arena.clone().unwrap_or_default(),
+            r.robots.to_string(),
+            format!("{:?}", r.informed),
+            r.informed_count.to_string(),
+            r.profile.clone(),
+            r.replicate.to_string(),
+            r.seed.to_string(),
+            r.ticks.to_string(),
+            r.sample_every.to_string(),
+        ];
+        f.extend(keys.iter().map(|k| param_text(r, k).unwrap_or_default()));
+        f.push(format!("{:?}", r.phi_b));
+        f.push(format!("{:?}", r.phi_w));
+        f.push(r.first_tick_over_90.map_or(String::new(), |t| t.to_string()));
+        f.extend((0..max_sites).map(|k| r.final_counts.get(k).map_or(String::new(), |c| c.to_string())));
+        f.push(r.site_colours.iter().map(|c| c.name()).collect::<Vec<_>>().join(";"));
+        f.push(format!("{:?}", r.wall_seconds));
+        writeln!(w, "{}", f.iter().map(|x| csv_field(x)).collect::<Vec<_>>().join(",")).map_err(&e)?;
+    }
+    w.flush().map_err(&e)
+}
+
+fn write_series_csv(
+    conn: &rusqlite::Connection,
+    store: &Path,
+    rows: &[RunRow],
+    max_sites: usize,
+    out: &Path,
+) -> Result<u64, ExportError> {
+    let mut w = create(out)?;
+    let e = io_err(out);
+    write!(w, "run_id,tick,phi_b,phi_w").map_err(&e)?;
+    for k in 0..max_sites {
+        write!(w, ",site_{k}").map_err(&e)?;
+    }
+    writeln!(w).map_err(&e)?;
+    let mut n = 0;
+    for r in rows {
+        let s = store::query_series(conn, store, r.run_id)?;
+        for i in 0..s.len() {
+            let counts = s.sample(i);
+            let (b, p) = metrics::phis(counts, &r.site_colours, r.robots);
+            write!(w, "{},{},{b:?},{p:?}", r.run_id, s.ticks[i]).map_err(&e)?;
+            for k in 0..max_sites {
+                match counts.get(k) {
+                    Some(c) => write!(w, ",{c}"),
+                    None => write!(w, ","),
+                }
+                .map_err(&e)?;
+            }
+            writeln!(w).map_err(&e)?;
+            n += 1;
+        }
+    }
+    w.flush().map_err(&e)?;
+    Ok(n)
+}
+
+fn pq_err(path: &Path) -> impl Fn(parquet::errors::ParquetError) -> ExportError + '_ {
+    move |err| ExportError::Parquet {
+        path: path.display().to_string(),
+        message: err.to_string(),
+    }
+}
+
+fn arrow_err(path: &Path) -> impl Fn(arrow_schema::ArrowError) -> ExportError + '_ {
+    move |err| ExportError::Parquet {
+        path: path.display().to_string(),
+        message: err.to_string(),
+    }
+}
+
+fn parquet_writer(
+    out: &Path,
+    schema: Arc<Schema>,
+) -> Result<parquet::arrow::ArrowWriter<std::fs::File>, ExportError> {
+    let file = std::fs::File::create(out).map_err(io_err(out))?;
+    let props = parquet::file::properties::WriterProperties::builder()
+        .set_compression(parquet::basic::Compression::SNAPPY)
+        .build();
+    parquet::arrow::ArrowWriter::try_new(file, schema, Some(props)).map_err(pq_err(out))
+}
+
+fn write_runs_parquet(rows: &[RunRow], keys: &[String], max_sites: usize, out: &Path) -> Result<(), ExportError> {
+    let mut fields = vec![
+        Field::new("run_id", DataType::UInt64, false),
+        Field::new("run_key", DataType::Utf8, false),
+        Field::new("cell", DataType::Utf8, false),
+        Field::new("arena", DataType::Utf8, true),
+        Field::new("robots", DataType::UInt32, false),
+        Field::new("informed", DataType::Float64, false),
+        Field::new("informed_count", DataType::UInt32, false),
+        Field::new("profile", DataType::Utf8, false),
+        Field::new("replicate", DataType::UInt32, false),
+        Field::new("seed", DataType::UInt64, false),
+        Field::new("ticks", DataType::UInt64, false),
+        Field::new("sample_every", DataType::UInt64, false),
+    ];
+    // An axis whose values are all numbers becomes a Float64 column.
+    let numeric: Vec<bool> = keys
+        .iter()
+        .map(|k| rows.iter().all(|r| r.params.get(k).map_or(true, |v| v.is_number())))
+        .collect();
+    for (k, &num) in keys.iter().zip(&numeric) {
+        fields.push(Field::new(k, if num { DataType::Float64 } else { DataType::Utf8 }, true));
+    }
+    fields.push(Field::new("phi_b", DataType::Float64, false));
+    fields.push(Field::new("phi_w", DataType::Float64, false));
+    fields.push(Field::new("first_tick_over_90", DataType::UInt64, true));
+    for k in 0..max_sites {
+        fields.push(Field::new(format!("site_{k}"), DataType::UInt32, true));
+    }
+    fields.push(Field::new("site_colours", DataType::Utf8, false));
+    fields.push(Field::new("wall_seconds", DataType::Float64, false));
+    let schema = Arc::new(Schema::new(fields));
+
+    let u64col = |f: &dyn Fn(&RunRow) -> u64| -> ArrayRef {
+        let mut b = UInt64Builder::new();
+        rows.iter().for_each(|r| b.append_value(f(r)));
+        Arc::new(b.finish())
+    };
+    let u32col = |f: &dyn Fn(&RunRow) -> u32| -> ArrayRef {
+        let mut b = UInt32Builder::new();
+        rows.iter().for_each(|r| b.append_value(f(r)));
+        Arc::new(b.finish())
+    };
+    let f64col = |f: &dyn Fn(&RunRow) -> f64| -> ArrayRef {
+        let mut b = Float64Builder::new();
+        rows.iter().for_each(|r| b.append_value(f(r)));
+        Arc::new(b.finish())
+    };
+    let strcol = |f: &dyn Fn(&RunRow) -> Option<String>| -> ArrayRef {
+        let mut b = StringBuilder::new();
+        rows.iter().for_each(|r| b.append_option(f(r)));
+        Arc::new(b.finish())
+    };
+    let mut cols: Vec<ArrayRef> = vec![
+        u64col(&|r| r.run_id),
+        strcol(&|r| Some(format!("{};rep={}", r.cell, r.replicate))),
+        strcol(&|r| Some(r.cell.clone())),
+        strcol(&|r| r.arena.clone()),
+        u32col(&|r| r.robots),
+        f64col(&|r| r.informed),
+        u32col(&|r| r.informed_count),
+        strcol(&|r| Some(r.profile.clone())),
+        u32col(&|r| r.replicate),
+        u64col(&|r| r.seed),
+        u64col(&|r| r.ticks),
+        u64col(&|r| r.sample_every),
+    ];
+    for (k, &num) in keys.iter().zip(&numeric) {
+        if num {
+            let mut b = Float64Builder::new();
+            rows.iter().for_each(|r| b.append_option(r.params.get(k).and_then(|v| v.as_f64())));
+            cols.push(Arc::new(b.finish()));
+        } else {
+            cols.push(strcol(&|r| param_text(r, k)));
+        }
+    }
+    cols.push(f64col(&|r| r.phi_b));
+    cols.push(f64col(&|r| r.phi_w));
+    let mut b = UInt64Builder::new();
+    rows.iter().for_each(|r| b.append_option(r.first_tick_over_90));
+    cols.push(Arc::new(b.finish()));
+    for k in 0..max_sites {
+        let mut b = UInt32Builder::new();
+        rows.iter().for_each(|r| b.append_option(r.final_counts.get(k).copied()));
+        cols.push(Arc::new(b.finish()));
+    }
+    cols.push(strcol(&|r| {
+        Some(r.site_colours.iter().map(|c| c.name()).collect::<Vec<_>>().join(";"))
+    }));
+    cols.push(f64col(&|r| r.wall_seconds));
+    let batch = RecordBatch::try_new(Arc::clone(&schema), cols).map_err(arrow_err(out))?;
+    let mut w = parquet_writer(out, schema)?;
+    w.write(&batch).map_err(pq_err(out))?;
+    w.close().map_err(pq_err(out))?;
+    Ok(())
+}
+
+fn write_series_parquet(
+    conn: &rusqlite::Connection,
+    store: &Path,
+    rows: &[RunRow],
+    max_sites: usize,
+    out: &Path,
+) -> Result<u64, ExportError> {
+    let mut fields = vec![
+        Field::new("run_id", DataType::UInt64, false),
+        Field::new("tick", DataType::UInt64, false),
+        Field::new("phi_b", DataType::Float64, false),
+        Field::new("phi_w", DataType::Float64, false),
+    ];
+    for k in 0..max_sites {
+        fields.push(Field::new(format!("site_{k}"), DataType::UInt32, true));
+    }
+    let schema = Arc::new(Schema::new(fields));
+    let mut w = parquet_writer(out, Arc::clone(&schema))?;
+    let mut n = 0u64;
+    // Batches of runs keep memory bounded for the full study.
+    for chunk in rows.chunks(256) {
+        let (mut id, mut tick, mut pb, mut pw) =
+            (UInt64Builder::new(), UInt64Builder::new(), Float64Builder::new(), Float64Builder::new());
+        let mut sites: Vec<UInt32Builder> = (0..max_sites).map(|_| UInt32Builder::new()).collect();
+        for r in chunk {
+            let s = store::query_series(conn, store, r.run_id)?;
+            for i in 0..s.len() {
+                let counts = s.sample(i);
+                let (b, p) = metrics::phis(counts, &r.site_colours, r.robots);
+                id.append_value(r.run_id);
+                tick.append_value(s.ticks[i]);
+                pb.append_value(b);
+                pw.append_value(p);
+                for (k, sb) in sites.iter_mut().enumerate() {
+                    sb.append_option(counts.get(k).copied());
+                }
+                n += 1;
+            }
+        }
+        let mut cols: Vec<ArrayRef> = vec![
+            Arc::new(id.finish()),
+            Arc::new(tick.finish()),
+            Arc::new(pb.finish()),
+            Arc::new(pw.finish()),
+        ];
+        cols.extend(sites.iter_mut().map(|b| Arc::new(b.finish()) as ArrayRef));
+        let batch = RecordBatch::try_new(Arc::clone(&schema), cols).map_err(arrow_err(out))?;
+        w.write(&batch).map_err(pq_err(out))?;
+    }
+    w.close().map_err(pq_err(out))?;
+    Ok(n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn series_path_inserts_before_extension() {
+        assert_eq!(series_path(Path::new("a/out.csv")), Path::new("a/out.series.csv"));
+        assert_eq!(series_path(Path::new("out")), Path::new("out.series"));
+    }
+}

@@ -460,8 +460,8 @@ impl Store {
     }
 
     /// The connection (for merge).
-    pub(crate) fn conn(&self) -> &Connection {
-        &self.conn
+    pub(crate) fn conn_mut(&mut self) -> &mut Connection {
+        &mut self.conn
     }
 
     /// The path.

@@ -28,6 +28,14 @@ enum Command {
     View(cmd::view::ViewArgs),
     /// Render a run to an animated GIF (and PNG frames), without a display.
     Render(cmd::render::RenderArgs),
+    /// Run a sweep (preset study grid or plan file) into a resumable results store.
+    Sweep(cmd::sweep::SweepArgs),
+    /// Export a results store as tidy CSV or Parquet tables.
+    Export(cmd::export::ExportArgs),
+    /// Merge shard stores of one plan into one store.
+    Merge(cmd::merge::MergeArgs),
+    /// Write (and optionally submit) a Slurm job array running a plan in shards.
+    Slurm(cmd::slurm::SlurmArgs),
 }
 
 fn main() -> ExitCode {
@@ -37,6 +45,10 @@ fn main() -> ExitCode {
         Command::Ode(args) => cmd::ode::main(args),
         Command::View(args) => cmd::view::main(args),
         Command::Render(args) => cmd::render::main(args),
+        Command::Sweep(args) => cmd::sweep::main(args),
+        Command::Export(args) => cmd::export::main(args),
+        Command::Merge(args) => cmd::merge::main(args),
+        Command::Slurm(args) => cmd::slurm::main(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -4,3 +4,7 @@ pub mod ode;
 pub mod render;
 pub mod run;
 pub mod view;
+pub mod export;
+pub mod merge;
+pub mod slurm;
+pub mod sweep;

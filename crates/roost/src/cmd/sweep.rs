@@ -1,0 +1,120 @@
+//! `roost sweep`: run a preset or a plan file into a results store,
+//! resuming whatever is already there.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use roost_sweep::plan::Plan;
+use roost_sweep::{run_sweep, SweepOptions};
+
+use crate::cmd::run::ProfileArg;
+
+/// Where a sweep's runs come from: a named preset or a plan file.
+#[derive(Args, Clone, Debug)]
+pub struct PlanArgs {
+    /// The study grid of the paper: `paper` (19,800 runs) or `quick` (20
+    /// runs per cell, 1,980 runs).
+    #[arg(long, value_name = "NAME", required_unless_present = "plan", conflicts_with = "plan")]
+    pub preset: Option<String>,
+    /// A plan file (TOML): base scenario, axes, replicates, master seed.
+    #[arg(long, value_name = "FILE.toml")]
+    pub plan: Option<PathBuf>,
+    /// Parameter profile of every run [default: paper, or the plan's].
+    #[arg(long, value_enum)]
+    pub profile: Option<ProfileArg>,
+}
+
+impl PlanArgs {
+    /// The validated plan.
+    pub fn plan(&self) -> Result<Plan> {
+        let plan = match (&self.preset, &self.plan) {
+            (Some(name), _) => Plan::preset(name, self.profile.map_or(roost_core::Profile::Paper, Into::into))?,
+            (None, Some(path)) => {
+                let plan = Plan::from_file(path)?;
+                match self.profile {
+                    Some(p) => plan.with_profile(p.into())?,
+                    None => plan,
+                }
+            }
+            (None, None) => bail!("give --preset paper|quick or --plan FILE.toml"),
+        };
+        Ok(plan)
+    }
+}
+
+/// `I/K`: shard I of K.
+pub fn parse_shard(s: &str) -> std::result::Result<(u32, u32), String> {
+    let bad = || format!("`{s}`: expected I/K with 0 <= I < K, e.g. 0/4");
+    let (i, k) = s.split_once('/').ok_or_else(bad)?;
+    let i: u32 = i.trim().parse().map_err(|_| bad())?;
+    let k: u32 = k.trim().parse().map_err(|_| bad())?;
+    if k == 0 || i >= k {
+        return Err(bad());
+    }
+    Ok((i, k))
+}
+
+/// `roost sweep` options.
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    #[command(flatten)]
+    pub plan: PlanArgs,
+    /// The results store (SQLite); created if absent, resumed if present.
+    #[arg(long, value_name = "FILE.sqlite", default_value = "roost-out/roost.sqlite")]
+    pub store: PathBuf,
+    /// Worker threads; 0 = all cores.
+    #[arg(long, default_value_t = 0)]
+    pub jobs: usize,
+    /// Run only shard I of K (run ids congruent to I modulo K).
+    #[arg(long, value_name = "I/K", value_parser = parse_shard)]
+    pub shard: Option<(u32, u32)>,
+    /// No progress bar or log lines.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// The command line as one shell-readable string (stored in the store).
+pub fn command_line() -> String {
+    std::env::args()
+        .map(|a| {
+            if !a.is_empty() && a.bytes().all(|b| b.is_ascii_alphanumeric() || b"/._-+=:,".contains(&b)) {
+                a
+            } else {
+                format!("'{}'", a.replace('\'', "'\\''"))
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+pub fn main(args: SweepArgs) -> Result<()> {
+    let plan = args.plan.plan()?;
+    let opts = SweepOptions {
+        jobs: args.jobs,
+        shard: args.shard,
+        progress: !args.quiet,
+        command: command_line(),
+    };
+    let s = run_sweep(&plan, &args.store, &opts).with_context(|| {
+        format!(
+            "sweep into {} stopped (finished runs are kept; fix the cause and rerun to resume)",
+            args.store.display()
+        )
+    })?;
+    let shard = args.shard.map_or(String::new(), |(i, k)| format!(" of shard {i}/{k}"));
+    eprintln!(
+        "sweep: {}/{} runs{shard} in {} ({} now, {} already there) in {:.1} s",
+        s.already_present + s.done_now,
+        s.total,
+        args.store.display(),
+        s.done_now,
+        s.already_present,
+        s.wall_seconds
+    );
+    if s.interrupted {
+        eprintln!("sweep: interrupted; rerun the same command to run the {} missing runs", s.total - s.already_present - s.done_now);
+        std::process::exit(130);
+    }
+    Ok(())
+}
