@@ -2,3 +2,4 @@
 
 mod ode;
 mod run;
+mod view;

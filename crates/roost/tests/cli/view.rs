@@ -1,0 +1,198 @@
+//! `roost view`, `roost render` and `roost run --record`: the command-line
+//! contract, run against the built binary.
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::TcpStream;
+use std::path::PathBuf;
+use std::process::{Child, Command, Output, Stdio};
+use std::time::Duration;
+
+fn roost(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_roost"))
+        .args(args)
+        .output()
+        .expect("run roost")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("roost-cli-view-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A running `roost view`, killed on drop.
+struct Server {
+    child: Child,
+    url: String,
+    stderr: std::process::ChildStderr,
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn view(args: &[&str]) -> Server {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_roost"))
+        .arg("view")
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start roost view");
+    let stdout = child.stdout.take().unwrap();
+    let stderr = child.stderr.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let mut line = String::new();
+        let _ = BufReader::new(stdout).read_line(&mut line);
+        let _ = tx.send(line);
+    });
+    let line = rx
+        .recv_timeout(Duration::from_secs(20))
+        .expect("a first stdout line within 20 s");
+    let url = line
+        .trim()
+        .strip_prefix("roost view: ")
+        .unwrap_or_else(|| panic!("first line names the URL: {line:?}"))
+        .to_string();
+    Server { child, url, stderr }
+}
+
+/// Status code of a raw GET (the path is sent exactly as given).
+fn get(url: &str, path: &str) -> u16 {
+    let host = url.trim_start_matches("http://").trim_end_matches('/');
+    let mut s = TcpStream::connect(host).unwrap();
+    write!(
+        s,
+        "GET {path} HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\r\n"
+    )
+    .unwrap();
+    let mut out = String::new();
+    s.read_to_string(&mut out).unwrap();
+    out.split(' ').nth(1).unwrap().parse().unwrap()
+}
+
+#[test]
+fn view_prints_its_url_and_serves_the_page_only() {
+    let server = view(&["--robots", "30", "--port", "0"]);
+    assert!(
+        server.url.starts_with("http://127.0.0.1:"),
+        "{}",
+        server.url
+    );
+    assert_eq!(get(&server.url, "/"), 200);
+    assert_eq!(get(&server.url, "/app.js"), 200);
+    assert_eq!(get(&server.url, "/../Cargo.toml"), 404);
+    assert_eq!(get(&server.url, "/%2e%2e/etc/passwd"), 404);
+}
+
+#[test]
+fn view_refuses_swarms_above_the_bound() {
+    let o = roost(&["view", "--robots", "30000"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("at most 20000 robots"), "{err}");
+}
+
+#[test]
+fn view_warns_when_bound_beyond_loopback() {
+    let mut server = view(&["--bind", "0.0.0.0", "--port", "0"]);
+    let mut line = String::new();
+    BufReader::new(&mut server.stderr)
+        .read_line(&mut line)
+        .unwrap();
+    assert!(line.starts_with("warning: --bind 0.0.0.0"), "{line:?}");
+}
+
+#[test]
+fn render_writes_a_gif_with_one_frame_per_k_ticks_and_png_frames() {
+    let dir = tmp("render");
+    let gif = dir.join("run.gif");
+    let frames = dir.join("frames");
+    let o = roost(&[
+        "render",
+        "--robots",
+        "20",
+        "--informed",
+        "0.3",
+        "--ticks",
+        "300",
+        "--every",
+        "50",
+        "--size",
+        "64",
+        "--out",
+        gif.to_str().unwrap(),
+        "--frames",
+        frames.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let bytes = std::fs::read(&gif).unwrap();
+    assert_eq!(
+        roost_view::render::inspect_gif(&bytes).unwrap(),
+        (64, 64, 7)
+    );
+    let mut pngs: Vec<_> = std::fs::read_dir(&frames)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    pngs.sort();
+    assert_eq!(pngs.len(), 7);
+    assert!(pngs[0].ends_with("frame-000000.png"));
+    assert!(std::fs::read(&pngs[6])
+        .unwrap()
+        .starts_with(b"\x89PNG\r\n\x1a\n"));
+    let bad = roost(&["render", "--size", "4", "--out", gif.to_str().unwrap()]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("16..=4096"));
+}
+
+#[test]
+fn run_records_a_trajectory_that_view_replays() {
+    let dir = tmp("record");
+    let file = dir.join("run.trj");
+    let o = roost(&[
+        "run",
+        "--arena",
+        "2",
+        "--robots",
+        "20",
+        "--informed",
+        "0.5",
+        "--ticks",
+        "400",
+        "--seed",
+        "9",
+        "--record",
+        file.to_str().unwrap(),
+        "--record-every",
+        "20",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let replay = roost_view::record::Replay::open(&file).unwrap();
+    assert_eq!((replay.len(), replay.seed, replay.every), (21, 9, 20));
+    assert_eq!(replay.scenario.robots, 20);
+    assert_eq!(replay.scenario.experiment.map(|e| e.number()), Some(2));
+    assert_eq!(replay.frame(20).0, 400);
+    // The last recorded frame agrees with the run's own result.
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (_, b, w) = replay.phis()[20];
+    assert!(
+        (b - v["phi_b"].as_f64().unwrap()).abs() < 1e-9,
+        "{b} vs {}",
+        v["phi_b"]
+    );
+    assert!((w - v["phi_w"].as_f64().unwrap()).abs() < 1e-9);
+
+    let server = view(&["--replay", file.to_str().unwrap()]);
+    assert_eq!(get(&server.url, "/"), 200);
+
+    std::fs::write(dir.join("junk.trj"), b"hello").unwrap();
+    let o = roost(&["view", "--replay", dir.join("junk.trj").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not a roost trajectory file"));
+}
