@@ -6,7 +6,10 @@ fn main() {
     let git = root.join(".git");
     if git.join("HEAD").exists() {
         println!("cargo:rerun-if-changed={}", git.join("HEAD").display());
-        println!("cargo:rerun-if-changed={}", git.join("refs/heads").display());
+        println!(
+            "cargo:rerun-if-changed={}",
+            git.join("refs/heads").display()
+        );
     }
     let out = std::process::Command::new("git")
         .args(["rev-parse", "HEAD"])

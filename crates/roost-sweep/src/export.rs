@@ -70,7 +70,10 @@ pub enum ExportError {
 
 /// `out` with `.series` inserted before its extension.
 pub fn series_path(out: &Path) -> PathBuf {
-    let stem = out.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let stem = out
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let name = match out.extension() {
         Some(ext) => format!("{stem}.series.{}", ext.to_string_lossy()),
         None => format!("{stem}.series"),
@@ -152,21 +155,53 @@ fn io_err(path: &Path) -> impl Fn(std::io::Error) -> ExportError + '_ {
     }
 }
 
-fn write_runs_csv(rows: &[RunRow], keys: &[String], max_sites: usize, out: &Path) -> Result<(), ExportError> {
+fn write_runs_csv(
+    rows: &[RunRow],
+    keys: &[String],
+    max_sites: usize,
+    out: &Path,
+) -> Result<(), ExportError> {
     let mut w = create(out)?;
     let e = io_err(out);
     let mut header: Vec<String> = [
-        "run_id", "run_key", "cell", "arena", "robots", "informed", "informed_count", "profile", "replicate", "seed",
-        "ticks", "sample_every",
+        "run_id",
+        "run_key",
+        "cell",
+        "arena",
+        "robots",
+        "informed",
+        "informed_count",
+        "profile",
+        "replicate",
+        "seed",
+        "ticks",
+        "sample_every",
     ]
     .iter()
     .map(|s| s.to_string())
     .collect();
     header.extend(keys.iter().cloned());
-    header.extend(["phi_b", "phi_w", "first_tick_over_90"].iter().map(|s| s.to_string()));
+    header.extend(
+        ["phi_b", "phi_w", "first_tick_over_90"]
+            .iter()
+            .map(|s| s.to_string()),
+    );
     header.extend((0..max_sites).map(|k| format!("site_{k}")));
-    header.extend(["site_colours", "wall_seconds"].iter().map(|s| s.to_string()));
-    writeln!(w, "{}", header.iter().map(|h| csv_field(h)).collect::<Vec<_>>().join(",")).map_err(&e)?;
+    header.extend(
+        ["site_colours", "wall_seconds"]
+            .iter()
+            .map(|s| s.to_string()),
+    );
+    writeln!(
+        w,
+        "{}",
+        header
+            .iter()
+            .map(|h| csv_field(h))
+            .collect::<Vec<_>>()
+            .join(",")
+    )
+    .map_err(&e)?;
     for r in rows {
         let mut f: Vec<String> = vec![
             r.run_id.to_string(),
@@ -185,11 +220,29 @@ fn write_runs_csv(rows: &[RunRow], keys: &[String], max_sites: usize, out: &Path
         f.extend(keys.iter().map(|k| param_text(r, k).unwrap_or_default()));
         f.push(format!("{:?}", r.phi_b));
         f.push(format!("{:?}", r.phi_w));
-        f.push(r.first_tick_over_90.map_or(String::new(), |t| t.to_string()));
-        f.extend((0..max_sites).map(|k| r.final_counts.get(k).map_or(String::new(), |c| c.to_string())));
-        f.push(r.site_colours.iter().map(|c| c.name()).collect::<Vec<_>>().join(";"));
+        f.push(
+            r.first_tick_over_90
+                .map_or(String::new(), |t| t.to_string()),
+        );
+        f.extend((0..max_sites).map(|k| {
+            r.final_counts
+                .get(k)
+                .map_or(String::new(), |c| c.to_string())
+        }));
+        f.push(
+            r.site_colours
+                .iter()
+                .map(|c| c.name())
+                .collect::<Vec<_>>()
+                .join(";"),
+        );
         f.push(format!("{:?}", r.wall_seconds));
-        writeln!(w, "{}", f.iter().map(|x| csv_field(x)).collect::<Vec<_>>().join(",")).map_err(&e)?;
+        writeln!(
+            w,
+            "{}",
+            f.iter().map(|x| csv_field(x)).collect::<Vec<_>>().join(",")
+        )
+        .map_err(&e)?;
     }
     w.flush().map_err(&e)
 }
@@ -255,7 +308,12 @@ fn parquet_writer(
     parquet::arrow::ArrowWriter::try_new(file, schema, Some(props)).map_err(pq_err(out))
 }
 
-fn write_runs_parquet(rows: &[RunRow], keys: &[String], max_sites: usize, out: &Path) -> Result<(), ExportError> {
+fn write_runs_parquet(
+    rows: &[RunRow],
+    keys: &[String],
+    max_sites: usize,
+    out: &Path,
+) -> Result<(), ExportError> {
     let mut fields = vec![
         Field::new("run_id", DataType::UInt64, false),
         Field::new("run_key", DataType::Utf8, false),
@@ -273,10 +331,21 @@ fn write_runs_parquet(rows: &[RunRow], keys: &[String], max_sites: usize, out: &
     // An axis whose values are all numbers becomes a Float64 column.
     let numeric: Vec<bool> = keys
         .iter()
-        .map(|k| rows.iter().all(|r| r.params.get(k).map_or(true, |v| v.is_number())))
+        .map(|k| {
+            rows.iter()
+                .all(|r| r.params.get(k).map_or(true, |v| v.is_number()))
+        })
         .collect();
     for (k, &num) in keys.iter().zip(&numeric) {
-        fields.push(Field::new(k, if num { DataType::Float64 } else { DataType::Utf8 }, true));
+        fields.push(Field::new(
+            k,
+            if num {
+                DataType::Float64
+            } else {
+                DataType::Utf8
+            },
+            true,
+        ));
     }
     fields.push(Field::new("phi_b", DataType::Float64, false));
     fields.push(Field::new("phi_w", DataType::Float64, false));
@@ -325,7 +394,8 @@ fn write_runs_parquet(rows: &[RunRow], keys: &[String], max_sites: usize, out: &
     for (k, &num) in keys.iter().zip(&numeric) {
         if num {
             let mut b = Float64Builder::new();
-            rows.iter().for_each(|r| b.append_option(r.params.get(k).and_then(|v| v.as_f64())));
+            rows.iter()
+                .for_each(|r| b.append_option(r.params.get(k).and_then(|v| v.as_f64())));
             cols.push(Arc::new(b.finish()));
         } else {
             cols.push(strcol(&|r| param_text(r, k)));
@@ -334,15 +404,23 @@ fn write_runs_parquet(rows: &[RunRow], keys: &[String], max_sites: usize, out: &
     cols.push(f64col(&|r| r.phi_b));
     cols.push(f64col(&|r| r.phi_w));
     let mut b = UInt64Builder::new();
-    rows.iter().for_each(|r| b.append_option(r.first_tick_over_90));
+    rows.iter()
+        .for_each(|r| b.append_option(r.first_tick_over_90));
     cols.push(Arc::new(b.finish()));
     for k in 0..max_sites {
         let mut b = UInt32Builder::new();
-        rows.iter().for_each(|r| b.append_option(r.final_counts.get(k).copied()));
+        rows.iter()
+            .for_each(|r| b.append_option(r.final_counts.get(k).copied()));
         cols.push(Arc::new(b.finish()));
     }
     cols.push(strcol(&|r| {
-        Some(r.site_colours.iter().map(|c| c.name()).collect::<Vec<_>>().join(";"))
+        Some(
+            r.site_colours
+                .iter()
+                .map(|c| c.name())
+                .collect::<Vec<_>>()
+                .join(";"),
+        )
     }));
     cols.push(f64col(&|r| r.wall_seconds));
     let batch = RecordBatch::try_new(Arc::clone(&schema), cols).map_err(arrow_err(out))?;
@@ -373,8 +451,12 @@ fn write_series_parquet(
     let mut n = 0u64;
     // Batches of runs keep memory bounded for the full study.
     for chunk in rows.chunks(256) {
-        let (mut id, mut tick, mut pb, mut pw) =
-            (UInt64Builder::new(), UInt64Builder::new(), Float64Builder::new(), Float64Builder::new());
+        let (mut id, mut tick, mut pb, mut pw) = (
+            UInt64Builder::new(),
+            UInt64Builder::new(),
+            Float64Builder::new(),
+            Float64Builder::new(),
+        );
         let mut sites: Vec<UInt32Builder> = (0..max_sites).map(|_| UInt32Builder::new()).collect();
         for r in chunk {
             let s = store::query_series(conn, store, r.run_id)?;
@@ -411,7 +493,10 @@ mod tests {
 
     #[test]
     fn series_path_inserts_before_extension() {
-        assert_eq!(series_path(Path::new("a/out.csv")), Path::new("a/out.series.csv"));
+        assert_eq!(
+            series_path(Path::new("a/out.csv")),
+            Path::new("a/out.series.csv")
+        );
         assert_eq!(series_path(Path::new("out")), Path::new("out.series"));
     }
 }

@@ -56,9 +56,9 @@ pub enum MergeError {
 }
 
 fn sql(path: &Path) -> impl Fn(rusqlite::Error) -> StoreError + '_ {
-    move |source| StoreError::Sqlite {
+    move |cause| StoreError::Sqlite {
         path: path.display().to_string(),
-        source,
+        cause,
     }
 }
 
@@ -87,8 +87,11 @@ pub fn merge(out: &Path, inputs: &[PathBuf]) -> Result<MergeReport, MergeError> 
             .map_err(&e)?;
         let result = (|| -> Result<(u64, u64), MergeError> {
             let tx = conn.transaction().map_err(&e)?;
-            tx.execute("INSERT OR IGNORE INTO main.cells SELECT * FROM src.cells", [])
-                .map_err(&e)?;
+            tx.execute(
+                "INSERT OR IGNORE INTO main.cells SELECT * FROM src.cells",
+                [],
+            )
+            .map_err(&e)?;
             let dup: i64 = tx
                 .query_row(
                     "SELECT count(*) FROM src.runs WHERE run_id IN (SELECT run_id FROM main.runs)",
@@ -143,7 +146,9 @@ pub fn merge(out: &Path, inputs: &[PathBuf]) -> Result<MergeReport, MergeError> 
         duplicated += dup;
     }
     let present = db.run_ids()?;
-    let missing = (0..info.total_runs).filter(|i| !present.contains(i)).collect();
+    let missing = (0..info.total_runs)
+        .filter(|i| !present.contains(i))
+        .collect();
     Ok(MergeReport {
         inputs: inputs.len(),
         total_runs: info.total_runs,

@@ -80,12 +80,12 @@ pub enum PlanError {
         expected: String,
     },
     /// A cell's scenario is invalid (e.g. an axis value out of range).
-    #[error("cell {cell}: {source}")]
+    #[error("cell {cell}: {cause}")]
     Cell {
         /// The cell key (axis values).
         cell: String,
         /// What the scenario check said.
-        source: ScenarioError,
+        cause: ScenarioError,
     },
     /// Any of the above, in a file.
     #[error("{path}: {inner}")]
@@ -292,7 +292,10 @@ impl Plan {
             "replicates".into(),
             toml::Value::Integer(i64::from(self.replicates)),
         );
-        top.insert("combine".into(), toml::Value::String(self.combine.name().into()));
+        top.insert(
+            "combine".into(),
+            toml::Value::String(self.combine.name().into()),
+        );
         let b = &self.base;
         let mut base = toml::Table::new();
         match &b.scenario_toml {
@@ -301,7 +304,10 @@ impl Plan {
             }
             None => {
                 base.insert("arena".into(), toml::Value::String(b.arena.roman().into()));
-                base.insert("profile".into(), toml::Value::String(b.profile.name().into()));
+                base.insert(
+                    "profile".into(),
+                    toml::Value::String(b.profile.name().into()),
+                );
             }
         }
         base.insert("robots".into(), toml::Value::Integer(i64::from(b.robots)));
@@ -390,8 +396,20 @@ impl Plan {
         let version = top.remove("version");
         match version {
             Some(toml::Value::Integer(PLAN_VERSION)) => {}
-            Some(v) => return Err(invalid("version", v, "1 (the plan format this build reads)")),
-            None => return Err(invalid("version", "(missing)", "version = 1 at the top of the plan")),
+            Some(v) => {
+                return Err(invalid(
+                    "version",
+                    v,
+                    "1 (the plan format this build reads)",
+                ))
+            }
+            None => {
+                return Err(invalid(
+                    "version",
+                    "(missing)",
+                    "version = 1 at the top of the plan",
+                ))
+            }
         }
         let name = match top.remove("name") {
             None => None,
@@ -406,7 +424,13 @@ impl Plan {
         let replicates = match top.remove("replicates") {
             Some(toml::Value::Integer(i)) if (1..=i64::from(u32::MAX)).contains(&i) => i as u32,
             Some(v) => return Err(invalid("replicates", v, "an integer >= 1")),
-            None => return Err(invalid("replicates", "(missing)", "replicates = <runs per cell>")),
+            None => {
+                return Err(invalid(
+                    "replicates",
+                    "(missing)",
+                    "replicates = <runs per cell>",
+                ))
+            }
         };
         let combine = match top.remove("combine") {
             None => Combine::Product,
@@ -478,7 +502,11 @@ impl Plan {
 /// range tables (`{ from, to, step }`).
 fn flatten(prefix: &str, table: toml::Table, out: &mut Vec<(String, toml::Value)>) {
     for (k, v) in table {
-        let key = if prefix.is_empty() { k } else { format!("{prefix}.{k}") };
+        let key = if prefix.is_empty() {
+            k
+        } else {
+            format!("{prefix}.{k}")
+        };
         match v {
             toml::Value::Table(t) if !t.contains_key("from") => flatten(&key, t, out),
             other => out.push((key, other)),
@@ -573,7 +601,8 @@ fn parse_base(table: toml::Table, dir: &Path) -> Result<Base, PlanError> {
         .as_deref()
         .map(|s| Scenario::from_toml_str(s).expect("checked above"));
     let robots = robots.unwrap_or(custom.as_ref().map_or(20, |s| u64::from(s.robots)));
-    let robots = u32::try_from(robots).map_err(|_| invalid("base.robots", robots, "at most 4294967295"))?;
+    let robots =
+        u32::try_from(robots).map_err(|_| invalid("base.robots", robots, "at most 4294967295"))?;
     Ok(Base {
         arena: arena.unwrap_or(Experiment::I),
         robots,
@@ -592,12 +621,21 @@ fn parse_base(table: toml::Table, dir: &Path) -> Result<Base, PlanError> {
 fn expand_range(key: &str, t: &toml::Table) -> Result<Vec<toml::Value>, PlanError> {
     for k in t.keys() {
         if !matches!(k.as_str(), "from" | "to" | "step") {
-            return Err(invalid(&format!("{key}.{k}"), &t[k], "only from, to, step in a range"));
+            return Err(invalid(
+                &format!("{key}.{k}"),
+                &t[k],
+                "only from, to, step in a range",
+            ));
         }
     }
     let get = |k: &str| {
-        t.get(k)
-            .ok_or_else(|| invalid(&format!("{key}.{k}"), "(missing)", "a range { from, to, step }"))
+        t.get(k).ok_or_else(|| {
+            invalid(
+                &format!("{key}.{k}"),
+                "(missing)",
+                "a range { from, to, step }",
+            )
+        })
     };
     let (from, to, step) = (get("from")?, get("to")?, get("step")?);
     let all_int = from.is_integer() && to.is_integer() && step.is_integer();
@@ -608,16 +646,26 @@ fn expand_range(key: &str, t: &toml::Table) -> Result<Vec<toml::Value>, PlanErro
         return Err(invalid(&format!("{key}.step"), step, "a number > 0"));
     }
     if !(t_ >= f) {
-        return Err(invalid(&format!("{key}.to"), to, &format!("a number >= from ({from})")));
+        return Err(invalid(
+            &format!("{key}.to"),
+            to,
+            &format!("a number >= from ({from})"),
+        ));
     }
     let n = ((t_ - f) / s + 1e-9).floor() as u64 + 1;
     if n > 1_000_000 {
-        return Err(invalid(&format!("{key}.step"), step, "a step giving at most 1,000,000 values"));
+        return Err(invalid(
+            &format!("{key}.step"),
+            step,
+            "a step giving at most 1,000,000 values",
+        ));
     }
     Ok((0..n)
         .map(|i| {
             if all_int {
-                toml::Value::Integer(from.as_integer().unwrap() + i as i64 * step.as_integer().unwrap())
+                toml::Value::Integer(
+                    from.as_integer().unwrap() + i as i64 * step.as_integer().unwrap(),
+                )
             } else {
                 let v = f + i as f64 * s;
                 toml::Value::Float((v * 1e12).round() / 1e12)
@@ -635,7 +683,13 @@ fn parse_axes(table: toml::Table) -> Result<Vec<Axis>, PlanError> {
         let raw = match &v {
             toml::Value::Array(a) => a.clone(),
             toml::Value::Table(t) => expand_range(&key, t)?,
-            _ => return Err(invalid(&key, &v, "a list of values or a range { from, to, step }")),
+            _ => {
+                return Err(invalid(
+                    &key,
+                    &v,
+                    "a list of values or a range { from, to, step }",
+                ))
+            }
         };
         if raw.is_empty() {
             return Err(invalid(&key, &v, "at least one value"));
@@ -646,23 +700,36 @@ fn parse_axes(table: toml::Table) -> Result<Vec<Axis>, PlanError> {
             values.push(match k.as_str() {
                 "arena" => toml::Value::String(parse_experiment(&key, &x)?.roman().into()),
                 "profile" => toml::Value::String(parse_profile(&key, &x)?.name().into()),
-                "robots" | "ticks" | "sample_every" => toml::Value::Integer(as_u64(&key, &x)? as i64),
+                "robots" | "ticks" | "sample_every" => {
+                    toml::Value::Integer(as_u64(&key, &x)? as i64)
+                }
                 "informed" => toml::Value::Float(as_f64(&key, &x)?),
                 "scenario" | "scenario_toml" => {
-                    return Err(invalid(&key, &v, "no scenario axis (use one plan per scenario file)"))
+                    return Err(invalid(
+                        &key,
+                        &v,
+                        "no scenario axis (use one plan per scenario file)",
+                    ))
                 }
                 _ => x,
             });
         }
         for (i, a) in values.iter().enumerate() {
             if values[..i].contains(a) {
-                return Err(invalid(&key, a, "distinct values (this one is listed twice)"));
+                return Err(invalid(
+                    &key,
+                    a,
+                    "distinct values (this one is listed twice)",
+                ));
             }
         }
         axes.push(Axis { key: k, values });
     }
     axes.sort_by_key(|a| {
-        let rank = STRUCTURAL.iter().position(|s| *s == a.key).unwrap_or(STRUCTURAL.len());
+        let rank = STRUCTURAL
+            .iter()
+            .position(|s| *s == a.key)
+            .unwrap_or(STRUCTURAL.len());
         (rank, a.key.clone())
     });
     Ok(axes)
@@ -681,7 +748,12 @@ fn to_json(v: &toml::Value) -> serde_json::Value {
     serde_json::to_value(v).unwrap_or(serde_json::Value::Null)
 }
 
-fn expand(base: &Base, axes: &[Axis], combine: Combine, replicates: u32) -> Result<Vec<CellSpec>, PlanError> {
+fn expand(
+    base: &Base,
+    axes: &[Axis],
+    combine: Combine,
+    replicates: u32,
+) -> Result<Vec<CellSpec>, PlanError> {
     // Index tuples into the axes, first axis outermost.
     let mut tuples: Vec<Vec<usize>> = Vec::new();
     match combine {
@@ -714,8 +786,11 @@ fn expand(base: &Base, axes: &[Axis], combine: Combine, replicates: u32) -> Resu
     }
     let mut cells = Vec::with_capacity(tuples.len());
     for (index, t) in tuples.into_iter().enumerate() {
-        let vals: Vec<(&str, &toml::Value)> =
-            axes.iter().zip(&t).map(|(a, &i)| (a.key.as_str(), &a.values[i])).collect();
+        let vals: Vec<(&str, &toml::Value)> = axes
+            .iter()
+            .zip(&t)
+            .map(|(a, &i)| (a.key.as_str(), &a.values[i]))
+            .collect();
         let key = if vals.is_empty() {
             "base".to_string()
         } else {
@@ -724,12 +799,14 @@ fn expand(base: &Base, axes: &[Axis], combine: Combine, replicates: u32) -> Resu
                 .collect::<Vec<_>>()
                 .join(";")
         };
-        let scenario = cell_scenario(base, &vals).map_err(|source| PlanError::Cell {
+        let scenario = cell_scenario(base, &vals).map_err(|cause| PlanError::Cell {
             cell: key.clone(),
-            source,
+            cause,
         })?;
         let params = serde_json::Value::Object(
-            vals.iter().map(|(k, v)| (k.to_string(), to_json(v))).collect(),
+            vals.iter()
+                .map(|(k, v)| (k.to_string(), to_json(v)))
+                .collect(),
         );
         cells.push(CellSpec {
             index,
@@ -749,8 +826,12 @@ fn expand(base: &Base, axes: &[Axis], combine: Combine, replicates: u32) -> Resu
 
 fn cell_scenario(base: &Base, vals: &[(&str, &toml::Value)]) -> Result<Scenario, ScenarioError> {
     let get = |k: &str| vals.iter().find(|(key, _)| *key == k).map(|(_, v)| *v);
-    let robots = get("robots").and_then(|v| v.as_integer()).map_or(base.robots, |i| i as u32);
-    let informed = get("informed").and_then(|v| v.as_float()).unwrap_or(base.informed);
+    let robots = get("robots")
+        .and_then(|v| v.as_integer())
+        .map_or(base.robots, |i| i as u32);
+    let informed = get("informed")
+        .and_then(|v| v.as_float())
+        .unwrap_or(base.informed);
     let mut scenario = match &base.scenario_toml {
         Some(text) => {
             let mut s = Scenario::from_toml_str(text)?;
@@ -811,14 +892,20 @@ mod tests {
         let keys: Vec<String> = p.cells().iter().take(3).map(|c| c.key.clone()).collect();
         assert_eq!(
             keys,
-            ["arena=I;robots=20;informed=0.0", "arena=I;robots=20;informed=0.1", "arena=I;robots=20;informed=0.2"]
+            [
+                "arena=I;robots=20;informed=0.0",
+                "arena=I;robots=20;informed=0.1",
+                "arena=I;robots=20;informed=0.2"
+            ]
         );
         assert_eq!(p.cells()[3].informed, 0.3);
     }
 
     #[test]
     fn unknown_preset_is_named() {
-        let e = Plan::preset("full", Profile::Paper).unwrap_err().to_string();
+        let e = Plan::preset("full", Profile::Paper)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("`full`"), "{e}");
     }
 
@@ -829,7 +916,10 @@ mod tests {
         assert_eq!(p.to_toml(), q.to_toml());
         assert_eq!(p.hash(), q.hash());
         assert_eq!(p.runs(), q.runs());
-        assert_ne!(p.hash(), Plan::preset("quick", Profile::Argos2018).unwrap().hash());
+        assert_ne!(
+            p.hash(),
+            Plan::preset("quick", Profile::Argos2018).unwrap().hash()
+        );
     }
 
     #[test]
@@ -846,7 +936,10 @@ mod tests {
     #[test]
     fn shards_partition_the_runs() {
         let p = Plan::preset("quick", Profile::Paper).unwrap();
-        let mut ids: Vec<u64> = (0..3).flat_map(|i| p.shard_runs(i, 3)).map(|r| r.run_id).collect();
+        let mut ids: Vec<u64> = (0..3)
+            .flat_map(|i| p.shard_runs(i, 3))
+            .map(|r| r.run_id)
+            .collect();
         ids.sort();
         assert_eq!(ids, (0..p.total_runs()).collect::<Vec<_>>());
     }
@@ -882,7 +975,10 @@ mod tests {
         ];
         for (text, needle) in cases {
             let e = Plan::from_toml_str(text).unwrap_err().to_string();
-            assert!(e.contains(needle), "plan {text:?}: error {e:?} lacks {needle:?}");
+            assert!(
+                e.contains(needle),
+                "plan {text:?}: error {e:?} lacks {needle:?}"
+            );
         }
     }
 }

@@ -41,7 +41,10 @@ impl Progress {
             .map_or(Duration::from_secs(10), Duration::from_secs_f64);
         let now = Instant::now();
         if enabled && bar.is_none() {
-            eprintln!("sweep: {done_before}/{total} runs already in the store; running {}", total - done_before);
+            eprintln!(
+                "sweep: {done_before}/{total} runs already in the store; running {}",
+                total - done_before
+            );
         }
         Progress {
             enabled,
@@ -60,7 +63,11 @@ impl Progress {
         let secs = self.start.elapsed().as_secs_f64().max(1e-9);
         let runs_per_s = self.done_now as f64 / secs;
         let left = self.total - self.done_before - self.done_now;
-        let eta = if runs_per_s > 0.0 { left as f64 / runs_per_s } else { f64::NAN };
+        let eta = if runs_per_s > 0.0 {
+            left as f64 / runs_per_s
+        } else {
+            f64::NAN
+        };
         (runs_per_s, self.robot_ticks as f64 / secs, eta)
     }
 

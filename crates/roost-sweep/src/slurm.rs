@@ -70,7 +70,10 @@ pub enum SlurmError {
 
 /// Quotes `s` for a POSIX shell.
 fn sh(s: &str) -> String {
-    if !s.is_empty() && s.bytes().all(|b| b.is_ascii_alphanumeric() || b"/._-+=:,".contains(&b)) {
+    if !s.is_empty()
+        && s.bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b"/._-+=:,".contains(&b))
+    {
         s.to_string()
     } else {
         format!("'{}'", s.replace('\'', "'\\''"))
@@ -105,7 +108,9 @@ impl SlurmJob {
              # Then merge: {roost} merge --out {dir}/roost.sqlite {dir}/shard-*.sqlite\n"
         ));
         s.push_str("set -euo pipefail\n");
-        s.push_str(": \"${SLURM_ARRAY_TASK_ID:?run this script with sbatch (it is a job array)}\"\n");
+        s.push_str(
+            ": \"${SLURM_ARRAY_TASK_ID:?run this script with sbatch (it is a job array)}\"\n",
+        );
         s.push_str(&format!(
             "echo \"roost shard $SLURM_ARRAY_TASK_ID/{k} on $(hostname) from $(date -u +%FT%TZ)\"\n"
         ));
@@ -140,7 +145,8 @@ pub fn write_job(plan: &Plan, job: &SlurmJob) -> Result<SlurmFiles, SlurmError> 
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;
-        std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755)).map_err(io(&script))?;
+        std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755))
+            .map_err(io(&script))?;
     }
     Ok(SlurmFiles {
         merge_command: format!(
@@ -168,16 +174,29 @@ pub fn submit(script: &Path, wait: bool) -> Result<String, SlurmError> {
         script: script.display().to_string(),
         message,
     };
-    let out = cmd.output().map_err(|e| fail(format!("cannot run sbatch: {e}")))?;
+    let out = cmd
+        .output()
+        .map_err(|e| fail(format!("cannot run sbatch: {e}")))?;
     let stdout = String::from_utf8_lossy(&out.stdout);
     // --parsable prints "jobid[;cluster]" on the first line.
-    let id = stdout.lines().next().unwrap_or("").split(';').next().unwrap_or("").trim().to_string();
+    let id = stdout
+        .lines()
+        .next()
+        .unwrap_or("")
+        .split(';')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .to_string();
     if !out.status.success() {
         let err = String::from_utf8_lossy(&out.stderr).trim().to_string();
         return Err(fail(if id.is_empty() {
             err
         } else {
-            format!("job {id} finished with a failed task ({}): {err}", out.status)
+            format!(
+                "job {id} finished with a failed task ({}): {err}",
+                out.status
+            )
         }));
     }
     if id.is_empty() {
@@ -204,7 +223,13 @@ mod tests {
         let s = job.script();
         assert!(s.contains("#SBATCH --array=0-3\n"), "{s}");
         assert!(s.contains("--shard \"$SLURM_ARRAY_TASK_ID/4\""), "{s}");
-        assert!(s.contains("/data/sweep/shard-\"$SLURM_ARRAY_TASK_ID\".sqlite"), "{s}");
-        assert!(s.contains("#SBATCH --output=/data/sweep/logs/shard-%a.log"), "{s}");
+        assert!(
+            s.contains("/data/sweep/shard-\"$SLURM_ARRAY_TASK_ID\".sqlite"),
+            "{s}"
+        );
+        assert!(
+            s.contains("#SBATCH --output=/data/sweep/logs/shard-%a.log"),
+            "{s}"
+        );
     }
 }

@@ -52,12 +52,22 @@ pub const MAX_PAGES_ENV: &str = "ROOST_STORE_MAX_PAGES";
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
     /// SQLite failed (full disk, locked, I/O error, ...).
-    #[error("store {path}: {source}")]
+    // `cause`, not `source`: SQLite's message is complete, and a source
+    // would make the binary print it twice in the error chain.
+    #[error("store {path}: {cause}")]
     Sqlite {
         /// The store file.
         path: String,
         /// SQLite's error.
-        source: rusqlite::Error,
+        cause: rusqlite::Error,
+    },
+    /// The store's folder could not be created.
+    #[error("cannot create the folder {path} for the store: {cause}")]
+    CreateDir {
+        /// The folder.
+        path: String,
+        /// The operating system's error.
+        cause: std::io::Error,
     },
     /// The folder or file could not be created or read.
     #[error("store {path}: {cause}")]
@@ -206,9 +216,9 @@ CREATE VIEW results AS
 ";
 
 fn sql_err(path: &Path) -> impl Fn(rusqlite::Error) -> StoreError + '_ {
-    move |source| StoreError::Sqlite {
+    move |cause| StoreError::Sqlite {
         path: path.display().to_string(),
-        source,
+        cause,
     }
 }
 
@@ -253,7 +263,9 @@ fn check_marks(conn: &Connection, path: &Path) -> Result<(), StoreError> {
         .query_row("PRAGMA application_id", [], |r| r.get(0))
         .map_err(|e| not_roost(e.to_string()))?;
     if app != APPLICATION_ID {
-        return Err(not_roost(format!("application_id {app:#x}, expected {APPLICATION_ID:#x}")));
+        return Err(not_roost(format!(
+            "application_id {app:#x}, expected {APPLICATION_ID:#x}"
+        )));
     }
     let version: i64 = conn
         .query_row("PRAGMA user_version", [], |r| r.get(0))
@@ -279,46 +291,102 @@ impl Store {
     /// Opens the store at `path` for writing, creating it (and its folder)
     /// with `info` and `cells` if absent. An existing store must carry the
     /// same plan hash.
-    pub fn open_or_create(path: &Path, info: &SweepInfo, cells: &[CellRow]) -> Result<Store, StoreError> {
-        let new = is_new(path);
-        if new {
-            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-                std::fs::create_dir_all(dir).map_err(|cause| StoreError::Io {
-                    path: dir.display().to_string(),
-                    cause,
-                })?;
-            }
+    pub fn open_or_create(
+        path: &Path,
+        info: &SweepInfo,
+        cells: &[CellRow],
+    ) -> Result<Store, StoreError> {
+        if is_new(path) {
+            Store::create_atomically(path, info, cells)?;
         }
         let conn = Connection::open_with_flags(
             path,
-            OpenFlags::SQLITE_OPEN_READ_WRITE | OpenFlags::SQLITE_OPEN_CREATE | OpenFlags::SQLITE_OPEN_NO_MUTEX,
+            OpenFlags::SQLITE_OPEN_READ_WRITE | OpenFlags::SQLITE_OPEN_NO_MUTEX,
         )
         .map_err(sql_err(path))?;
-        let mut store = Store {
+        check_marks(&conn, path)?;
+        let store = Store {
             conn,
             path: path.to_path_buf(),
         };
-        if new {
-            store.create(info, cells)?;
-        } else {
-            check_marks(&store.conn, path)?;
-            store.pragmas()?;
-            let found = store.sweep_info()?;
-            if found.plan_hash != info.plan_hash {
-                return Err(StoreError::OtherPlan {
-                    path: path.display().to_string(),
-                    found: found.plan_hash,
-                    expected: info.plan_hash.clone(),
-                });
-            }
+        store.pragmas()?;
+        let found = store.sweep_info()?;
+        if found.plan_hash != info.plan_hash {
+            return Err(StoreError::OtherPlan {
+                path: path.display().to_string(),
+                found: found.plan_hash,
+                expected: info.plan_hash.clone(),
+            });
         }
-        if let Some(pages) = std::env::var(MAX_PAGES_ENV).ok().and_then(|v| v.parse::<u64>().ok()) {
+        if let Some(pages) = std::env::var(MAX_PAGES_ENV)
+            .ok()
+            .and_then(|v| v.parse::<u64>().ok())
+        {
             store
                 .conn
                 .query_row(&format!("PRAGMA max_page_count = {pages}"), [], |_| Ok(()))
                 .map_err(sql_err(path))?;
         }
         Ok(store)
+    }
+
+    /// Builds a new store under a temporary name and links it into place,
+    /// so that a reader (or a second sweep) never sees a half-made store:
+    /// either no file or a complete one with its marks and sweep row.
+    fn create_atomically(
+        path: &Path,
+        info: &SweepInfo,
+        cells: &[CellRow],
+    ) -> Result<(), StoreError> {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|cause| StoreError::CreateDir {
+                path: dir.display().to_string(),
+                cause,
+            })?;
+        }
+        let mut tmp = path.as_os_str().to_owned();
+        tmp.push(format!(".creating-{}", std::process::id()));
+        let tmp = PathBuf::from(tmp);
+        let cleanup = |p: &Path| {
+            for suffix in ["", "-wal", "-shm", "-journal"] {
+                let mut f = p.as_os_str().to_owned();
+                f.push(suffix);
+                let _ = std::fs::remove_file(f);
+            }
+        };
+        cleanup(&tmp);
+        let made = (|| {
+            let conn = Connection::open_with_flags(
+                &tmp,
+                OpenFlags::SQLITE_OPEN_READ_WRITE
+                    | OpenFlags::SQLITE_OPEN_CREATE
+                    | OpenFlags::SQLITE_OPEN_NO_MUTEX,
+            )
+            .map_err(sql_err(path))?;
+            let mut store = Store {
+                conn,
+                path: path.to_path_buf(),
+            };
+            store.create(info, cells)?;
+            // Closing checkpoints the WAL into the main file, so the file
+            // alone is the whole store when it is linked into place.
+            store.conn.close().map_err(|(_, e)| sql_err(path)(e))
+        })();
+        if let Err(e) = made {
+            cleanup(&tmp);
+            return Err(e);
+        }
+        // hard_link fails if the store appeared meanwhile: use that one.
+        let linked = match std::fs::hard_link(&tmp, path) {
+            Ok(()) => Ok(()),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && !is_new(path) => Ok(()),
+            Err(cause) => Err(StoreError::Io {
+                path: path.display().to_string(),
+                cause,
+            }),
+        };
+        cleanup(&tmp);
+        linked
     }
 
     /// Opens an existing store for writing (merge into it).
@@ -328,8 +396,11 @@ impl Store {
                 path: path.display().to_string(),
             });
         }
-        let conn = Connection::open_with_flags(path, OpenFlags::SQLITE_OPEN_READ_WRITE | OpenFlags::SQLITE_OPEN_NO_MUTEX)
-            .map_err(sql_err(path))?;
+        let conn = Connection::open_with_flags(
+            path,
+            OpenFlags::SQLITE_OPEN_READ_WRITE | OpenFlags::SQLITE_OPEN_NO_MUTEX,
+        )
+        .map_err(sql_err(path))?;
         check_marks(&conn, path)?;
         let store = Store {
             conn,
@@ -341,7 +412,9 @@ impl Store {
 
     fn pragmas(&self) -> Result<(), StoreError> {
         let e = sql_err(&self.path);
-        self.conn.busy_timeout(Duration::from_secs(30)).map_err(&e)?;
+        self.conn
+            .busy_timeout(Duration::from_secs(30))
+            .map_err(&e)?;
         let mode: String = self
             .conn
             .query_row("PRAGMA journal_mode = WAL", [], |r| r.get(0))
@@ -352,7 +425,9 @@ impl Store {
                 message: format!("cannot switch to WAL journal (got {mode})"),
             });
         }
-        self.conn.execute_batch("PRAGMA synchronous = FULL;").map_err(&e)?;
+        self.conn
+            .execute_batch("PRAGMA synchronous = FULL;")
+            .map_err(&e)?;
         Ok(())
     }
 
@@ -415,7 +490,12 @@ impl Store {
     }
 
     /// Writes one finished run and its series in one transaction.
-    pub fn insert_run(&mut self, row: &RunRow, run_key: &str, series: &Series) -> Result<(), StoreError> {
+    pub fn insert_run(
+        &mut self,
+        row: &RunRow,
+        run_key: &str,
+        series: &Series,
+    ) -> Result<(), StoreError> {
         let e = sql_err(&self.path);
         let blob = encode_counts(series, row.robots);
         let tx = self.conn.transaction().map_err(&e)?;
@@ -519,9 +599,13 @@ pub fn open_read(path: &Path) -> Result<Connection, StoreError> {
             path: path.display().to_string(),
         });
     }
-    let conn = Connection::open_with_flags(path, OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX)
+    let conn = Connection::open_with_flags(
+        path,
+        OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX,
+    )
+    .map_err(sql_err(path))?;
+    conn.busy_timeout(Duration::from_secs(30))
         .map_err(sql_err(path))?;
-    conn.busy_timeout(Duration::from_secs(30)).map_err(sql_err(path))?;
     check_marks(&conn, path)?;
     Ok(conn)
 }
@@ -564,7 +648,11 @@ fn corrupt(path: &Path, message: String) -> StoreError {
     }
 }
 
-pub(crate) fn query_runs(conn: &Connection, path: &Path, extra_sql: &str) -> Result<Vec<RunRow>, StoreError> {
+pub(crate) fn query_runs(
+    conn: &Connection,
+    path: &Path,
+    extra_sql: &str,
+) -> Result<Vec<RunRow>, StoreError> {
     let e = sql_err(path);
     let mut st = conn
         .prepare(&format!(
@@ -604,11 +692,12 @@ pub(crate) fn query_runs(conn: &Connection, path: &Path, extra_sql: &str) -> Res
     for item in raw {
         let (mut row, params, counts, colours) = item.map_err(&e)?;
         let id = row.run_id;
-        row.params = serde_json::from_str(&params).map_err(|x| corrupt(path, format!("run {id}: params_json: {x}")))?;
-        row.final_counts =
-            serde_json::from_str(&counts).map_err(|x| corrupt(path, format!("run {id}: final_counts: {x}")))?;
-        row.site_colours =
-            serde_json::from_str(&colours).map_err(|x| corrupt(path, format!("run {id}: site_colours: {x}")))?;
+        row.params = serde_json::from_str(&params)
+            .map_err(|x| corrupt(path, format!("run {id}: params_json: {x}")))?;
+        row.final_counts = serde_json::from_str(&counts)
+            .map_err(|x| corrupt(path, format!("run {id}: final_counts: {x}")))?;
+        row.site_colours = serde_json::from_str(&colours)
+            .map_err(|x| corrupt(path, format!("run {id}: site_colours: {x}")))?;
         rows.push(row);
     }
     Ok(rows)
@@ -620,7 +709,11 @@ pub fn read_runs(path: &Path) -> Result<Vec<RunRow>, StoreError> {
     query_runs(&conn, path, "")
 }
 
-pub(crate) fn query_series(conn: &Connection, path: &Path, run_id: u64) -> Result<Series, StoreError> {
+pub(crate) fn query_series(
+    conn: &Connection,
+    path: &Path,
+    run_id: u64,
+) -> Result<Series, StoreError> {
     let e = sql_err(path);
     let (ticks, k, sites, samples, width, blob): (i64, i64, i64, i64, i64, Vec<u8>) = conn
         .prepare_cached(
@@ -633,13 +726,32 @@ pub(crate) fn query_series(conn: &Connection, path: &Path, run_id: u64) -> Resul
         .ok_or_else(|| corrupt(path, format!("no series for run {run_id}")))?;
     let tick_list = sample_ticks(ticks as u64, (k as u64).max(1));
     let sites = sites as usize;
-    if tick_list.len() != samples as usize || blob.len() != samples as usize * sites * width as usize {
-        return Err(corrupt(path, format!("run {run_id}: series has {samples} samples of {sites} sites in {} bytes", blob.len())));
+    if tick_list.len() != samples as usize
+        || blob.len() != samples as usize * sites * width as usize
+    {
+        return Err(corrupt(
+            path,
+            format!(
+                "run {run_id}: series has {samples} samples of {sites} sites in {} bytes",
+                blob.len()
+            ),
+        ));
     }
     let counts = match width {
-        2 => blob.chunks_exact(2).map(|c| u32::from(u16::from_le_bytes([c[0], c[1]]))).collect(),
-        4 => blob.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect(),
-        w => return Err(corrupt(path, format!("run {run_id}: count_bytes = {w}, expected 2 or 4"))),
+        2 => blob
+            .chunks_exact(2)
+            .map(|c| u32::from(u16::from_le_bytes([c[0], c[1]])))
+            .collect(),
+        4 => blob
+            .chunks_exact(4)
+            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect(),
+        w => {
+            return Err(corrupt(
+                path,
+                format!("run {run_id}: count_bytes = {w}, expected 2 or 4"),
+            ))
+        }
     };
     Ok(Series {
         sites,

@@ -75,14 +75,14 @@ pub enum SweepError {
         message: String,
     },
     /// A run failed (cannot happen for a validated plan; kept for safety).
-    #[error("run {run_id} ({key}): {source}")]
+    #[error("run {run_id} ({key}): {cause}")]
     Run {
         /// The run id.
         run_id: u64,
         /// Its key.
         key: String,
         /// What the core said.
-        source: ScenarioError,
+        cause: ScenarioError,
     },
 }
 
@@ -103,7 +103,9 @@ fn install_handler() {
                 eprintln!("sweep: interrupted again; stopping now (runs in flight are lost)");
                 std::process::exit(130);
             }
-            eprintln!("sweep: interrupted; finishing the runs in flight (Ctrl-C again to stop now)");
+            eprintln!(
+                "sweep: interrupted; finishing the runs in flight (Ctrl-C again to stop now)"
+            );
         })
         .is_ok()
     });
@@ -149,7 +151,11 @@ pub fn sweep_info(plan: &Plan, command: &str) -> SweepInfo {
 
 /// Opens (or creates) the store of `plan` at `path` for writing.
 pub fn open_store(plan: &Plan, path: &Path, command: &str) -> Result<Store, StoreError> {
-    let tomls: Vec<String> = plan.cell_specs().iter().map(|c| c.scenario.to_toml()).collect();
+    let tomls: Vec<String> = plan
+        .cell_specs()
+        .iter()
+        .map(|c| c.scenario.to_toml())
+        .collect();
     let cells: Vec<CellRow> = plan
         .cell_specs()
         .iter()
@@ -172,7 +178,11 @@ pub fn open_store(plan: &Plan, path: &Path, command: &str) -> Result<Store, Stor
 
 /// Runs the runs of `plan` (or of one shard) that `store` lacks. Resumable:
 /// rerunning it after an interruption runs only what is missing.
-pub fn run_sweep(plan: &Plan, store: &Path, opts: &SweepOptions) -> Result<SweepSummary, SweepError> {
+pub fn run_sweep(
+    plan: &Plan,
+    store: &Path,
+    opts: &SweepOptions,
+) -> Result<SweepSummary, SweepError> {
     let started = Instant::now();
     if let Some((index, count)) = opts.shard {
         if count == 0 || index >= count {
@@ -186,7 +196,10 @@ pub fn run_sweep(plan: &Plan, store: &Path, opts: &SweepOptions) -> Result<Sweep
         None => plan.runs(),
     };
     let total = runs.len() as u64;
-    let pending: Vec<RunSpec> = runs.into_iter().filter(|r| !present.contains(&r.run_id)).collect();
+    let pending: Vec<RunSpec> = runs
+        .into_iter()
+        .filter(|r| !present.contains(&r.run_id))
+        .collect();
     let already_present = total - pending.len() as u64;
     let mut summary = SweepSummary {
         done_now: 0,
@@ -240,10 +253,10 @@ pub fn run_sweep(plan: &Plan, store: &Path, opts: &SweepOptions) -> Result<Sweep
                     continue; // drain, so that workers never block on a full channel
                 }
                 let outcome = result
-                    .map_err(|source| SweepError::Run {
+                    .map_err(|cause| SweepError::Run {
                         run_id: spec.run_id,
                         key: spec.key.clone(),
-                        source,
+                        cause,
                     })
                     .and_then(|r| {
                         let row = row_for(plan, &spec, &r);

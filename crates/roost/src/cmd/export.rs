@@ -36,7 +36,8 @@ pub fn main(args: ExportArgs) -> Result<()> {
         FormatArg::Csv => Format::Csv,
         FormatArg::Parquet => Format::Parquet,
     };
-    let s = export(&args.store, format, &args.out).with_context(|| format!("exporting {}", args.store.display()))?;
+    let s = export(&args.store, format, &args.out)
+        .with_context(|| format!("exporting {}", args.store.display()))?;
     eprintln!(
         "export: {} runs to {}, {} samples to {}",
         s.runs,

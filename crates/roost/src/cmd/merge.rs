@@ -37,7 +37,11 @@ pub fn main(args: MergeArgs) -> Result<()> {
         let more = if r.missing.len() > 20 { ", ..." } else { "" };
         eprintln!("merge: missing run ids: {}{more}", shown.join(", "));
         if args.complete {
-            bail!("{} runs of the plan are missing from {}", r.missing.len(), args.out.display());
+            bail!(
+                "{} runs of the plan are missing from {}",
+                r.missing.len(),
+                args.out.display()
+            );
         }
     }
     Ok(())

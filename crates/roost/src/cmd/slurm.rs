@@ -55,7 +55,10 @@ pub fn main(args: SlurmArgs) -> Result<()> {
         cpus_per_task: args.cpus_per_task.max(1),
         partition: args.partition.clone(),
         time: args.time.clone(),
-        job_name: plan.name.clone().map_or("roost-sweep".into(), |n| format!("roost-{n}")),
+        job_name: plan
+            .name
+            .clone()
+            .map_or("roost-sweep".into(), |n| format!("roost-{n}")),
     };
     let files = write_job(&plan, &job)?;
     eprintln!(

@@ -6,7 +6,8 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use roost_sweep::plan::Plan;
-use roost_sweep::{run_sweep, SweepOptions};
+use roost_sweep::store::StoreError;
+use roost_sweep::{run_sweep, SweepError, SweepOptions};
 
 use crate::cmd::run::ProfileArg;
 
@@ -15,7 +16,12 @@ use crate::cmd::run::ProfileArg;
 pub struct PlanArgs {
     /// The study grid of the paper: `paper` (19,800 runs) or `quick` (20
     /// runs per cell, 1,980 runs).
-    #[arg(long, value_name = "NAME", required_unless_present = "plan", conflicts_with = "plan")]
+    #[arg(
+        long,
+        value_name = "NAME",
+        required_unless_present = "plan",
+        conflicts_with = "plan"
+    )]
     pub preset: Option<String>,
     /// A plan file (TOML): base scenario, axes, replicates, master seed.
     #[arg(long, value_name = "FILE.toml")]
@@ -29,7 +35,10 @@ impl PlanArgs {
     /// The validated plan.
     pub fn plan(&self) -> Result<Plan> {
         let plan = match (&self.preset, &self.plan) {
-            (Some(name), _) => Plan::preset(name, self.profile.map_or(roost_core::Profile::Paper, Into::into))?,
+            (Some(name), _) => Plan::preset(
+                name,
+                self.profile.map_or(roost_core::Profile::Paper, Into::into),
+            )?,
             (None, Some(path)) => {
                 let plan = Plan::from_file(path)?;
                 match self.profile {
@@ -61,7 +70,11 @@ pub struct SweepArgs {
     #[command(flatten)]
     pub plan: PlanArgs,
     /// The results store (SQLite); created if absent, resumed if present.
-    #[arg(long, value_name = "FILE.sqlite", default_value = "roost-out/roost.sqlite")]
+    #[arg(
+        long,
+        value_name = "FILE.sqlite",
+        default_value = "roost-out/roost.sqlite"
+    )]
     pub store: PathBuf,
     /// Worker threads; 0 = all cores.
     #[arg(long, default_value_t = 0)]
@@ -78,7 +91,10 @@ pub struct SweepArgs {
 pub fn command_line() -> String {
     std::env::args()
         .map(|a| {
-            if !a.is_empty() && a.bytes().all(|b| b.is_ascii_alphanumeric() || b"/._-+=:,".contains(&b)) {
+            if !a.is_empty()
+                && a.bytes()
+                    .all(|b| b.is_ascii_alphanumeric() || b"/._-+=:,".contains(&b))
+            {
                 a
             } else {
                 format!("'{}'", a.replace('\'', "'\\''"))
@@ -96,13 +112,18 @@ pub fn main(args: SweepArgs) -> Result<()> {
         progress: !args.quiet,
         command: command_line(),
     };
-    let s = run_sweep(&plan, &args.store, &opts).with_context(|| {
-        format!(
-            "sweep into {} stopped (finished runs are kept; fix the cause and rerun to resume)",
+    let s = match run_sweep(&plan, &args.store, &opts) {
+        Ok(s) => s,
+        // Failing while writing (disk full, I/O): say that nothing is lost.
+        Err(e @ (SweepError::Store(StoreError::Sqlite { .. }) | SweepError::Run { .. })) => bail!(
+            "sweep into {} stopped: {e}; finished runs are kept: fix the cause and rerun to resume",
             args.store.display()
-        )
-    })?;
-    let shard = args.shard.map_or(String::new(), |(i, k)| format!(" of shard {i}/{k}"));
+        ),
+        Err(e) => return Err(e).with_context(|| format!("sweep into {}", args.store.display())),
+    };
+    let shard = args
+        .shard
+        .map_or(String::new(), |(i, k)| format!(" of shard {i}/{k}"));
     eprintln!(
         "sweep: {}/{} runs{shard} in {} ({} now, {} already there) in {:.1} s",
         s.already_present + s.done_now,
@@ -113,7 +134,10 @@ pub fn main(args: SweepArgs) -> Result<()> {
         s.wall_seconds
     );
     if s.interrupted {
-        eprintln!("sweep: interrupted; rerun the same command to run the {} missing runs", s.total - s.already_present - s.done_now);
+        eprintln!(
+            "sweep: interrupted; rerun the same command to run the {} missing runs",
+            s.total - s.already_present - s.done_now
+        );
         std::process::exit(130);
     }
     Ok(())

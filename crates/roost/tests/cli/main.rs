@@ -3,3 +3,4 @@
 mod ode;
 mod run;
 mod view;
+mod sweep;
