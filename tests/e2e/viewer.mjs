@@ -3,7 +3,7 @@
 //   node tests/e2e/viewer.mjs
 // Env: ROOST_BIN (default target/ci/roost), CHROMIUM (default /usr/bin/chromium),
 // E2E_OUT (default target/e2e, where viewer.png goes).
-import { spawn } from 'node:child_process';
+import { spawn, spawnSync } from 'node:child_process';
 import { mkdirSync } from 'node:fs';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
@@ -19,9 +19,10 @@ const steps = [];
 function ok(name, detail = '') { steps.push(name); console.log(`ok   ${name}${detail ? ': ' + detail : ''}`); }
 function fail(msg) { throw new Error(msg); }
 
-function startServer() {
+function startServer(args = ['--robots', String(N)]) {
   return new Promise((resolve, reject) => {
-    server = spawn(bin, ['view', '--robots', String(N), '--port', '0'], { stdio: ['ignore', 'pipe', 'pipe'] });
+    if (server) { server.removeAllListeners('exit'); server.kill(); }
+    server = spawn(bin, ['view', ...args, '--port', '0'], { stdio: ['ignore', 'pipe', 'pipe'] });
     let buf = '';
     const timer = setTimeout(() => reject(new Error(`no URL from ${bin} within 20 s; got ${JSON.stringify(buf)}`)), 20000);
     server.stdout.on('data', (d) => {
@@ -146,6 +147,24 @@ async function main() {
   const shot = path.join(outDir, 'viewer.png');
   await page.screenshot({ path: shot });
   ok('screenshot', `${shot}; ${await page.evaluate(() => __roost.perf)}`);
+
+  // 9. Replay: `roost run --record` then `roost view --replay` with its time slider.
+  const trj = path.join(outDir, 'e2e-replay.trj');
+  const rec = spawnSync(bin, ['run', '--robots', '20', '--ticks', '2000', '--record', trj, '--record-every', '20']);
+  if (rec.status !== 0) fail(`roost run --record failed: ${rec.stderr}`);
+  const replayUrl = await startServer(['--replay', trj]);
+  await page.goto(replayUrl);
+  await waitFor(page, () => window.__roost && __roost.robots === 20 && __roost.scenario && __roost.scenario.mode === 'replay', null, 'the replay');
+  const sliderMax = await page.evaluate(() => Number(document.getElementById('slider').max));
+  if (sliderMax !== 100) fail(`replay slider max ${sliderMax}, expected 100 (101 frames)`);
+  await page.evaluate(() => {
+    const el = document.getElementById('slider');
+    el.value = '50';
+    el.dispatchEvent(new Event('input', { bubbles: true }));
+  });
+  await waitFor(page, () => __roost.tick === 1000, null, 'the slider to seek to tick 1000');
+  await page.screenshot({ path: path.join(outDir, 'viewer-replay.png') });
+  ok('replay with a time slider', `${replayUrl}, frame 50 = tick 1000`);
 
   if (pageErrors.length) fail(`page errors: ${pageErrors.join(' | ')}`);
   ok('no page errors');

@@ -18,7 +18,7 @@ pub const DEFAULT_SPEED: Speed = Speed::TicksPerSecond(10);
 enum Source {
     Live {
         world: Box<World>,
-        scenario: Scenario,
+        scenario: Box<Scenario>,
         colours: Vec<Colour>,
         counts: Vec<u32>,
     },
@@ -317,7 +317,7 @@ impl Session {
 
     fn live_scenario(&self, what: &str) -> Result<Scenario, String> {
         match &self.source {
-            Source::Live { scenario, .. } => Ok(scenario.clone()),
+            Source::Live { scenario, .. } => Ok((**scenario).clone()),
             Source::Replay { .. } => Err(format!("{what}: a replay is read-only")),
         }
     }
@@ -435,7 +435,7 @@ fn live_source(scenario: Scenario, seed: u64) -> Result<(Source, usize), String>
     let n = world.len();
     let source = Source::Live {
         world: Box::new(world),
-        scenario,
+        scenario: Box::new(scenario),
         colours,
         counts,
     };

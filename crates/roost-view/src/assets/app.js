@@ -137,7 +137,8 @@ function updateReadout() {
   if (dt >= 1) {
     const tps = (f.tick - S.perf.tick0) / dt;
     S.perf.text = `${(S.perf.frames / dt).toFixed(0)} frames/s received · ${(S.perf.draws / dt).toFixed(0)} draws/s · ` +
-      `${Math.max(0, tps).toFixed(0)} ticks/s · ${(S.lastBytes / 1024).toFixed(1)} KiB/frame`;
+      `${Math.max(0, tps).toFixed(0)} ticks/s · ${(S.lastBytes / 1024).toFixed(1)} KiB/frame · ` +
+      `draw ${(S.perf.drawMs || 0).toFixed(1)} ms`;
     S.perf.t0 = now; S.perf.frames = 0; S.perf.draws = 0; S.perf.tick0 = f.tick;
     $('perf').textContent = S.perf.text;
   }
@@ -282,8 +283,11 @@ function drawChart() {
 function loop() {
   if (S.needsDraw) {
     S.needsDraw = false;
+    const t0 = performance.now();
     draw();
     drawChart();
+    // Smoothed cost of one redraw, for the perf readout and tests.
+    S.perf.drawMs = 0.9 * (S.perf.drawMs || 0) + 0.1 * (performance.now() - t0);
   }
   if (S.pendingPlace) {
     send(S.pendingPlace);
@@ -414,6 +418,7 @@ window.__roost = {
   get frameBytes() { return S.lastBytes; },
   get perf() { return S.perf.text; },
   get draws() { return S.perf.draws; },
+  get drawMs() { return S.perf.drawMs || 0; },
   errors: S.errors,
   view: () => ({ ...S.view }),
   robot: (i) => (S.frame && i >= 0 && i < S.frame.n ? robot(i) : null),
