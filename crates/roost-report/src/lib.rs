@@ -1,1 +1,313 @@
-//! placeholder
+//! The last stage of the pipeline: results store → statistics → figures,
+//! tables, CSV and one HTML page, plus the validation of the published
+//! claims (SPEC §6).
+//!
+//! Data flow: [`load`] reads a store into a [`Study`] (runs, provenance,
+//! planned cells, the time courses figure 3 needs) → [`analysis`] and
+//! [`tables`] compute what each figure and table shows, with [`stats`] →
+//! [`figures`] draws SVG and PNG → [`validate`] decides each claim →
+//! [`html`] writes the page. [`build_report`] runs it all.
+#![warn(missing_docs)]
+
+pub mod analysis;
+pub mod figures;
+pub mod html;
+pub mod load;
+pub mod stats;
+pub mod study;
+pub mod synthetic;
+pub mod tables;
+pub mod validate;
+
+use std::path::{Path, PathBuf};
+
+use roost_core::Experiment;
+
+pub use load::load;
+pub use study::{CellKey, RunRecord, Study, StudyInfo};
+pub use tables::Table;
+pub use validate::{Check, Verdict};
+
+/// Errors of the report.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// A file or folder could not be written or read.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// plotters failed to draw a figure.
+    #[error("drawing {}: {msg}", path.display())]
+    Plot {
+        /// The figure file.
+        path: PathBuf,
+        /// The plotters message.
+        msg: String,
+    },
+    /// The results store could not be read.
+    #[error("reading the store {}: {msg}", path.display())]
+    Store {
+        /// The store.
+        path: PathBuf,
+        /// What went wrong.
+        msg: String,
+    },
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ReportError + '_ {
+    move |source| ReportError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// The ODE bifurcation diagrams to embed (drawn by `roost paper`).
+#[derive(Clone, Debug)]
+pub struct OdeSection {
+    /// The figure's SVG (copied into the report).
+    pub svg: PathBuf,
+    /// The figure's PNG (copied into the report).
+    pub png: PathBuf,
+    /// The saddle-node table.
+    pub folds: Table,
+}
+
+/// What to put in the report besides the study.
+#[derive(Clone, Debug)]
+pub struct ReportOptions {
+    /// Arena of the time-course figure (the paper: I).
+    pub time_course_arena: Experiment,
+    /// Swarm size of the time-course figure (the paper: 100).
+    pub time_course_robots: u32,
+    /// rho_I values of the time-course figure (the paper: 0.1, 0.3, 0.6).
+    pub time_course_rhos: Vec<f64>,
+    /// The exact command that builds this report (printed in it).
+    pub command: String,
+    /// ODE diagrams to embed, if any.
+    pub ode: Option<OdeSection>,
+}
+
+impl Default for ReportOptions {
+    fn default() -> Self {
+        ReportOptions {
+            time_course_arena: Experiment::I,
+            time_course_robots: 100,
+            time_course_rhos: vec![0.1, 0.3, 0.6],
+            command: String::new(),
+            ode: None,
+        }
+    }
+}
+
+/// What [`build_report`] wrote.
+#[derive(Clone, Debug)]
+pub struct ReportSummary {
+    /// The HTML page.
+    pub index: PathBuf,
+    /// Every file written (figures, CSV, text tables, the page).
+    pub files: Vec<PathBuf>,
+    /// Runs in the study.
+    pub runs: usize,
+    /// Planned cells with missing runs.
+    pub missing_cells: Vec<(CellKey, u32, u32)>,
+    /// The validation checks.
+    pub checks: Vec<Check>,
+}
+
+/// Builds the whole report into `out` (created if needed): `index.html`,
+/// `figures/`, `data/` (CSV of every figure and table) and `tables.txt`
+/// (every table as aligned text).
+pub fn build_report(
+    study: &Study,
+    out: &Path,
+    opts: &ReportOptions,
+) -> Result<ReportSummary, ReportError> {
+    let fig_dir = out.join("figures");
+    let data_dir = out.join("data");
+    for d in [out, &fig_dir, &data_dir] {
+        std::fs::create_dir_all(d).map_err(io(d))?;
+    }
+    let mut files = Vec::new();
+    fn put(files: &mut Vec<PathBuf>, path: PathBuf, text: &str) -> Result<(), ReportError> {
+        std::fs::write(&path, text).map_err(io(&path))?;
+        files.push(path);
+        Ok(())
+    }
+    let mut blocks = Vec::new();
+    let mut text_tables = String::new();
+
+    // The figure work per arena is independent; it is computed here and
+    // drawn below, where the drawing dominates the time.
+    struct ArenaFigs {
+        arena: Experiment,
+        hist: Vec<analysis::HistPanel>,
+        boxes: Vec<analysis::BoxPanel>,
+    }
+    let mut arena_figs = Vec::new();
+    for arena in Experiment::ALL {
+        let (sizes, rhos) = analysis::grid(study, arena);
+        if sizes.is_empty() {
+            continue;
+        }
+        let r = arena.roman();
+        let hist = analysis::histograms(study, arena, &sizes);
+        let boxes = analysis::boxplots(study, arena, &sizes, &rhos);
+        put(
+            &mut files,
+            data_dir.join(format!("arena-{r}-histogram.csv")),
+            &analysis::histograms_csv(arena, &hist),
+        )?;
+        put(
+            &mut files,
+            data_dir.join(format!("arena-{r}-boxplot.csv")),
+            &analysis::boxplots_csv(arena, &boxes),
+        )?;
+        let cons = tables::consensus_table(study, arena, &sizes);
+        let acc = tables::accuracy_table(study, arena, &sizes, &rhos);
+        let cons_csv = format!("data/arena-{r}-consensus.csv");
+        let acc_csv = format!("data/arena-{r}-accuracy.csv");
+        put(&mut files, out.join(&cons_csv), &cons.to_csv())?;
+        put(&mut files, out.join(&acc_csv), &acc.to_csv())?;
+        text_tables.push_str(&cons.to_text());
+        text_tables.push('\n');
+        text_tables.push_str(&acc.to_text());
+        text_tables.push('\n');
+
+        blocks.push(html::Block::Heading(format!("Arena {r}")));
+        blocks.push(html::Block::Figure(html::FigureRef {
+            title: format!("Arena {r}, figure 1: largest aggregate at ρ_I = 0"),
+            caption: format!("Histogram of max(Φ_b, Φ_w) at the end of each run without informed robots, one panel per N; bins 0.05 wide, [a, b), the last also holding 1; bars stacked by the colour of the largest aggregate; red line: the 90 % threshold."),
+            png: format!("figures/arena-{r}-histogram.png"),
+            svg: format!("figures/arena-{r}-histogram.svg"),
+            csv: Some(format!("data/arena-{r}-histogram.csv")),
+        }));
+        blocks.push(html::Block::Table(cons, Some(cons_csv)));
+        blocks.push(html::Block::Figure(html::FigureRef {
+            title: format!("Arena {r}, figure 2: Φ_b and Φ_w against ρ_I"),
+            caption: "Box plots over the runs of each cell: Φ_b black, Φ_w grey; box = first to third quartile (R type 7), line = median, whiskers = most extreme values within 1.5 IQR of the box, circles = outliers.".into(),
+            png: format!("figures/arena-{r}-boxplot.png"),
+            svg: format!("figures/arena-{r}-boxplot.svg"),
+            csv: Some(format!("data/arena-{r}-boxplot.csv")),
+        }));
+        blocks.push(html::Block::Table(acc, Some(acc_csv)));
+        arena_figs.push(ArenaFigs { arena, hist, boxes });
+    }
+
+    let tc_arena = opts.time_course_arena;
+    let tc_n = opts.time_course_robots;
+    let courses = analysis::time_courses(study, tc_arena, tc_n, &opts.time_course_rhos);
+    let tc_stem = format!("time-course-arena-{}-N{tc_n}", tc_arena.roman());
+    put(
+        &mut files,
+        data_dir.join(format!("{tc_stem}.csv")),
+        &analysis::time_courses_csv(tc_arena, tc_n, &courses),
+    )?;
+    blocks.push(html::Block::Heading("Time evolution".into()));
+    let without: usize = courses.iter().map(|c| c.runs_without_series).sum();
+    blocks.push(html::Block::Figure(html::FigureRef {
+        title: format!("Figure 3: Φ_b over time, arena {}, N = {tc_n}", tc_arena.roman()),
+        caption: format!(
+            "Median of Φ_b over the runs of each cell (line) and its first to third quartile (band), sampled every {} ticks; 1 tick = 0.1 s.{}",
+            study.runs.first().map_or(100, |r| r.sample_every),
+            if without > 0 { format!(" {without} runs without a stored time course are left out.") } else { String::new() }
+        ),
+        png: format!("figures/{tc_stem}.png"),
+        svg: format!("figures/{tc_stem}.svg"),
+        csv: Some(format!("data/{tc_stem}.csv")),
+    }));
+
+    if let Some(ode) = &opts.ode {
+        blocks.push(html::Block::Heading(
+            "ODE model: bifurcation diagrams".into(),
+        ));
+        for (src, name) in [
+            (&ode.svg, "ode-bifurcation.svg"),
+            (&ode.png, "ode-bifurcation.png"),
+        ] {
+            let dst = fig_dir.join(name);
+            std::fs::copy(src, &dst).map_err(io(src))?;
+            files.push(dst);
+        }
+        blocks.push(html::Block::Figure(html::FigureRef {
+            title: "Bifurcation diagrams of Φ_b against ρ_I (SPEC §7)".into(),
+            caption: "The paper's six (μ, γ) panels, ε = 0.01 1/s, σ = 2: stable branches solid, unstable dashed, saddle-node points marked.".into(),
+            png: "figures/ode-bifurcation.png".into(),
+            svg: "figures/ode-bifurcation.svg".into(),
+            csv: None,
+        }));
+        let csv = "data/ode-folds.csv".to_string();
+        put(&mut files, out.join(&csv), &ode.folds.to_csv())?;
+        text_tables.push_str(&ode.folds.to_text());
+        text_tables.push('\n');
+        blocks.push(html::Block::Table(ode.folds.clone(), Some(csv)));
+    }
+
+    let missing = tables::missing_table(study);
+    put(
+        &mut files,
+        data_dir.join("missing-cells.csv"),
+        &missing.to_csv(),
+    )?;
+    text_tables.push_str(&missing.to_text());
+    text_tables.push('\n');
+
+    let checks = validate::validate(study);
+    let vt = validate::checks_table(&checks);
+    put(&mut files, data_dir.join("validation.csv"), &vt.to_csv())?;
+    text_tables.push_str(&vt.to_text());
+    put(&mut files, out.join("tables.txt"), &text_tables)?;
+
+    // Drawing dominates the report's time; the figures are independent, so
+    // they are drawn on scoped threads (at most seven at once).
+    let mut jobs: Vec<Box<dyn FnOnce() -> Result<[PathBuf; 2], ReportError> + Send + '_>> =
+        Vec::new();
+    for a in &arena_figs {
+        let r = a.arena.roman();
+        let stem_h = fig_dir.join(format!("arena-{r}-histogram"));
+        let stem_b = fig_dir.join(format!("arena-{r}-boxplot"));
+        jobs.push(Box::new(move || {
+            figures::histogram_figure(a.arena, &a.hist, &stem_h)
+        }));
+        jobs.push(Box::new(move || {
+            figures::boxplot_figure(a.arena, &a.boxes, &stem_b)
+        }));
+    }
+    let stem_t = fig_dir.join(&tc_stem);
+    let courses_ref = &courses;
+    jobs.push(Box::new(move || {
+        figures::time_course_figure(tc_arena, tc_n, courses_ref, &stem_t)
+    }));
+    let drawn: Vec<Result<[PathBuf; 2], ReportError>> = std::thread::scope(|s| {
+        let handles: Vec<_> = jobs.into_iter().map(|j| s.spawn(j)).collect();
+        handles
+            .into_iter()
+            .map(|h| match h.join() {
+                Ok(r) => r,
+                Err(p) => std::panic::resume_unwind(p),
+            })
+            .collect()
+    });
+    for d in drawn {
+        files.extend(d?);
+    }
+
+    let page = html::Page {
+        report_command: opts.command.clone(),
+        report_version: env!("CARGO_PKG_VERSION").to_string(),
+        checks: &checks,
+        blocks,
+    };
+    let index = out.join("index.html");
+    std::fs::write(&index, html::render(study, &page)).map_err(io(&index))?;
+    files.push(index.clone());
+    Ok(ReportSummary {
+        index,
+        files,
+        runs: study.runs.len(),
+        missing_cells: study.missing(),
+        checks,
+    })
+}

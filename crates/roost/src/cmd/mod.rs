@@ -1,6 +1,8 @@
 //! One module per subcommand: flag parsing, validation, and output formatting.
 
 pub mod ode;
+pub mod paper;
+pub mod report;
 pub mod render;
 pub mod run;
 pub mod view;

@@ -1,0 +1,203 @@
+//! The report's input: one record per run (the columns of the results store
+//! the report reads), the sweep's provenance, the cells the plan asked for,
+//! and the sampled time courses of the runs the time-course figure needs.
+//! Decoupled from the store so that statistics and figures can be tested on
+//! synthetic studies; [`crate::load`] fills it from a store.
+
+use std::collections::{BTreeMap, HashMap};
+
+use roost_core::metrics::Series;
+use roost_core::{Colour, Experiment};
+
+/// One finished run, as the report sees it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunRecord {
+    /// Identity of the run in the store.
+    pub run_id: u64,
+    /// The paper's arena, or `None` for a custom scenario (left out of the
+    /// per-arena figures).
+    pub arena: Option<Experiment>,
+    /// Swarm size N.
+    pub robots: u32,
+    /// Proportion of informed robots rho_I.
+    pub informed: f64,
+    /// Seed of the run.
+    pub seed: u64,
+    /// Length of the run, ticks.
+    pub ticks: u64,
+    /// Sampling period of the metrics, ticks.
+    pub sample_every: u64,
+    /// Phi_b at the last tick.
+    pub phi_b: f64,
+    /// Phi_w at the last tick.
+    pub phi_w: f64,
+    /// First sampled tick at which the largest aggregate held > 90 % of the
+    /// swarm, if ever.
+    pub first_tick_over_90: Option<u64>,
+    /// Robots aggregated on each site at the last tick.
+    pub final_counts: Vec<u32>,
+    /// Colour of each site (same order as `final_counts`).
+    pub site_colours: Vec<Colour>,
+}
+
+impl RunRecord {
+    /// max(Phi_b, Phi_w): the share of the largest aggregate.
+    pub fn largest(&self) -> f64 {
+        self.phi_b.max(self.phi_w)
+    }
+
+    /// Whether the largest aggregate holds more than 90 % of the swarm
+    /// (SPEC §6), and on which colour. Computed from the integer counts so
+    /// that 0.9 · N itself does not count (it is not "more than 90 %").
+    pub fn over_90(&self) -> Option<Colour> {
+        let n = f64::from(self.robots);
+        // Phi · N recovers the integer count up to rounding; comparing
+        // counts keeps exactly 0.9 N on the "not over" side, as in
+        // roost_core::metrics::over_90.
+        let limit = roost_core::metrics::CONSENSUS_FRACTION * n;
+        if (self.phi_b * n).round() > limit {
+            Some(Colour::Black)
+        } else if (self.phi_w * n).round() > limit {
+            Some(Colour::White)
+        } else {
+            None
+        }
+    }
+
+    /// The colour of the largest aggregate (ties and empty arenas: `None`).
+    pub fn winner(&self) -> Option<Colour> {
+        if self.phi_b > self.phi_w {
+            Some(Colour::Black)
+        } else if self.phi_w > self.phi_b {
+            Some(Colour::White)
+        } else {
+            None
+        }
+    }
+
+    /// Key of the cell this run belongs to, if it is one of the paper's arenas.
+    pub fn cell(&self) -> Option<CellKey> {
+        self.arena
+            .map(|a| CellKey::new(a, self.robots, self.informed))
+    }
+}
+
+/// A cell of the study grid: arena, N and rho_I. rho_I is kept in
+/// thousandths so that cells compare exactly (0.1 + 0.2 ≠ 0.3 in floating
+/// point, and plans may write rho_I either way).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct CellKey {
+    /// Arena number 1, 2 or 3 (ordered like the paper).
+    pub arena: u8,
+    /// Swarm size N.
+    pub robots: u32,
+    /// rho_I in thousandths.
+    pub rho_milli: u32,
+}
+
+impl CellKey {
+    /// The cell of arena `arena`, N = `robots`, rho_I = `informed`.
+    pub fn new(arena: Experiment, robots: u32, informed: f64) -> CellKey {
+        CellKey {
+            arena: arena.number(),
+            robots,
+            rho_milli: rho_milli(informed),
+        }
+    }
+
+    /// The arena.
+    pub fn experiment(&self) -> Experiment {
+        // Keys are only built from an Experiment, so the number is valid.
+        Experiment::from_number(self.arena).unwrap_or(Experiment::I)
+    }
+
+    /// rho_I as a number.
+    pub fn rho(&self) -> f64 {
+        f64::from(self.rho_milli) / 1000.0
+    }
+
+    /// "arena I, N = 20, rho_I = 0.1".
+    pub fn label(&self) -> String {
+        format!(
+            "arena {}, N = {}, rho_I = {}",
+            self.experiment().roman(),
+            self.robots,
+            fmt_rho(self.rho_milli)
+        )
+    }
+}
+
+/// rho_I in thousandths, rounded.
+pub fn rho_milli(rho: f64) -> u32 {
+    (rho * 1000.0).round().max(0.0) as u32
+}
+
+/// rho_I in thousandths as the shortest decimal: 100 → "0.1", 0 → "0", 1000 → "1".
+pub fn fmt_rho(milli: u32) -> String {
+    let s = format!("{:.3}", f64::from(milli) / 1000.0);
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    s.to_string()
+}
+
+/// Provenance of the study: what made it and with which settings.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct StudyInfo {
+    /// The exact command that ran the sweep.
+    pub command: String,
+    /// roost version of the sweep.
+    pub roost_version: String,
+    /// Git commit of the sweep's build, if known.
+    pub git_commit: Option<String>,
+    /// The sweep plan, TOML (profile and parameters).
+    pub plan_toml: String,
+    /// Hash of the plan.
+    pub plan_hash: String,
+    /// Master seed.
+    pub master_seed: u64,
+    /// Number of runs the plan asks for.
+    pub total_runs: u64,
+    /// When the store was created.
+    pub created_at: String,
+    /// Profile names found in the runs ("paper", "argos-2018").
+    pub profiles: Vec<String>,
+}
+
+/// Everything a report is built from.
+#[derive(Clone, Debug, Default)]
+pub struct Study {
+    /// Provenance, when the store has it.
+    pub info: Option<StudyInfo>,
+    /// Finished runs.
+    pub runs: Vec<RunRecord>,
+    /// Cells the plan asks for, with the number of runs each should have;
+    /// empty when the plan is unknown (then nothing can be called missing).
+    pub expected: BTreeMap<CellKey, u32>,
+    /// Time courses of (some) runs, by run id.
+    pub series: HashMap<u64, Series>,
+}
+
+impl Study {
+    /// Indices of the runs of each cell, cells in paper order.
+    pub fn cells(&self) -> BTreeMap<CellKey, Vec<usize>> {
+        let mut m: BTreeMap<CellKey, Vec<usize>> = BTreeMap::new();
+        for (i, r) in self.runs.iter().enumerate() {
+            if let Some(k) = r.cell() {
+                m.entry(k).or_default().push(i);
+            }
+        }
+        m
+    }
+
+    /// Planned cells with fewer runs than planned: (cell, runs found, runs
+    /// planned). A cell with no runs at all is listed with 0.
+    pub fn missing(&self) -> Vec<(CellKey, u32, u32)> {
+        let cells = self.cells();
+        self.expected
+            .iter()
+            .filter_map(|(k, &want)| {
+                let have = cells.get(k).map_or(0, |v| v.len() as u32);
+                (have < want).then_some((*k, have, want))
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,451 @@
+//! Validation against the published claims (SPEC §6): each claim becomes
+//! one or more checks with an explicit decision rule, the paper's value,
+//! ours, and an interval. The rules are stated in [`RULES`] and printed in
+//! the report so that a reader can re-decide from the numbers.
+
+use std::collections::BTreeMap;
+
+use roost_core::{Colour, Experiment};
+
+use crate::stats::{quantile_sorted, sorted, spearman, Proportion};
+use crate::study::{fmt_rho, CellKey, RunRecord, Study};
+use crate::tables::{above, Table};
+
+/// Outcome of one check.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    /// The decision rule holds.
+    Reproduced,
+    /// The decision rule fails.
+    NotReproduced,
+    /// The cells the check needs have no runs.
+    NoData,
+}
+
+impl Verdict {
+    /// "reproduced", "not reproduced" or "no data".
+    pub fn name(self) -> &'static str {
+        match self {
+            Verdict::Reproduced => "reproduced",
+            Verdict::NotReproduced => "not reproduced",
+            Verdict::NoData => "no data",
+        }
+    }
+
+    fn of(ok: bool) -> Verdict {
+        if ok {
+            Verdict::Reproduced
+        } else {
+            Verdict::NotReproduced
+        }
+    }
+}
+
+/// One check of one published claim.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Check {
+    /// Short id, e.g. "I-a N=20".
+    pub id: String,
+    /// The claim in words.
+    pub claim: String,
+    /// The paper's value.
+    pub paper: String,
+    /// Our value.
+    pub ours: String,
+    /// Our interval (Wilson 95 % unless stated).
+    pub interval: String,
+    /// The verdict under the rule of this claim (see [`RULES`]).
+    pub verdict: Verdict,
+}
+
+/// The decision rules, one per claim id prefix, as printed in the report.
+pub const RULES: &[(&str, &str)] = &[
+    ("I-a", "Share of runs at ρ_I = 0 whose largest aggregate holds > 90 % of N (per N). Reproduced iff the paper's share lies inside our Wilson 95 % interval."),
+    ("I-b", "Among those > 90 % runs at ρ_I = 0, the share on black. Reproduced iff our Wilson 95 % interval contains 50 % (no detectable colour bias)."),
+    ("I-c", "At ρ_I = 0.1, among runs whose largest aggregate has a colour (Φ_b ≠ Φ_w), the share where it is black. Reproduced iff the Wilson 95 % lower bound exceeds 50 %."),
+    ("I-d", "Pooled over the cells ρ_I ≥ 0.2 (N = 20, 50) or ρ_I ≥ 0.3 (N = 100), the share of runs with Φ_b > 0.9. Reproduced iff every run has Φ_b > 0.9 (the paper says every run; no tolerance)."),
+    ("I-e", "Accuracy: per cell, the share of runs with Φ_b > 0.9 against ρ_I over the whole grid. Reproduced iff Spearman's rank correlation is ≥ 0.5 and the Wilson intervals at the lowest and highest ρ_I do not overlap."),
+    ("I-f", "Speed: per cell, the median first tick with a > 90 % aggregate (runs that never get there count as reaching it after the end of the run) against ρ_I. Reproduced iff Spearman's rank correlation is ≤ −0.5. Interval: interquartile range at the ends."),
+    ("II-a", "At ρ_I = 0, among runs whose largest aggregate has a colour, the share where it is white. Reproduced iff the Wilson 95 % lower bound exceeds 50 %."),
+    ("II-b", "The smallest ρ_I at which the largest aggregate is black in significantly more than half the runs (Wilson 95 % lower bound > 50 %). Reproduced iff it is 0.2 or 0.3."),
+    ("III-a", "N = 100, pooled over ρ_I > 0.7: share of runs ending with two aggregates, one on each black site (each black site holding ≥ 10 % of N). Reproduced iff the Wilson 95 % lower bound is ≥ 10 % (\"often\": clearly more than one run in ten)."),
+];
+
+fn runs_in<'a>(
+    study: &'a Study,
+    cells: &'a BTreeMap<CellKey, Vec<usize>>,
+    key: CellKey,
+) -> Vec<&'a RunRecord> {
+    cells
+        .get(&key)
+        .into_iter()
+        .flatten()
+        .map(|&i| &study.runs[i])
+        .collect()
+}
+
+fn ci(p: &Proportion) -> String {
+    p.wilson().map_or_else(
+        || "–".to_string(),
+        |(lo, hi)| format!("[{:.1}, {:.1}] %", 100.0 * lo, 100.0 * hi),
+    )
+}
+
+fn share(p: &Proportion) -> String {
+    p.estimate().map_or_else(
+        || "no runs".to_string(),
+        |e| format!("{:.1} % ({}/{})", 100.0 * e, p.k, p.n),
+    )
+}
+
+fn check(
+    id: String,
+    claim: &str,
+    paper: &str,
+    p: &Proportion,
+    ok: impl FnOnce(&Proportion) -> bool,
+) -> Check {
+    let verdict = if p.n == 0 {
+        Verdict::NoData
+    } else {
+        Verdict::of(ok(p))
+    };
+    Check {
+        id,
+        claim: claim.to_string(),
+        paper: paper.to_string(),
+        ours: share(p),
+        interval: ci(p),
+        verdict,
+    }
+}
+
+/// The share of runs (with a coloured winner) whose largest aggregate has colour `c`.
+fn winner_share(runs: &[&RunRecord], c: Colour) -> Proportion {
+    Proportion::count(runs.iter().filter(|r| r.winner().is_some()), |r| {
+        r.winner() == Some(c)
+    })
+}
+
+/// Both black sites hold ≥ 10 % of the swarm.
+fn two_black_aggregates(r: &RunRecord) -> bool {
+    let min = (f64::from(r.robots) * 0.1).ceil() as u32;
+    let black: Vec<u32> = r
+        .final_counts
+        .iter()
+        .zip(&r.site_colours)
+        .filter(|(_, &c)| c == Colour::Black)
+        .map(|(&n, _)| n)
+        .collect();
+    black.len() >= 2 && black.iter().filter(|&&n| n >= min).count() >= 2
+}
+
+/// Runs every check on the study.
+pub fn validate(study: &Study) -> Vec<Check> {
+    let cells = study.cells();
+    let mut out = Vec::new();
+    let a1 = Experiment::I;
+    let rhos_of = |arena: Experiment, n: u32| -> Vec<u32> {
+        let mut v: Vec<u32> = cells
+            .keys()
+            .chain(study.expected.keys())
+            .filter(|k| k.arena == arena.number() && k.robots == n)
+            .map(|k| k.rho_milli)
+            .collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    };
+    let key = |arena: Experiment, n: u32, rho: u32| CellKey {
+        arena: arena.number(),
+        robots: n,
+        rho_milli: rho,
+    };
+
+    for (n, paper) in [(20u32, 0.99), (50, 0.86), (100, 0.75)] {
+        let runs = runs_in(study, &cells, CellKey::new(a1, n, 0.0));
+        let p = Proportion::count(&runs, |r| r.over_90().is_some());
+        out.push(check(
+            format!("I-a N={n}"),
+            "ρ_I = 0: most runs form a > 90 % aggregate",
+            &format!("{:.0} % of runs", 100.0 * paper),
+            &p,
+            |p| {
+                p.wilson()
+                    .is_some_and(|(lo, hi)| lo <= paper && paper <= hi)
+            },
+        ));
+    }
+    for n in [20u32, 50, 100] {
+        let runs = runs_in(study, &cells, CellKey::new(a1, n, 0.0));
+        let p = Proportion::count(runs.iter().filter(|r| r.over_90().is_some()), |r| {
+            r.over_90() == Some(Colour::Black)
+        });
+        out.push(check(
+            format!("I-b N={n}"),
+            "ρ_I = 0: > 90 % aggregates about equally often on black and white",
+            "≈ 50 % on black",
+            &p,
+            |p| p.wilson().is_some_and(|(lo, hi)| lo <= 0.5 && 0.5 <= hi),
+        ));
+    }
+    for n in [20u32, 50, 100] {
+        let runs = runs_in(study, &cells, CellKey::new(a1, n, 0.1));
+        let p = winner_share(&runs, Colour::Black);
+        out.push(check(
+            format!("I-c N={n}"),
+            "ρ_I = 0.1: the balance breaks towards black",
+            "> 50 % of largest aggregates on black",
+            &p,
+            |p| p.wilson().is_some_and(|(lo, _)| lo > 0.5),
+        ));
+    }
+    for (n, from) in [(20u32, 200u32), (50, 200), (100, 300)] {
+        let runs: Vec<&RunRecord> = rhos_of(a1, n)
+            .into_iter()
+            .filter(|&r| r >= from)
+            .flat_map(|r| runs_in(study, &cells, key(a1, n, r)))
+            .collect();
+        let p = Proportion::count(&runs, |r| above(r.phi_b, r.robots, 0.9));
+        out.push(check(
+            format!("I-d N={n}"),
+            &format!(
+                "ρ_I ≥ {}: every run ends with > 90 % on black",
+                fmt_rho(from)
+            ),
+            "100 % of runs",
+            &p,
+            |p| p.k == p.n,
+        ));
+    }
+    for n in [20u32, 50, 100] {
+        out.push(accuracy_check(study, &cells, &rhos_of(a1, n), n));
+        out.push(speed_check(study, &cells, &rhos_of(a1, n), n));
+    }
+
+    let a2 = Experiment::II;
+    for n in [20u32, 50, 100] {
+        let runs = runs_in(study, &cells, CellKey::new(a2, n, 0.0));
+        let p = winner_share(&runs, Colour::White);
+        out.push(check(
+            format!("II-a N={n}"),
+            "ρ_I = 0: the swarm favours white (twice the area)",
+            "> 50 % of largest aggregates on white",
+            &p,
+            |p| p.wilson().is_some_and(|(lo, _)| lo > 0.5),
+        ));
+    }
+    for n in [20u32, 50, 100] {
+        let mut first = None;
+        let mut trail = Vec::new();
+        let mut any = false;
+        for rho in rhos_of(a2, n) {
+            let runs = runs_in(study, &cells, key(a2, n, rho));
+            any |= !runs.is_empty();
+            let p = winner_share(&runs, Colour::Black);
+            if rho <= 400 && p.n > 0 {
+                trail.push(format!(
+                    "{}: {:.0} %",
+                    fmt_rho(rho),
+                    100.0 * p.estimate().unwrap_or(0.0)
+                ));
+            }
+            if first.is_none() && p.wilson().is_some_and(|(lo, _)| lo > 0.5) {
+                first = Some((rho, p));
+            }
+        }
+        let verdict = match (any, first) {
+            (false, _) => Verdict::NoData,
+            (true, Some((rho, _))) => Verdict::of((200..=300).contains(&rho)),
+            (true, None) => Verdict::NotReproduced,
+        };
+        out.push(Check {
+            id: format!("II-b N={n}"),
+            claim: "20–30 % informed robots invert the preference to black".into(),
+            paper: "ρ_I = 0.2–0.3".into(),
+            ours: match first {
+                _ if !any => "no runs".to_string(),
+                Some((rho, _)) => format!(
+                    "ρ_I = {} (black share by ρ_I: {})",
+                    fmt_rho(rho),
+                    trail.join(", ")
+                ),
+                None => format!("never (black share by ρ_I: {})", trail.join(", ")),
+            },
+            interval: first.map_or_else(|| "–".to_string(), |(_, p)| ci(&p)),
+            verdict,
+        });
+    }
+
+    let a3 = Experiment::III;
+    let runs: Vec<&RunRecord> = rhos_of(a3, 100)
+        .into_iter()
+        .filter(|&r| r > 700)
+        .flat_map(|r| runs_in(study, &cells, key(a3, 100, r)))
+        .collect();
+    let p = Proportion::count(&runs, |r| two_black_aggregates(r));
+    out.push(check(
+        "III-a N=100".into(),
+        "ρ_I > 0.7: often two aggregates, one on each black site",
+        "often",
+        &p,
+        |p| p.wilson().is_some_and(|(lo, _)| lo >= 0.1),
+    ));
+    out
+}
+
+fn accuracy_check(
+    study: &Study,
+    cells: &BTreeMap<CellKey, Vec<usize>>,
+    rhos: &[u32],
+    n: u32,
+) -> Check {
+    let mut xs = Vec::new();
+    let mut ys = Vec::new();
+    let mut ends: Vec<(u32, Proportion)> = Vec::new();
+    for &rho in rhos {
+        let runs = runs_in(
+            study,
+            cells,
+            CellKey {
+                arena: 1,
+                robots: n,
+                rho_milli: rho,
+            },
+        );
+        let p = Proportion::count(&runs, |r| above(r.phi_b, r.robots, 0.9));
+        if let Some(e) = p.estimate() {
+            xs.push(f64::from(rho));
+            ys.push(e);
+            ends.push((rho, p));
+        }
+    }
+    let s = spearman(&xs, &ys);
+    let (lo, hi) = (ends.first().copied(), ends.last().copied());
+    let verdict = match (lo, hi) {
+        (Some((r0, p0)), Some((r1, p1))) if r1 > r0 => {
+            let apart = match (p0.wilson(), p1.wilson()) {
+                (Some((_, h0)), Some((l1, _))) => h0 < l1,
+                _ => false,
+            };
+            Verdict::of(s.unwrap_or(0.0) >= 0.5 && apart)
+        }
+        _ => Verdict::NoData,
+    };
+    let (ours, interval) = match (lo, hi) {
+        (Some((r0, p0)), Some((r1, p1))) => (
+            format!(
+                "Φ_b > 0.9 in {:.0} % (ρ_I = {}) → {:.0} % (ρ_I = {}); Spearman {}",
+                100.0 * p0.estimate().unwrap_or(0.0),
+                fmt_rho(r0),
+                100.0 * p1.estimate().unwrap_or(0.0),
+                fmt_rho(r1),
+                s.map_or("undefined".to_string(), |s| format!("{s:.2}"))
+            ),
+            format!("{} → {}", ci(&p0), ci(&p1)),
+        ),
+        _ => ("no runs".to_string(), "–".to_string()),
+    };
+    Check {
+        id: format!("I-e N={n}"),
+        claim: "accuracy (Φ_b > 0.9) rises with ρ_I".into(),
+        paper: "rises".into(),
+        ours,
+        interval,
+        verdict,
+    }
+}
+
+fn speed_check(
+    study: &Study,
+    cells: &BTreeMap<CellKey, Vec<usize>>,
+    rhos: &[u32],
+    n: u32,
+) -> Check {
+    let mut xs = Vec::new();
+    let mut ys = Vec::new();
+    let mut ends: Vec<(u32, f64, f64, f64)> = Vec::new();
+    for &rho in rhos {
+        let runs = runs_in(
+            study,
+            cells,
+            CellKey {
+                arena: 1,
+                robots: n,
+                rho_milli: rho,
+            },
+        );
+        if runs.is_empty() {
+            continue;
+        }
+        // Censored at the run's end: "never" ranks after every finite time.
+        let t: Vec<f64> = runs
+            .iter()
+            .map(|r| {
+                r.first_tick_over_90
+                    .unwrap_or(r.ticks + r.sample_every.max(1)) as f64
+                    / 10.0
+            })
+            .collect();
+        let t = sorted(&t);
+        let q = |p| quantile_sorted(&t, p).unwrap_or(f64::NAN);
+        xs.push(f64::from(rho));
+        ys.push(q(0.5));
+        ends.push((rho, q(0.25), q(0.5), q(0.75)));
+    }
+    let s = spearman(&xs, &ys);
+    let verdict = if ends.len() < 2 {
+        Verdict::NoData
+    } else {
+        Verdict::of(s.is_some_and(|s| s <= -0.5))
+    };
+    let (ours, interval) = match (ends.first(), ends.last()) {
+        (Some(a), Some(b)) => (
+            format!(
+                "median time to > 90 %: {:.0} s (ρ_I = {}) → {:.0} s (ρ_I = {}); Spearman {}",
+                a.2,
+                fmt_rho(a.0),
+                b.2,
+                fmt_rho(b.0),
+                s.map_or("undefined".to_string(), |s| format!("{s:.2}"))
+            ),
+            format!(
+                "IQR [{:.0}, {:.0}] s → [{:.0}, {:.0}] s",
+                a.1, a.3, b.1, b.3
+            ),
+        ),
+        _ => ("no runs".to_string(), "–".to_string()),
+    };
+    Check {
+        id: format!("I-f N={n}"),
+        claim: "speed (time to a > 90 % aggregate) rises with ρ_I".into(),
+        paper: "rises".into(),
+        ours,
+        interval,
+        verdict,
+    }
+}
+
+/// The checks as a table (for the text golden file, CSV and HTML).
+pub fn checks_table(checks: &[Check]) -> Table {
+    Table {
+        title: "Validation against the published claims (SPEC §6)".into(),
+        columns: ["check", "claim", "paper", "ours", "interval", "verdict"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
+        rows: checks
+            .iter()
+            .map(|c| {
+                vec![
+                    c.id.clone(),
+                    c.claim.clone(),
+                    c.paper.clone(),
+                    c.ours.clone(),
+                    c.interval.clone(),
+                    c.verdict.name().to_string(),
+                ]
+            })
+            .collect(),
+    }
+}
