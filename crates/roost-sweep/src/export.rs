@@ -333,7 +333,7 @@ fn write_runs_parquet(
         .iter()
         .map(|k| {
             rows.iter()
-                .all(|r| r.params.get(k).map_or(true, |v| v.is_number()))
+                .all(|r| r.params.get(k).is_none_or(|v| v.is_number()))
         })
         .collect();
     for (k, &num) in keys.iter().zip(&numeric) {

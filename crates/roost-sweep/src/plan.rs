@@ -642,10 +642,10 @@ fn expand_range(key: &str, t: &toml::Table) -> Result<Vec<toml::Value>, PlanErro
     let f = as_f64(&format!("{key}.from"), from)?;
     let t_ = as_f64(&format!("{key}.to"), to)?;
     let s = as_f64(&format!("{key}.step"), step)?;
-    if !(s > 0.0) || !s.is_finite() {
+    if s.is_nan() || s <= 0.0 || s.is_infinite() {
         return Err(invalid(&format!("{key}.step"), step, "a number > 0"));
     }
-    if !(t_ >= f) {
+    if t_.is_nan() || t_ < f {
         return Err(invalid(
             &format!("{key}.to"),
             to,

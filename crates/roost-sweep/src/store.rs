@@ -586,7 +586,7 @@ fn encode_counts(series: &Series, robots: u32) -> (i64, Vec<u8>) {
 /// The sampled ticks of a run of `ticks` ticks sampled every `k`.
 pub fn sample_ticks(ticks: u64, k: u64) -> Vec<u64> {
     let mut v: Vec<u64> = (1..=ticks / k).map(|s| s * k).collect();
-    if ticks % k != 0 {
+    if !ticks.is_multiple_of(k) {
         v.push(ticks);
     }
     v
