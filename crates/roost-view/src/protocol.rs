@@ -21,8 +21,9 @@ pub const HARD_MESSAGE_BYTES: usize = 64 * 1024;
 /// Fastest paced speed, ticks per simulated-time second of wall time;
 /// `0` asks for as fast as possible instead.
 pub const MAX_SPEED: u32 = 1_000_000;
-/// Most ticks one `step` command may ask for.
-pub const MAX_STEP: u32 = 100_000;
+/// Most ticks one `step` command may ask for (a second of stepping at the
+/// largest N, during which the tab's other commands wait).
+pub const MAX_STEP: u32 = 1000;
 
 /// Pacing of a playing run.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -27,6 +27,10 @@ use crate::session::Session;
 
 /// Most simultaneous simulations (tabs) one server runs.
 pub const MAX_SESSIONS: usize = 32;
+/// Commands queued for one simulation at most; a page that sends faster
+/// than its simulation applies them gets an error instead of growing the
+/// queue.
+pub const MAX_QUEUED_COMMANDS: usize = 64;
 /// Wall time between frames of a playing run (about 30 frames per second).
 pub const FRAME_INTERVAL: Duration = Duration::from_millis(33);
 /// Wall time per frame spent stepping at most, leaving the rest of the
@@ -217,7 +221,7 @@ async fn connection(mut socket: WebSocket, app: AppState) {
             return;
         }
     };
-    let (cmd_tx, cmd_rx) = mpsc::channel::<Command>();
+    let (cmd_tx, cmd_rx) = mpsc::sync_channel::<Command>(MAX_QUEUED_COMMANDS);
     let (out_tx, mut out_rx) = tokio::sync::mpsc::channel::<Out>(4);
     let spawned = std::thread::Builder::new()
         .name("roost-view-session".into())
@@ -237,11 +241,16 @@ async fn connection(mut socket: WebSocket, app: AppState) {
         tokio::select! {
             msg = socket.recv() => match msg {
                 Some(Ok(Message::Text(text))) => match protocol::parse(text.as_str()) {
-                    Ok(cmd) => {
-                        if cmd_tx.send(cmd).is_err() {
-                            break;
+                    Ok(cmd) => match cmd_tx.try_send(cmd) {
+                        Ok(()) => {}
+                        Err(mpsc::TrySendError::Full(_)) => {
+                            let e = format!("command dropped: more than {MAX_QUEUED_COMMANDS} waiting");
+                            if socket.send(Message::Text(error_json(&e).into())).await.is_err() {
+                                break;
+                            }
                         }
-                    }
+                        Err(mpsc::TrySendError::Disconnected(_)) => break,
+                    },
                     Err(e) => {
                         if socket.send(Message::Text(error_json(&e.0).into())).await.is_err() {
                             break;
