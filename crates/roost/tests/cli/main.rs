@@ -1,6 +1,7 @@
 //! Integration tests of the `roost` binary, one module per subcommand.
 
 mod ode;
+mod report;
 mod run;
 mod view;
 mod sweep;
