@@ -10,7 +10,7 @@
 use crate::params::{ControllerParams, ObstacleReaction, OverSiteWalk, Params, TurnExecution};
 use crate::rng::{wrapped_cauchy, Pcg32};
 use crate::scenario::Colour;
-use crate::sensors::{Ground, View};
+use crate::sensors::{Ground, Scan, View};
 
 /// The broadcast controller state.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
@@ -146,7 +146,7 @@ fn probability_table(n_max: u32, p: impl Fn(u32) -> f64, rate: f64) -> Vec<f64> 
 pub struct Senses<'v, 'a> {
     view: &'v View<'a>,
     i: usize,
-    obstacle: Option<bool>,
+    scan: Option<Scan>,
     ground: Option<Ground>,
 }
 
@@ -156,15 +156,21 @@ impl<'v, 'a> Senses<'v, 'a> {
         Senses {
             view,
             i,
-            obstacle: None,
+            scan: None,
             ground: None,
         }
     }
 
     fn obstacle(&mut self) -> bool {
-        *self
+        self.scan
+            .get_or_insert_with(|| self.view.scan(self.i))
             .obstacle
-            .get_or_insert_with(|| self.view.obstacle(self.i))
+    }
+
+    /// Whether another robot may touch this one by the end of the tick;
+    /// `true` (the safe answer) if the controller never looked.
+    pub fn crowded(&self) -> bool {
+        self.scan.is_none_or(|s| s.crowded)
     }
 
     fn ground(&mut self) -> Ground {
@@ -173,6 +179,11 @@ impl<'v, 'a> Senses<'v, 'a> {
 
     fn stay_messages(&self, limit: u32) -> u32 {
         self.view.stay_messages(self.i, limit)
+    }
+
+    /// Whether to decide draws the straightforward way (count all, compare).
+    fn reference(&self) -> bool {
+        self.view.reference
     }
 }
 
@@ -290,10 +301,15 @@ impl Brain {
             if draw {
                 self.since_draw = 0;
                 let u = self.rng.uniform();
-                let join = match cfg.join_threshold(u) {
-                    None => false,
-                    Some(0) => true,
-                    Some(m) => s.stay_messages(m) >= m,
+                let join = if s.reference() {
+                    let n = cfg.params.capped(s.stay_messages(u32::MAX));
+                    u < cfg.params.p_stay(n)
+                } else {
+                    match cfg.join_threshold(u) {
+                        None => false,
+                        Some(0) => true,
+                        Some(m) => s.stay_messages(m) >= m,
+                    }
                 };
                 if join {
                     self.state = State::Stay;
@@ -444,9 +460,14 @@ impl Brain {
         }
         self.since_draw = 0;
         let u = self.rng.uniform();
-        let leave = match cfg.leave_threshold(u) {
-            None => true,
-            Some(m) => s.stay_messages(m) < m,
+        let leave = if s.reference() {
+            let n = cfg.params.capped(s.stay_messages(u32::MAX));
+            u < cfg.params.p_leave(n)
+        } else {
+            match cfg.leave_threshold(u) {
+                None => true,
+                Some(m) => s.stay_messages(m) < m,
+            }
         };
         if !leave {
             return Motion::Still;
@@ -463,11 +484,18 @@ impl Brain {
         self.forward_avoiding(s, cfg, Phase::Straight)
     }
 
-    /// The next tick at which this robot draws or moves, if it is standing
-    /// between draws: `Some(ticks until its next P_leave draw)`.
+    /// For a robot standing between draws: the number of coming ticks in
+    /// which it will do nothing but wait (its next step is then its draw).
     pub fn standing_wait(&self, cfg: &ControllerConfig) -> Option<u32> {
         (self.state == State::Stay && self.phase == Phase::Standing)
-            .then(|| cfg.params.leave_period - 1 - self.since_draw)
+            .then(|| cfg.params.leave_period.saturating_sub(1 + self.since_draw))
+    }
+
+    /// Skips `ticks` waiting ticks of a standing robot at once: afterwards
+    /// the brain is as if it had been stepped that many times.
+    pub fn fast_forward_standing(&mut self, ticks: u32) {
+        debug_assert!(self.phase == Phase::Standing);
+        self.since_draw += ticks;
     }
 }
 

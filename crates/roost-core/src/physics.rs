@@ -133,7 +133,8 @@ impl ContactScratch {
 /// clamp). Chains of contacts converge in a few sweeps, where a Jacobi
 /// scheme needs as many sweeps as the chain is long. Every order involved
 /// is an index order, so the result is fixed by the state alone, not by the
-/// grid's internal order. `grid` may be stale by the motion of this tick;
+/// grid's internal order. Without a grid every robot is considered (the
+/// reference stepping). `grid` may be stale by the motion of this tick;
 /// `slack` bounds how far any robot has moved since it was binned, so that
 /// a query with reach 2 r + slack still finds every disc that can touch.
 #[allow(clippy::too_many_arguments)]
@@ -143,7 +144,7 @@ pub fn resolve_contacts(
     y: &mut [f64],
     radius: f64,
     wall_limit: f64,
-    grid: &Grid,
+    grid: Option<&Grid>,
     slack: f64,
     scratch: &mut ContactScratch,
 ) -> usize {
@@ -171,14 +172,20 @@ pub fn resolve_contacts(
             let i = i as usize;
             found.clear();
             let (px, py) = (x[i], y[i]);
-            grid.for_each_near(px, py, reach, |j| {
+            let mut consider = |j: u32| {
                 let dx = x[j as usize] - px;
                 let dy = y[j as usize] - py;
                 if j as usize != i && dx * dx + dy * dy < settle * settle {
                     found.push(j);
                 }
                 true
-            });
+            };
+            match grid {
+                Some(grid) => grid.for_each_near(px, py, reach, consider),
+                None => (0..x.len() as u32).for_each(|j| {
+                    consider(j);
+                }),
+            }
             if found.is_empty() {
                 continue;
             }
@@ -247,7 +254,16 @@ mod tests {
         let mut grid = Grid::new(4.0, 3);
         grid.rebuild(&x, &y);
         let mut scratch = ContactScratch::new(3);
-        resolve_contacts(&[0], &mut x, &mut y, r, 4.0 - r, &grid, 0.05, &mut scratch);
+        resolve_contacts(
+            &[0],
+            &mut x,
+            &mut y,
+            r,
+            4.0 - r,
+            Some(&grid),
+            0.05,
+            &mut scratch,
+        );
         let d = (x[1] - x[0]).hypot(y[1] - y[0]);
         assert!((d - 2.0 * r).abs() < 1e-12, "{d}");
         // Each moved half of the overlap, symmetric about the midpoint.
@@ -266,7 +282,16 @@ mod tests {
         grid.rebuild(&x, &y);
         let moved: Vec<u32> = (0..n as u32).collect();
         let mut scratch = ContactScratch::new(n);
-        let sweeps = resolve_contacts(&moved, &mut x, &mut y, r, 1.0, &grid, 0.5, &mut scratch);
+        let sweeps = resolve_contacts(
+            &moved,
+            &mut x,
+            &mut y,
+            r,
+            1.0,
+            Some(&grid),
+            0.5,
+            &mut scratch,
+        );
         assert!(
             max_overlap(&x, &y, r) < 1e-3,
             "{} after {sweeps} sweeps: {x:?}",
@@ -296,8 +321,6 @@ mod tests {
         for _ in 0..44 {
             actuate(&drive, Motion::TurnRight, &mut x, &mut y, &mut hx, &mut hy);
         }
-        assert!(
-            (libm::atan2(hy, hx) - (6.2857142857 - 2.0 * std::f64::consts::PI) * -1.0).abs() < 1e-6
-        );
+        assert!((libm::atan2(hy, hx) + (6.2857142857 - 2.0 * std::f64::consts::PI)).abs() < 1e-6);
     }
 }

@@ -392,7 +392,7 @@ impl Scenario {
         positive("params.robot.proximity_range", robot.proximity_range)?;
         probability("params.robot.obstacle_threshold", robot.obstacle_threshold)?;
         for (k, [x, y]) in robot.ground_sensors.iter().enumerate() {
-            if !(x.hypot(*y) < robot.body_radius) {
+            if x.hypot(*y) >= robot.body_radius || !x.is_finite() || !y.is_finite() {
                 return fail(
                     &format!("params.robot.ground_sensors[{k}]"),
                     format!("[{x}, {y}]"),

@@ -93,6 +93,8 @@ pub struct SensorConfig {
     /// max |ground sensor offset|, for the all-in / all-out shortcut.
     pub(crate) ground_reach: f64,
     pub(crate) perception: Perception,
+    /// Centre distance under which two robots may touch by the end of a tick.
+    pub(crate) contact_reach: f64,
     pub(crate) rab_range: f64,
     pub(crate) line_of_sight: bool,
     pub(crate) rab_noise: f64,
@@ -110,7 +112,7 @@ impl SensorConfig {
         let front_rays = (0..PROXIMITY_RAYS)
             .filter(|&k| {
                 let a = ray_angle(k);
-                a < PI / 2.0 || a > 1.5 * PI
+                !(PI / 2.0..=1.5 * PI).contains(&a)
             })
             .collect();
         let ground_reach = robot
@@ -127,6 +129,7 @@ impl SensorConfig {
             ground: robot.ground_sensors,
             ground_reach,
             perception: params.controller.perception,
+            contact_reach: 2.0 * robot.body_radius + 2.0 * robot.step_length() + 1e-9,
             rab_range: params.rab.range,
             line_of_sight: params.rab.line_of_sight,
             rab_noise: params.rab.distance_noise,
@@ -160,6 +163,19 @@ pub struct View<'a> {
     pub seed: u64,
     /// The tick being computed.
     pub tick: u64,
+    /// Answer every query by brute force over all robots and all rays (the
+    /// reference stepping that the fast paths are tested against).
+    pub reference: bool,
+}
+
+/// What one neighbourhood scan of a robot found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Scan {
+    /// A front ray reads above the obstacle threshold.
+    pub obstacle: bool,
+    /// Another robot is within two body radii plus two steps: after this
+    /// tick's motion the two could touch.
+    pub crowded: bool,
 }
 
 /// What the ground sensors of a robot report.
@@ -212,34 +228,105 @@ impl View<'_> {
     /// threshold. Exact: only objects within the obstacle reach can produce
     /// such a reading, so only those are ray-cast.
     pub fn obstacle(&self, i: usize) -> bool {
-        let Some(reach) = self.cfg.obstacle_reach else {
-            return false;
-        };
+        self.scan(i).obstacle
+    }
+
+    /// One pass over robot i's neighbourhood: the obstacle test, and whether
+    /// any robot is close enough to touch it by the end of the tick.
+    pub fn scan(&self, i: usize) -> Scan {
+        if self.reference {
+            return self.scan_reference(i);
+        }
         let r = self.cfg.body_radius;
         let (px, py) = (self.x[i], self.y[i]);
-        let wall_near = px * px + py * py > (self.arena_radius - r - reach).max(0.0).powi(2);
-        let near = 2.0 * r + reach;
-        let mut robot_near = false;
-        self.grid.for_each_near(px, py, near, |j| {
-            let j = j as usize;
-            if j != i {
-                let dx = self.x[j] - px;
-                let dy = self.y[j] - py;
-                // Behind the robot cannot meet a front ray.
-                if dx * dx + dy * dy < near * near && dx * self.hx[i] + dy * self.hy[i] > -r {
-                    robot_near = true;
-                    return false;
+        let (hx, hy) = (self.hx[i], self.hy[i]);
+        let reach = self.cfg.obstacle_reach;
+        let front_near = reach.map_or(0.0, |d| 2.0 * r + d);
+        let contact = self.cfg.contact_reach;
+        let scan_reach = front_near.max(contact);
+        // Robots in front within the obstacle reach: the only ones a front
+        // ray reading above the threshold can come from.
+        let mut front = [0u32; 8];
+        let mut n_front = 0;
+        let mut overflow = false;
+        let mut crowded = false;
+        self.grid.for_each_near(px, py, scan_reach, |j| {
+            if j as usize == i {
+                return true;
+            }
+            let dx = self.x[j as usize] - px;
+            let dy = self.y[j as usize] - py;
+            let d2 = dx * dx + dy * dy;
+            crowded |= d2 < contact * contact;
+            // Behind the robot cannot meet a front ray.
+            if d2 < front_near * front_near && dx * hx + dy * hy > -r {
+                if n_front < front.len() {
+                    front[n_front] = j;
+                    n_front += 1;
+                } else {
+                    overflow = true;
                 }
             }
             true
         });
-        if !wall_near && !robot_near {
-            return false;
+        let Some(reach) = reach else {
+            return Scan {
+                obstacle: false,
+                crowded,
+            };
+        };
+        let wall_near = px * px + py * py > (self.arena_radius - r - reach).max(0.0).powi(2);
+        if !wall_near && n_front == 0 {
+            return Scan {
+                obstacle: false,
+                crowded,
+            };
         }
-        self.cfg
-            .front_rays
-            .iter()
-            .any(|&k| self.ray_hit(i, k, reach).is_some_and(|d| d < reach))
+        let obstacle = if overflow {
+            self.cfg
+                .front_rays
+                .iter()
+                .any(|&k| self.ray_hit(i, k, reach).is_some_and(|d| d < reach))
+        } else {
+            self.cfg.front_rays.iter().any(|&k| {
+                let (ox, oy, ux, uy) = self.ray(i, k);
+                let mut best = if wall_near {
+                    ray_wall(ox, oy, ux, uy, self.arena_radius)
+                } else {
+                    f64::INFINITY
+                };
+                for &j in &front[..n_front] {
+                    let j = j as usize;
+                    if let Some(t) = ray_disc(ox, oy, ux, uy, self.x[j], self.y[j], r) {
+                        best = best.min(t);
+                    }
+                }
+                best < reach
+            })
+        };
+        Scan { obstacle, crowded }
+    }
+
+    /// [`View::scan`] by brute force: every front ray against the wall and
+    /// every other robot; `crowded` is always (safely) true.
+    fn scan_reference(&self, i: usize) -> Scan {
+        let r = self.cfg.body_radius;
+        let obstacle = self.cfg.obstacle_reach.is_some_and(|reach| {
+            self.cfg.front_rays.iter().any(|&k| {
+                let (ox, oy, ux, uy) = self.ray(i, k);
+                let mut best = ray_wall(ox, oy, ux, uy, self.arena_radius);
+                for j in (0..self.x.len()).filter(|&j| j != i) {
+                    if let Some(t) = ray_disc(ox, oy, ux, uy, self.x[j], self.y[j], r) {
+                        best = best.min(t);
+                    }
+                }
+                best < reach
+            })
+        });
+        Scan {
+            obstacle,
+            crowded: true,
+        }
     }
 
     /// Position of ground sensor s of robot i.
@@ -254,6 +341,9 @@ impl View<'_> {
 
     /// Site under each ground sensor of robot i.
     pub fn ground_sites(&self, i: usize) -> [Option<u16>; 4] {
+        if self.reference {
+            return self.ground_sites_each(i);
+        }
         let (px, py) = (self.x[i], self.y[i]);
         let reach = self.cfg.ground_reach;
         let mut on_a_border = false;
@@ -274,7 +364,11 @@ impl View<'_> {
         if !on_a_border {
             return [None; 4];
         }
-        // On a border: test each sensor against every site.
+        self.ground_sites_each(i)
+    }
+
+    /// Each sensor tested against every site.
+    fn ground_sites_each(&self, i: usize) -> [Option<u16>; 4] {
         std::array::from_fn(|s| {
             let (gx, gy) = self.ground_point(i, s);
             self.sites
@@ -313,90 +407,151 @@ impl View<'_> {
         self.sites[site as usize].colour
     }
 
-    /// Whether a third robot's body blocks the segment between robots i and j.
-    fn blocked(&self, i: usize, j: usize, dist2: f64) -> bool {
+    /// Whether the message of j survives the channel's drop and distance
+    /// noise; both come from a counter-based hash of (seed, tick, i, j), so
+    /// the answer never depends on visiting order.
+    fn survives_noise(&self, i: usize, j: usize, dist2: f64) -> bool {
+        let cfg = self.cfg;
+        if cfg.rab_drop <= 0.0 && cfg.rab_noise <= 0.0 {
+            return true;
+        }
+        let unit = |bits: u64| (bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+        let key = mix64(
+            self.seed ^ mix64(self.tick.wrapping_mul(0x9e37_79b9) ^ ((i as u64) << 32 | j as u64)),
+        );
+        if unit(key) < cfg.rab_drop {
+            return false;
+        }
+        if cfg.rab_noise > 0.0 {
+            let key2 = mix64(key);
+            let v1 = 1.0 - unit(key2);
+            let v2 = unit(mix64(key2));
+            let z = libm::sqrt(-2.0 * libm::log(v1)) * libm::cos(2.0 * PI * v2);
+            let noisy = dist2.sqrt() * (1.0 + cfg.rab_noise * z);
+            if noisy >= cfg.rab_range {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// Whether robot k's body cuts the segment from robot i to robot j.
+    #[inline]
+    fn cuts(&self, i: usize, j: usize, k: usize) -> bool {
         let r = self.cfg.body_radius;
         let (ax, ay) = (self.x[i], self.y[i]);
         let (dx, dy) = (self.x[j] - ax, self.y[j] - ay);
-        let half_x = ax + 0.5 * dx;
-        let half_y = ay + 0.5 * dy;
-        let reach = 0.5 * dist2.sqrt() + r;
-        let mut blocked = false;
-        self.grid.for_each_near(half_x, half_y, reach, |k| {
-            let k = k as usize;
-            if k == i || k == j {
-                return true;
-            }
-            let wx = self.x[k] - ax;
-            let wy = self.y[k] - ay;
-            let t = ((wx * dx + wy * dy) / dist2).clamp(0.0, 1.0);
-            let ex = wx - t * dx;
-            let ey = wy - t * dy;
-            if ex * ex + ey * ey < r * r {
-                blocked = true;
-                return false;
-            }
-            true
-        });
-        blocked
-    }
-
-    /// Whether the message of j reaches i this tick, given their squared
-    /// distance; noise and drops come from a counter-based hash of
-    /// (seed, tick, i, j), so the result never depends on visiting order.
-    fn receives(&self, i: usize, j: usize, dist2: f64) -> bool {
-        let cfg = self.cfg;
-        if cfg.rab_drop > 0.0 || cfg.rab_noise > 0.0 {
-            let key = mix64(
-                self.seed
-                    ^ mix64(self.tick.wrapping_mul(0x9e37_79b9) ^ ((i as u64) << 32 | j as u64)),
-            );
-            let u = (key >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
-            if u < cfg.rab_drop {
-                return false;
-            }
-            if cfg.rab_noise > 0.0 {
-                let key2 = mix64(key);
-                let v1 = 1.0 - (key2 >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
-                let v2 = (mix64(key2) >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
-                let z = libm::sqrt(-2.0 * libm::log(v1)) * libm::cos(2.0 * PI * v2);
-                let noisy = dist2.sqrt() * (1.0 + cfg.rab_noise * z);
-                if noisy >= cfg.rab_range {
-                    return false;
-                }
-            }
-        }
-        !cfg.line_of_sight || !self.blocked(i, j, dist2)
+        let (wx, wy) = (self.x[k] - ax, self.y[k] - ay);
+        let t = ((wx * dx + wy * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+        let (ex, ey) = (wx - t * dx, wy - t * dy);
+        ex * ex + ey * ey < r * r
     }
 
     /// min(n, limit), where n is the number of Stay messages robot i
     /// receives this tick (robots within RAB range, in line of sight, that
     /// broadcast Stay on the previous tick; itself excluded). Stops as soon
     /// as `limit` is reached: the controller asks only for as many as its
-    /// random draw needs.
+    /// random draw needs (usually one).
+    ///
+    /// Two exact passes. The first looks only at senders closer than
+    /// [`NEAR_SENDERS`]: in a packed aggregate those are the immediate
+    /// neighbours, which no third robot can hide (it would have to overlap
+    /// one of the two), and they usually settle the draw. Only if they do
+    /// not is the whole RAB range gathered. A robot can block a sender only
+    /// if it is nearer than that sender plus a body radius, so each pass
+    /// gathers exactly the robots its line-of-sight tests need.
     pub fn stay_messages(&self, i: usize, limit: u32) -> u32 {
         if limit == 0 {
             return 0;
         }
+        if self.reference {
+            return self.stay_messages_reference(i).min(limit);
+        }
+        thread_local! {
+            static NEAR: std::cell::RefCell<Vec<(f64, u32)>> = const { std::cell::RefCell::new(Vec::new()) };
+        }
+        NEAR.with(|near| {
+            let near = &mut near.borrow_mut();
+            let range = self.cfg.rab_range;
+            if range > NEAR_SENDERS {
+                let n = self.count_stay(i, limit, NEAR_SENDERS, near);
+                if n >= limit {
+                    return n;
+                }
+            }
+            self.count_stay(i, limit, range, near)
+        })
+    }
+
+    /// n by brute force: every robot as a sender, every robot as a blocker.
+    pub fn stay_messages_reference(&self, i: usize) -> u32 {
         let range = self.cfg.rab_range;
-        let (px, py) = (self.x[i], self.y[i]);
-        let mut n = 0;
-        self.grid.for_each_near(px, py, range, |j| {
-            let j = j as usize;
-            if j == i || self.broadcast[j] != State::Stay {
-                return true;
-            }
-            let dx = self.x[j] - px;
-            let dy = self.y[j] - py;
+        let n = self.x.len();
+        let mut count = 0;
+        for j in (0..n).filter(|&j| j != i && self.broadcast[j] == State::Stay) {
+            let (dx, dy) = (self.x[j] - self.x[i], self.y[j] - self.y[i]);
             let d2 = dx * dx + dy * dy;
-            if d2 < range * range && self.receives(i, j, d2) {
-                n += 1;
+            if d2 >= range * range || !self.survives_noise(i, j, d2) {
+                continue;
             }
-            n < limit
+            let blocked =
+                self.cfg.line_of_sight && (0..n).any(|k| k != i && k != j && self.cuts(i, j, k));
+            if !blocked {
+                count += 1;
+            }
+        }
+        count
+    }
+
+    /// min(n, limit) for the senders closer than `senders` (≤ the RAB range).
+    fn count_stay(&self, i: usize, limit: u32, senders: f64, near: &mut Vec<(f64, u32)>) -> u32 {
+        let r = self.cfg.body_radius;
+        let los = self.cfg.line_of_sight;
+        let (px, py) = (self.x[i], self.y[i]);
+        let gather = if los { senders + r } else { senders };
+        near.clear();
+        self.grid.for_each_near(px, py, gather, |j| {
+            let dx = self.x[j as usize] - px;
+            let dy = self.y[j as usize] - py;
+            let d2 = dx * dx + dy * dy;
+            if j as usize != i && d2 < gather * gather {
+                near.push((d2, j));
+            }
+            true
         });
+        // Visiting order is the grid's, which is history-dependent; min(n,
+        // limit) is not, since n counts a set.
+        let mut n = 0;
+        for &(d2, j) in near.iter() {
+            if d2 >= senders * senders {
+                continue;
+            }
+            let j = j as usize;
+            if self.broadcast[j] != State::Stay || !self.survives_noise(i, j, d2) {
+                continue;
+            }
+            if los {
+                let horizon = (d2.sqrt() + r).powi(2);
+                let blocked = near.iter().any(|&(dk2, k)| {
+                    dk2 < horizon && k as usize != j && self.cuts(i, j, k as usize)
+                });
+                if blocked {
+                    continue;
+                }
+            }
+            n += 1;
+            if n >= limit {
+                break;
+            }
+        }
         n
     }
 }
+
+/// Sender distance of the first, cheap pass of [`View::stay_messages`], m:
+/// beyond the touching distance of two foot-bots (0.17 m) and below the
+/// 0.29 m under which no third disc fits between two without overlap.
+pub const NEAR_SENDERS: f64 = 0.28;
 
 #[cfg(test)]
 mod tests {
@@ -460,6 +615,7 @@ mod tests {
                 grid: &self.grid,
                 seed: 1,
                 tick: 0,
+                reference: false,
             }
         }
     }

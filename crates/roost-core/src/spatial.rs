@@ -30,7 +30,7 @@ pub struct Grid {
 
 /// Smallest cell side, m: at least the obstacle reach between two centres
 /// (2 body radii + 2 cm) so that those queries need only 3 × 3 cells.
-pub const MIN_CELL: f64 = 0.2;
+pub const MIN_CELL: f64 = 0.5;
 
 impl Grid {
     /// A grid for an arena of wall radius `radius` holding `robots` robots.

@@ -27,6 +27,7 @@ const PARALLEL_CHUNK: usize = 4096;
 pub const PARALLEL_THRESHOLD: usize = 20_000;
 
 /// The state of one run.
+#[derive(Clone)]
 pub struct World {
     scenario: Scenario,
     seed: u64,
@@ -47,12 +48,17 @@ pub struct World {
     /// States as broadcast at the end of the previous tick.
     broadcast: Vec<State>,
     brains: Vec<Brain>,
-    motions: Vec<Motion>,
+    /// What each robot's control decided this tick.
+    slots: Vec<Slot>,
     /// Commands that override the controller (tele-operation), if any.
     driven: Vec<Option<Motion>>,
     any_driven: bool,
+    /// Straightforward stepping: brute-force sensing and contacts, no
+    /// skipped robots, every draw decided by counting all messages.
+    reference: bool,
     grid: Grid,
     moved: Vec<u32>,
+    may_touch: Vec<u32>,
     contacts: ContactScratch,
 }
 
@@ -85,11 +91,13 @@ impl World {
                 .map(|i| Brain::new(Pcg32::for_robot(seed, i as u32), &controller))
                 .collect(),
             controller,
-            motions: vec![Motion::Still; n],
+            slots: vec![Slot::default(); n],
             driven: vec![None; n],
             any_driven: false,
+            reference: false,
             grid,
             moved: Vec::with_capacity(n),
+            may_touch: Vec::new(),
             contacts: ContactScratch::new(n),
             scenario: scenario.clone(),
         })
@@ -169,18 +177,34 @@ impl World {
             grid: &self.grid,
             seed: self.seed,
             tick: self.tick,
+            reference: self.reference,
+        }
+    }
+
+    /// Switches to (or from) the reference stepping: every query by brute
+    /// force, no skipped robots, draws decided by counting every message.
+    /// Orders of magnitude slower; the fast stepping is tested to give the
+    /// same bits.
+    pub fn set_reference(&mut self, reference: bool) {
+        self.reference = reference;
+        for slot in &mut self.slots {
+            slot.wake = 0;
         }
     }
 
     /// Marks robot i informed or not (viewer: human in the loop).
     pub fn set_informed(&mut self, i: usize, informed: bool) {
         self.informed[i] = informed;
+        self.slots[i].wake = 0;
     }
 
     /// Overrides robot i's controller with a fixed wheel command, or hands
     /// it back with `None` (tele-operation).
     pub fn drive(&mut self, i: usize, motion: Option<Motion>) {
         self.driven[i] = motion;
+        // Hand control back at once: a skipped robot must not keep the
+        // driven command.
+        self.slots[i] = Slot::default();
         self.any_driven = self.driven.iter().any(Option::is_some);
     }
 
@@ -199,7 +223,7 @@ impl World {
             &mut self.y,
             self.sensors.body_radius,
             self.wall_limit,
-            &self.grid,
+            Some(&self.grid),
             0.1,
             &mut self.contacts,
         );
@@ -235,14 +259,29 @@ impl World {
             grid: &self.grid,
             seed: self.seed,
             tick: self.tick,
+            reference: self.reference,
         };
+        let reference = self.reference;
         let controller = &self.controller;
         let informed = &self.informed;
-        let control_range = |offset: usize, brains: &mut [Brain], motions: &mut [Motion]| {
-            for (k, (brain, motion)) in brains.iter_mut().zip(motions.iter_mut()).enumerate() {
+        let tick = self.tick;
+        let control_range = |offset: usize, brains: &mut [Brain], slots: &mut [Slot]| {
+            for (k, (brain, slot)) in brains.iter_mut().zip(slots.iter_mut()).enumerate() {
+                // A standing robot between draws does nothing: skip it until
+                // its draw (its slot still says Still).
+                if slot.wake > tick {
+                    continue;
+                }
                 let i = offset + k;
                 let mut senses = Senses::new(&view, i);
-                *motion = brain.step(&mut senses, controller, informed[i]);
+                slot.motion = brain.step(&mut senses, controller, informed[i]);
+                slot.crowded = senses.crowded();
+                if let Some(wait) = brain.standing_wait(controller) {
+                    if wait > 0 && !reference {
+                        brain.fast_forward_standing(wait);
+                        slot.wake = tick + 1 + u64::from(wait);
+                    }
+                }
             }
         };
         match pool {
@@ -252,17 +291,18 @@ impl World {
                 pool.install(|| {
                     self.brains
                         .par_chunks_mut(PARALLEL_CHUNK)
-                        .zip(self.motions.par_chunks_mut(PARALLEL_CHUNK))
+                        .zip(self.slots.par_chunks_mut(PARALLEL_CHUNK))
                         .enumerate()
-                        .for_each(|(c, (b, m))| control_range(c * PARALLEL_CHUNK, b, m));
+                        .for_each(|(c, (b, t))| control_range(c * PARALLEL_CHUNK, b, t));
                 });
             }
-            _ => control_range(0, &mut self.brains, &mut self.motions),
+            _ => control_range(0, &mut self.brains, &mut self.slots),
         }
         if self.any_driven {
-            for (motion, driven) in self.motions.iter_mut().zip(&self.driven) {
+            for (slot, driven) in self.slots.iter_mut().zip(&self.driven) {
                 if let Some(d) = driven {
-                    *motion = *d;
+                    slot.motion = *d;
+                    slot.crowded = true;
                 }
             }
         }
@@ -273,10 +313,11 @@ impl World {
             *s = b.state;
         }
         self.moved.clear();
-        for (i, motion) in self.motions.iter().enumerate() {
+        self.may_touch.clear();
+        for (i, slot) in self.slots.iter().enumerate() {
             if physics::actuate(
                 &self.drive,
-                *motion,
+                slot.motion,
                 &mut self.x[i],
                 &mut self.y[i],
                 &mut self.hx[i],
@@ -284,22 +325,29 @@ impl World {
             ) {
                 physics::clamp_to_wall(&mut self.x[i], &mut self.y[i], self.wall_limit);
                 self.moved.push(i as u32);
+                if slot.crowded || self.reference {
+                    self.may_touch.push(i as u32);
+                }
             }
         }
-        if !self.moved.is_empty() {
+        for &i in &self.moved {
+            let i = i as usize;
+            self.grid.update(i, self.x[i], self.y[i]);
+        }
+        if !self.may_touch.is_empty() {
             // Pushes are at most half an overlap, itself at most one step.
             let slack = 4.0 * self.drive.step + 0.01;
             physics::resolve_contacts(
-                &self.moved,
+                &self.may_touch,
                 &mut self.x,
                 &mut self.y,
                 self.sensors.body_radius,
                 self.wall_limit,
-                &self.grid,
+                (!self.reference).then_some(&self.grid),
                 slack,
                 &mut self.contacts,
             );
-            for &i in self.moved.iter().chain(self.contacts.pushed()) {
+            for &i in self.contacts.pushed() {
                 let i = i as usize;
                 self.grid.update(i, self.x[i], self.y[i]);
             }
@@ -329,9 +377,31 @@ impl World {
     /// Approximate heap bytes held per robot (columns, controller, grid, scratch).
     pub fn heap_bytes(&self) -> usize {
         let n = self.len();
-        n * (4 * 8 + 1 + 1 + std::mem::size_of::<Brain>() + 1 + 1 + 4)
+        n * (4 * 8 + 1 + 1 + std::mem::size_of::<Brain>() + std::mem::size_of::<Slot>() + 1 + 4)
             + self.grid.heap_bytes()
             + self.contacts.heap_bytes()
+    }
+}
+
+/// The outcome of one robot's control in a tick.
+#[derive(Clone, Copy, Debug)]
+struct Slot {
+    /// The wheel command.
+    motion: Motion,
+    /// Whether its scan found a robot close enough to touch after moving:
+    /// a robot that moves without one cannot create a contact.
+    crowded: bool,
+    /// The robot is standing and has nothing to do before this tick.
+    wake: u64,
+}
+
+impl Default for Slot {
+    fn default() -> Slot {
+        Slot {
+            motion: Motion::Still,
+            crowded: true,
+            wake: 0,
+        }
     }
 }
 

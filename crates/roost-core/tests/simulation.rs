@@ -213,3 +213,68 @@ fn placement_has_no_overlap_and_a_million_robots_place() {
     assert_eq!(w.len(), 1_000_000);
     assert_eq!(w.informed().iter().filter(|&&b| b).count(), 100_000);
 }
+
+/// Steps a world the fast way and the reference way (brute-force
+/// sensing and contacts, no skipped robots, draws decided by counting every
+/// message) side by side and demands the same bits.
+fn assert_fast_equals_reference(scenario: &Scenario, seed: u64) -> u32 {
+    let mut fast = World::new(scenario, seed).unwrap();
+    let mut reference = World::new(scenario, seed).unwrap();
+    reference.set_reference(true);
+    for tick in 1..=scenario.ticks {
+        fast.step();
+        reference.step();
+        if tick % 50 == 0 || tick == scenario.ticks {
+            for i in 0..fast.len() {
+                let same_pose = fast.xs()[i].to_bits() == reference.xs()[i].to_bits()
+                    && fast.ys()[i].to_bits() == reference.ys()[i].to_bits()
+                    && fast.heading(i).to_bits() == reference.heading(i).to_bits();
+                // A standing robot's brain is fast-forwarded to its next draw
+                // in the fast stepping, so brains compare only when moving.
+                let standing = fast.brains()[i].phase == roost_core::controller::Phase::Standing;
+                let same_brain = standing || fast.brains()[i] == reference.brains()[i];
+                assert!(
+                    same_pose && same_brain && fast.states()[i] == reference.states()[i],
+                    "fast and reference stepping diverged at tick {tick}, robot {i} (seed {seed})"
+                );
+            }
+        }
+    }
+    let mut a = vec![0; scenario.arena.sites.len()];
+    let mut b = a.clone();
+    fast.site_counts(&mut a);
+    reference.site_counts(&mut b);
+    assert_eq!(a, b);
+    a.iter().sum()
+}
+
+#[test]
+fn fast_stepping_equals_reference_stepping_arena_one() {
+    for (rho, seed) in [(0.0, 1), (0.2, 2)] {
+        let aggregated = assert_fast_equals_reference(
+            &preset(Experiment::I, 20, rho, Profile::Paper, 20_000),
+            seed,
+        );
+        // The comparison covered joining, staying and leaving.
+        assert!(aggregated >= 10, "only {aggregated} robots aggregated");
+    }
+}
+
+#[test]
+fn fast_stepping_equals_reference_stepping_arena_three_and_authors_profile() {
+    assert_fast_equals_reference(&preset(Experiment::III, 50, 0.5, Profile::Paper, 6_000), 3);
+    let aggregated = assert_fast_equals_reference(
+        &preset(Experiment::II, 20, 0.3, Profile::Argos2018, 12_000),
+        4,
+    );
+    assert!(aggregated > 0);
+}
+
+#[test]
+fn fast_stepping_equals_reference_stepping_with_a_noisy_channel() {
+    let mut s = preset(Experiment::I, 20, 0.1, Profile::Paper, 12_000);
+    s.params.rab.packet_drop = 0.2;
+    s.params.rab.distance_noise = 0.1;
+    s.params.rab.range = 1.5;
+    assert_fast_equals_reference(&s, 5);
+}

@@ -24,14 +24,16 @@ enum Command {
     /// Analyse the macroscopic ODE model (equilibria, bifurcations, fold curves).
     #[command(subcommand)]
     Ode(cmd::ode::OdeCommand),
-    /// Run the whole study: sweep, ODE diagrams and report (resumable).
-    Paper(cmd::paper::PaperArgs),
-    /// Build the HTML report (figures, tables, validation) of a results store.
-    Report(cmd::report::ReportArgs),
     /// Watch and steer a run live in the browser, or replay a recorded one.
     View(cmd::view::ViewArgs),
     /// Render a run to an animated GIF (and PNG frames), without a display.
     Render(cmd::render::RenderArgs),
+    /// Run the whole study: sweep, ODE diagrams and report (resumable).
+    Paper(cmd::paper::PaperArgs),
+    /// Build the HTML report (figures, tables, validation) of a results store.
+    Report(cmd::report::ReportArgs),
+    /// Measure simulator speed on this machine (use a release build).
+    Bench(cmd::bench::BenchArgs),
     /// Run a sweep (preset study grid or plan file) into a resumable results store.
     Sweep(cmd::sweep::SweepArgs),
     /// Export a results store as tidy CSV or Parquet tables.
@@ -47,10 +49,11 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(args) => cmd::run::main(args),
         Command::Ode(args) => cmd::ode::main(args),
-        Command::Paper(args) => cmd::paper::main(args),
-        Command::Report(args) => cmd::report::main(args),
         Command::View(args) => cmd::view::main(args),
         Command::Render(args) => cmd::render::main(args),
+        Command::Paper(args) => cmd::paper::main(args),
+        Command::Report(args) => cmd::report::main(args),
+        Command::Bench(args) => cmd::bench::main(args),
         Command::Sweep(args) => cmd::sweep::main(args),
         Command::Export(args) => cmd::export::main(args),
         Command::Merge(args) => cmd::merge::main(args),

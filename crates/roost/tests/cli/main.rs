@@ -3,5 +3,5 @@
 mod ode;
 mod report;
 mod run;
-mod view;
 mod sweep;
+mod view;

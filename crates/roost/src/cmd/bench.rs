@@ -1,0 +1,184 @@
+//! `roost bench`: robot-ticks per second of the simulator, measured on this
+//! machine (build with `--release` for meaningful numbers).
+
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use roost_core::{Experiment, Profile, Scenario, World};
+use serde::Serialize;
+
+use super::run::ProfileArg;
+
+/// `roost bench` options.
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Print one JSON object instead of tables.
+    #[arg(long)]
+    pub json: bool,
+    /// Parameter profile.
+    #[arg(long, value_enum, default_value = "paper")]
+    pub profile: ProfileArg,
+    /// Full runs per (arena, N) of the paper grid.
+    #[arg(long, default_value_t = 3)]
+    pub runs: u64,
+    /// Ticks of each paper-grid run.
+    #[arg(long, default_value_t = 100_000)]
+    pub ticks: u64,
+    /// Large swarm sizes to time (comma-separated).
+    #[arg(long, value_delimiter = ',', default_values_t = [10_000u32, 100_000, 1_000_000])]
+    pub large: Vec<u32>,
+    /// Wall seconds to spend stepping each large swarm per thread count.
+    #[arg(long, default_value_t = 3.0)]
+    pub seconds: f64,
+}
+
+#[derive(Serialize)]
+struct GridRow {
+    arena: &'static str,
+    robots: u32,
+    runs: u64,
+    ticks: u64,
+    robot_ticks_per_second: f64,
+}
+
+#[derive(Serialize)]
+struct LargeRow {
+    robots: u32,
+    threads: usize,
+    setup_seconds: f64,
+    ticks: u64,
+    ticks_per_second: f64,
+    robot_ticks_per_second: f64,
+    heap_bytes_per_robot: f64,
+    rss_bytes_per_robot: Option<f64>,
+}
+
+#[derive(Serialize)]
+struct BenchReport {
+    roost_version: &'static str,
+    profile: &'static str,
+    cores: usize,
+    paper_grid: Vec<GridRow>,
+    large: Vec<LargeRow>,
+    /// Projected wall time of `roost sweep --preset paper` on all cores, s.
+    projected_paper_preset_seconds: f64,
+}
+
+pub fn main(args: BenchArgs) -> Result<()> {
+    let profile = Profile::from(args.profile);
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut grid_rows = Vec::new();
+    let mut projected_core_seconds = 0.0;
+    for exp in Experiment::ALL {
+        for robots in [20u32, 50, 100] {
+            let mut scenario = Scenario::preset(exp, robots, 0.0, profile)?;
+            scenario.ticks = args.ticks;
+            let mut seconds = 0.0;
+            for seed in 1..=args.runs {
+                // Half the runs with informed robots so that both regimes count.
+                scenario.informed = if seed % 2 == 0 { 0.3 } else { 0.0 };
+                seconds += roost_core::run(&scenario, seed)?.wall_seconds;
+            }
+            let rate = f64::from(robots) * (args.ticks * args.runs) as f64 / seconds;
+            // The paper preset: 11 proportions × 200 runs × 100,000 ticks per cell.
+            projected_core_seconds += f64::from(robots) * 1e5 * 11.0 * 200.0 / rate;
+            let row = GridRow {
+                arena: exp.roman(),
+                robots,
+                runs: args.runs,
+                ticks: args.ticks,
+                robot_ticks_per_second: rate,
+            };
+            if !args.json {
+                eprintln!(
+                    "arena {:3} N = {:3}: {:.3e} robot-ticks/s on one core",
+                    row.arena, row.robots, row.robot_ticks_per_second
+                );
+            }
+            grid_rows.push(row);
+        }
+    }
+    let mut large_rows = Vec::new();
+    for &robots in &args.large {
+        for threads in [1usize, 2] {
+            let row = bench_large(robots, threads, args.seconds, profile)?;
+            if !args.json {
+                eprintln!(
+                    "N = {:8}, {} thread(s): {:8.1} ticks/s, {:.3e} robot-ticks/s, set-up {:.2} s, {:.0} B/robot (heap), {}",
+                    row.robots,
+                    row.threads,
+                    row.ticks_per_second,
+                    row.robot_ticks_per_second,
+                    row.setup_seconds,
+                    row.heap_bytes_per_robot,
+                    row.rss_bytes_per_robot
+                        .map_or("RSS n/a".to_string(), |b| format!("{b:.0} B/robot (RSS)")),
+                );
+            }
+            large_rows.push(row);
+        }
+    }
+    let report = BenchReport {
+        roost_version: env!("CARGO_PKG_VERSION"),
+        profile: profile.name(),
+        cores,
+        paper_grid: grid_rows,
+        large: large_rows,
+        projected_paper_preset_seconds: projected_core_seconds / cores as f64,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        eprintln!(
+            "projected wall time of `roost sweep --preset paper` on {cores} cores: {:.1} min",
+            report.projected_paper_preset_seconds / 60.0
+        );
+    }
+    Ok(())
+}
+
+fn bench_large(robots: u32, threads: usize, seconds: f64, profile: Profile) -> Result<LargeRow> {
+    let scenario = Scenario::preset(Experiment::I, robots, 0.1, profile)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("cannot start worker threads")?;
+    let rss_before = resident_bytes();
+    let start = Instant::now();
+    let mut world = World::new(&scenario, 1)?;
+    let setup_seconds = start.elapsed().as_secs_f64();
+    let rss_after = resident_bytes();
+    // Warm up (first ticks touch every page), then time.
+    for _ in 0..3 {
+        world.step_in(&pool);
+    }
+    let start = Instant::now();
+    let mut ticks = 0u64;
+    while start.elapsed().as_secs_f64() < seconds || ticks < 5 {
+        world.step_in(&pool);
+        ticks += 1;
+    }
+    let wall = start.elapsed().as_secs_f64();
+    Ok(LargeRow {
+        robots,
+        threads,
+        setup_seconds,
+        ticks,
+        ticks_per_second: ticks as f64 / wall,
+        robot_ticks_per_second: f64::from(robots) * ticks as f64 / wall,
+        heap_bytes_per_robot: world.heap_bytes() as f64 / f64::from(robots),
+        rss_bytes_per_robot: match (rss_before, rss_after) {
+            (Some(a), Some(b)) => Some(b.saturating_sub(a) as f64 / f64::from(robots)),
+            _ => None,
+        },
+    })
+}
+
+/// Resident set size of this process (Linux), bytes.
+fn resident_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmRSS:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
