@@ -246,10 +246,29 @@ pub fn boxplot_figure(
         panels: &[BoxPanel],
     ) -> DrawResult {
         root.fill(&WHITE).map_err(err)?;
+        // One legend for the figure, in the title band, where it cannot
+        // cover a box or an outlier.
+        let (w, _) = root.dim_in_pixel();
+        let x0 = w as i32 - 330;
+        for (i, (label, colour)) in [("Φ_b (black sites)", BLACK), ("Φ_w (white sites)", GREY)]
+            .into_iter()
+            .enumerate()
+        {
+            let x = x0 + 165 * i as i32;
+            root.draw(&Rectangle::new([(x, 8), (x + 16, 24)], colour.filled()))
+                .map_err(err)?;
+            root.draw(&Rectangle::new(
+                [(x, 8), (x + 16, 24)],
+                BLACK.stroke_width(1),
+            ))
+            .map_err(err)?;
+            root.draw(&Text::new(label, (x + 22, 8), font(16)))
+                .map_err(err)?;
+        }
         let root = root
             .titled(
                 &format!(
-                    "Arena {}: robots aggregated on black (Φ_b) and white (Φ_w) at the end of the run",
+                    "Arena {}: Φ_b and Φ_w at the end of the runs, by ρ_I",
                     arena.roman()
                 ),
                 font(24),
@@ -303,25 +322,6 @@ pub fn boxplot_figure(
                     draw_box(&mut chart, x + step * 0.2, half, w, GREY, BLACK)?;
                 }
             }
-            // Legend entries only (empty series carry the labels).
-            chart
-                .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())
-                .map_err(err)?
-                .label("Φ_b (black sites)")
-                .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 14, y + 6)], BLACK.filled()));
-            chart
-                .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())
-                .map_err(err)?
-                .label("Φ_w (white sites)")
-                .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 14, y + 6)], GREY.filled()));
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::MiddleRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(font(15))
-                .draw()
-                .map_err(err)?;
         }
         Ok(())
     }

@@ -64,6 +64,9 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ReportError + '_ {
     }
 }
 
+/// One figure to draw, on its own thread; returns the SVG and PNG paths.
+type DrawJob<'a> = Box<dyn FnOnce() -> Result<[PathBuf; 2], ReportError> + Send + 'a>;
+
 /// The ODE bifurcation diagrams to embed (drawn by `roost paper`).
 #[derive(Clone, Debug)]
 pub struct OdeSection {
@@ -179,7 +182,7 @@ pub fn build_report(
         blocks.push(html::Block::Heading(format!("Arena {r}")));
         blocks.push(html::Block::Figure(html::FigureRef {
             title: format!("Arena {r}, figure 1: largest aggregate at ρ_I = 0"),
-            caption: format!("Histogram of max(Φ_b, Φ_w) at the end of each run without informed robots, one panel per N; bins 0.05 wide, [a, b), the last also holding 1; bars stacked by the colour of the largest aggregate; red line: the 90 % threshold."),
+            caption: "Histogram of max(Φ_b, Φ_w) at the end of each run without informed robots, one panel per N; bins 0.05 wide, [a, b), the last also holding 1; bars stacked by the colour of the largest aggregate; red line: the 90 % threshold.".to_string(),
             png: format!("figures/arena-{r}-histogram.png"),
             svg: format!("figures/arena-{r}-histogram.svg"),
             csv: Some(format!("data/arena-{r}-histogram.csv")),
@@ -262,8 +265,7 @@ pub fn build_report(
 
     // Drawing dominates the report's time; the figures are independent, so
     // they are drawn on scoped threads (at most seven at once).
-    let mut jobs: Vec<Box<dyn FnOnce() -> Result<[PathBuf; 2], ReportError> + Send + '_>> =
-        Vec::new();
+    let mut jobs: Vec<DrawJob<'_>> = Vec::new();
     for a in &arena_figs {
         let r = a.arena.roman();
         let stem_h = fig_dir.join(format!("arena-{r}-histogram"));

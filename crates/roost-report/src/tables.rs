@@ -116,8 +116,8 @@ fn runs_of<'a>(
 }
 
 /// Figure 4 of the paper: at rho_I = 0, runs whose largest aggregate holds
-/// > 90 % of the swarm, by colour, per N, with the Wilson interval of the
-/// share of such runs.
+/// more than 90 % of the swarm, by colour, per N, with the Wilson interval
+/// of the share of such runs.
 pub fn consensus_table(study: &Study, arena: Experiment, sizes: &[u32]) -> Table {
     let mut t = Table::new(
         format!(
