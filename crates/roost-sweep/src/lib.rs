@@ -15,7 +15,9 @@ pub mod slurm;
 pub mod store;
 mod sweep;
 
-pub use sweep::{request_stop, run_sweep, SweepError, SweepOptions, SweepSummary};
+pub use sweep::{
+    open_store, request_stop, run_sweep, sweep_info, SweepError, SweepOptions, SweepSummary,
+};
 
 /// The roost version stored in the `sweep` table.
 pub const ROOST_VERSION: &str = env!("CARGO_PKG_VERSION");
