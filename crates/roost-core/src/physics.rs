@@ -127,13 +127,13 @@ impl ContactScratch {
 /// Returns the number of sweeps made; `scratch.pushed()` lists the robots
 /// it moved.
 ///
-/// Projected Gauss–Seidel: robots are visited in index order, and each
-/// robot's overlapping neighbours in index order, each overlap removed at
+/// Projected Gauss–Seidel: robots are visited in identity order (`ids`),
+/// and each robot's overlapping neighbours in identity order, each overlap removed at
 /// once (both discs move half of it along the normal, then the wall
 /// clamp). Chains of contacts converge in a few sweeps, where a Jacobi
 /// scheme needs as many sweeps as the chain is long. Every order involved
-/// is an index order, so the result is fixed by the state alone, not by the
-/// grid's internal order. Without a grid every robot is considered (the
+/// is an identity order, so the result is fixed by the state alone, not by
+/// the grid's internal order or the storage layout. Without a grid every robot is considered (the
 /// reference stepping). `grid` may be stale by the motion of this tick;
 /// `slack` bounds how far any robot has moved since it was binned, so that
 /// a query with reach 2 r + slack still finds every disc that can touch.
@@ -142,6 +142,7 @@ pub fn resolve_contacts(
     moved: &[u32],
     x: &mut [f64],
     y: &mut [f64],
+    ids: &[u32],
     radius: f64,
     wall_limit: f64,
     grid: Option<&Grid>,
@@ -158,7 +159,7 @@ pub fn resolve_contacts(
     pushed.clear();
     active.clear();
     active.extend_from_slice(moved);
-    active.sort_unstable();
+    active.sort_unstable_by_key(|&i| ids[i as usize]);
     let min_dist = 2.0 * radius;
     // Overlaps below this are left: far below the 1 mm tolerance, and
     // chasing them would only cost sweeps.
@@ -189,7 +190,7 @@ pub fn resolve_contacts(
             if found.is_empty() {
                 continue;
             }
-            found.sort_unstable();
+            found.sort_unstable_by_key(|&j| ids[j as usize]);
             for &j in found.iter() {
                 let j = j as usize;
                 let dx = x[j] - x[i];
@@ -223,7 +224,7 @@ pub fn resolve_contacts(
             touched[k as usize] = false;
         }
         pushed.extend_from_slice(next_active);
-        next_active.sort_unstable();
+        next_active.sort_unstable_by_key(|&i| ids[i as usize]);
         std::mem::swap(active, next_active);
     }
     sweeps
@@ -258,6 +259,7 @@ mod tests {
             &[0],
             &mut x,
             &mut y,
+            &[0, 1, 2],
             r,
             4.0 - r,
             Some(&grid),
@@ -286,6 +288,7 @@ mod tests {
             &moved,
             &mut x,
             &mut y,
+            &moved,
             r,
             1.0,
             Some(&grid),

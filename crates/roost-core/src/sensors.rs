@@ -157,6 +157,8 @@ pub struct View<'a> {
     pub hy: &'a [f64],
     /// The state each robot broadcast on the previous tick.
     pub broadcast: &'a [State],
+    /// The identity of the robot in each slot (for order-free noise draws).
+    pub ids: &'a [u32],
     /// Robots binned by position.
     pub grid: &'a Grid,
     /// Run seed (for the counter-based message noise).
@@ -417,7 +419,11 @@ impl View<'_> {
         }
         let unit = |bits: u64| (bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
         let key = mix64(
-            self.seed ^ mix64(self.tick.wrapping_mul(0x9e37_79b9) ^ ((i as u64) << 32 | j as u64)),
+            self.seed
+                ^ mix64(
+                    self.tick.wrapping_mul(0x9e37_79b9)
+                        ^ (u64::from(self.ids[i]) << 32 | u64::from(self.ids[j])),
+                ),
         );
         if unit(key) < cfg.rab_drop {
             return false;
@@ -566,6 +572,7 @@ mod tests {
         hx: Vec<f64>,
         hy: Vec<f64>,
         states: Vec<State>,
+        ids: Vec<u32>,
         grid: Grid,
         sites: Vec<Site>,
     }
@@ -581,6 +588,7 @@ mod tests {
                 cfg: SensorConfig::new(&params),
                 hx: robots.iter().map(|r| r.2.cos()).collect(),
                 hy: robots.iter().map(|r| r.2.sin()).collect(),
+                ids: (0..x.len() as u32).collect(),
                 x,
                 y,
                 states,
@@ -612,6 +620,7 @@ mod tests {
                 hx: &self.hx,
                 hy: &self.hy,
                 broadcast: &self.states,
+                ids: &self.ids,
                 grid: &self.grid,
                 seed: 1,
                 tick: 0,

@@ -64,6 +64,11 @@ impl Grid {
         c.clamp(0, self.side as isize - 1) as usize
     }
 
+    /// Index of the cell holding (x, y), row-major.
+    pub fn cell_index(&self, x: f64, y: f64) -> u32 {
+        self.cell_at(x, y)
+    }
+
     #[inline]
     fn cell_at(&self, x: f64, y: f64) -> u32 {
         (self.coord(y) * self.side + self.coord(x)) as u32

@@ -23,6 +23,9 @@ use crate::spatial::Grid;
 /// small enough to balance two to a few dozen threads.
 const PARALLEL_CHUNK: usize = 4096;
 
+/// Swarms at least this large are stored in spatial order.
+pub const SPATIAL_LAYOUT_THRESHOLD: usize = 20_000;
+
 /// Swarms at least this large step in parallel when a pool is available.
 pub const PARALLEL_THRESHOLD: usize = 20_000;
 
@@ -45,6 +48,11 @@ pub struct World {
     hx: Vec<f64>,
     hy: Vec<f64>,
     informed: Vec<bool>,
+    /// The identity of the robot stored in each slot: its random stream and
+    /// informed flag were assigned by identity, and every order that can
+    /// matter (contacts, message noise) is taken by identity, so the storage
+    /// order is free to follow space.
+    ids: Vec<u32>,
     /// States as broadcast at the end of the previous tick.
     broadcast: Vec<State>,
     brains: Vec<Brain>,
@@ -64,16 +72,42 @@ pub struct World {
 
 impl World {
     /// Places the swarm (uniform positions without overlap, uniform
-    /// headings) and initialises every controller. The scenario must be valid.
+    /// headings) and initialises every controller. The scenario must be
+    /// valid. Swarms of [`SPATIAL_LAYOUT_THRESHOLD`] robots or more are
+    /// stored in spatial order (see [`World::with_layout`]).
     pub fn new(scenario: &Scenario, seed: u64) -> Result<World, ScenarioError> {
+        let spatial = scenario.robots as usize >= SPATIAL_LAYOUT_THRESHOLD;
+        World::with_layout(scenario, seed, spatial)
+    }
+
+    /// [`World::new`] with an explicit storage layout. With `spatial`,
+    /// robots are stored in the order of the grid cells they start in, so
+    /// that neighbours in space are neighbours in memory: the difference
+    /// between cache hits and misses for a million robots. Robot i of the
+    /// accessors is then the robot in slot i, whose identity is
+    /// `ids()[i]`. Both layouts give the same bits, identity for identity.
+    pub fn with_layout(
+        scenario: &Scenario,
+        seed: u64,
+        spatial: bool,
+    ) -> Result<World, ScenarioError> {
         scenario.validate()?;
         let n = scenario.robots as usize;
         let params = &scenario.params;
         let radius = params.robot.body_radius;
         let controller = ControllerConfig::new(params, scenario.robots);
-        let (x, y, hx, hy) = place_robots(scenario, seed)?;
+        let (mut x, mut y, mut hx, mut hy) = place_robots(scenario, seed)?;
         let informed_count = scenario.informed_count() as usize;
         let mut grid = Grid::new(scenario.arena.radius, n);
+        let mut ids: Vec<u32> = (0..n as u32).collect();
+        if spatial {
+            ids.sort_by_key(|&id| (grid.cell_index(x[id as usize], y[id as usize]), id));
+            let permute = |v: &mut Vec<f64>| *v = ids.iter().map(|&id| v[id as usize]).collect();
+            permute(&mut x);
+            permute(&mut y);
+            permute(&mut hx);
+            permute(&mut hy);
+        }
         grid.rebuild(&x, &y);
         Ok(World {
             seed,
@@ -85,11 +119,16 @@ impl World {
             y,
             hx,
             hy,
-            informed: (0..n).map(|i| i < informed_count).collect(),
-            broadcast: vec![State::RandomWalk; n],
-            brains: (0..n)
-                .map(|i| Brain::new(Pcg32::for_robot(seed, i as u32), &controller))
+            informed: ids
+                .iter()
+                .map(|&id| (id as usize) < informed_count)
                 .collect(),
+            broadcast: vec![State::RandomWalk; n],
+            brains: ids
+                .iter()
+                .map(|&id| Brain::new(Pcg32::for_robot(seed, id), &controller))
+                .collect(),
+            ids,
             controller,
             slots: vec![Slot::default(); n],
             driven: vec![None; n],
@@ -101,6 +140,12 @@ impl World {
             contacts: ContactScratch::new(n),
             scenario: scenario.clone(),
         })
+    }
+
+    /// The identity of the robot in each slot (`ids()[i] == i` unless the
+    /// world was built with the spatial layout).
+    pub fn ids(&self) -> &[u32] {
+        &self.ids
     }
 
     /// The scenario being run.
@@ -174,6 +219,7 @@ impl World {
             hx: &self.hx,
             hy: &self.hy,
             broadcast: &self.broadcast,
+            ids: &self.ids,
             grid: &self.grid,
             seed: self.seed,
             tick: self.tick,
@@ -221,6 +267,7 @@ impl World {
             &moved,
             &mut self.x,
             &mut self.y,
+            &self.ids,
             self.sensors.body_radius,
             self.wall_limit,
             Some(&self.grid),
@@ -256,6 +303,7 @@ impl World {
             hx: &self.hx,
             hy: &self.hy,
             broadcast: &self.broadcast,
+            ids: &self.ids,
             grid: &self.grid,
             seed: self.seed,
             tick: self.tick,
@@ -341,6 +389,7 @@ impl World {
                 &self.may_touch,
                 &mut self.x,
                 &mut self.y,
+                &self.ids,
                 self.sensors.body_radius,
                 self.wall_limit,
                 (!self.reference).then_some(&self.grid),
@@ -377,7 +426,7 @@ impl World {
     /// Approximate heap bytes held per robot (columns, controller, grid, scratch).
     pub fn heap_bytes(&self) -> usize {
         let n = self.len();
-        n * (4 * 8 + 1 + 1 + std::mem::size_of::<Brain>() + std::mem::size_of::<Slot>() + 1 + 4)
+        n * (4 * 8 + 4 + 1 + 1 + std::mem::size_of::<Brain>() + std::mem::size_of::<Slot>() + 1 + 4)
             + self.grid.heap_bytes()
             + self.contacts.heap_bytes()
     }

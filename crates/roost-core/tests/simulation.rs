@@ -278,3 +278,36 @@ fn fast_stepping_equals_reference_stepping_with_a_noisy_channel() {
     s.params.rab.range = 1.5;
     assert_fast_equals_reference(&s, 5);
 }
+
+#[test]
+fn spatial_storage_layout_gives_the_same_bits_identity_for_identity() {
+    let mut s = preset(Experiment::I, 3_000, 0.3, Profile::Paper, 3_000);
+    s.params.rab.packet_drop = 0.1; // exercises the identity-keyed noise
+    let mut plain = World::with_layout(&s, 11, false).unwrap();
+    let mut spatial = World::with_layout(&s, 11, true).unwrap();
+    assert!(spatial
+        .ids()
+        .iter()
+        .enumerate()
+        .any(|(i, &id)| id as usize != i));
+    for tick in 1..=s.ticks {
+        plain.step();
+        spatial.step();
+        if tick % 500 == 0 {
+            for (slot, &id) in spatial.ids().iter().enumerate() {
+                let id = id as usize;
+                assert!(
+                    spatial.xs()[slot].to_bits() == plain.xs()[id].to_bits()
+                        && spatial.ys()[slot].to_bits() == plain.ys()[id].to_bits()
+                        && spatial.states()[slot] == plain.states()[id]
+                        && spatial.informed()[slot] == plain.informed()[id],
+                    "layouts diverged at tick {tick} for robot {id}"
+                );
+            }
+        }
+    }
+    let (mut a, mut b) = (vec![0; 2], vec![0; 2]);
+    plain.site_counts(&mut a);
+    spatial.site_counts(&mut b);
+    assert_eq!(a, b);
+}
