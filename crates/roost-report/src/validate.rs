@@ -67,7 +67,7 @@ pub const RULES: &[(&str, &str)] = &[
     ("I-e", "Accuracy: per cell, the share of runs with Φ_b > 0.9 against ρ_I over the whole grid. Reproduced iff Spearman's rank correlation is ≥ 0.5 and the Wilson intervals at the lowest and highest ρ_I do not overlap."),
     ("I-f", "Speed: per cell, the median first tick with a > 90 % aggregate (runs that never get there count as reaching it after the end of the run) against ρ_I. Reproduced iff Spearman's rank correlation is ≤ −0.5. Interval: interquartile range at the ends."),
     ("II-a", "At ρ_I = 0, among runs whose largest aggregate has a colour, the share where it is white. Reproduced iff the Wilson 95 % lower bound exceeds 50 %."),
-    ("II-b", "The smallest ρ_I at which the largest aggregate is black in significantly more than half the runs (Wilson 95 % lower bound > 50 %). Reproduced iff it is 0.2 or 0.3."),
+    ("II-b", "The smallest ρ_I at which the largest aggregate is black in significantly more than half the runs (Wilson 95 % lower bound > 50 %). Reproduced iff it is 0.2 or 0.3; no data unless every cell with ρ_I ≤ 0.3 has runs."),
     ("III-a", "N = 100, pooled over ρ_I > 0.7: share of runs ending with two aggregates, one on each black site (each black site holding ≥ 10 % of N). Reproduced iff the Wilson 95 % lower bound is ≥ 10 % (\"often\": clearly more than one run in ten)."),
 ];
 
@@ -254,7 +254,13 @@ pub fn validate(study: &Study) -> Vec<Check> {
                 first = Some((rho, p));
             }
         }
-        let verdict = match (any, first) {
+        // The claim is about ρ_I ≤ 0.3: without all of those cells it
+        // cannot be decided (a later first ρ_I might only reflect a gap).
+        let gap = rhos_of(a2, n)
+            .into_iter()
+            .filter(|&r| r <= 300)
+            .any(|r| runs_in(study, &cells, key(a2, n, r)).is_empty());
+        let verdict = match (any && !gap, first) {
             (false, _) => Verdict::NoData,
             (true, Some((rho, _))) => Verdict::of((200..=300).contains(&rho)),
             (true, None) => Verdict::NotReproduced,
