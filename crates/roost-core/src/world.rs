@@ -283,14 +283,14 @@ impl World {
     /// Advances one tick on the calling thread.
     pub fn step(&mut self) {
         self.control(None);
-        self.finish_tick();
+        self.finish_tick(None);
     }
 
     /// Advances one tick, sensing and control spread over `pool` for large
     /// swarms. Bit-identical to [`World::step`] for any pool size.
     pub fn step_in(&mut self, pool: &rayon::ThreadPool) {
         self.control(Some(pool));
-        self.finish_tick();
+        self.finish_tick(Some(pool));
     }
 
     fn control(&mut self, pool: Option<&rayon::ThreadPool>) {
@@ -356,27 +356,87 @@ impl World {
         }
     }
 
-    fn finish_tick(&mut self) {
-        for (b, s) in self.brains.iter().zip(self.broadcast.iter_mut()) {
-            *s = b.state;
-        }
-        self.moved.clear();
-        self.may_touch.clear();
-        for (i, slot) in self.slots.iter().enumerate() {
-            if physics::actuate(
-                &self.drive,
-                slot.motion,
-                &mut self.x[i],
-                &mut self.y[i],
-                &mut self.hx[i],
-                &mut self.hy[i],
-            ) {
-                physics::clamp_to_wall(&mut self.x[i], &mut self.y[i], self.wall_limit);
-                self.moved.push(i as u32);
-                if slot.crowded || self.reference {
-                    self.may_touch.push(i as u32);
+    fn finish_tick(&mut self, pool: Option<&rayon::ThreadPool>) {
+        let drive = self.drive;
+        let wall_limit = self.wall_limit;
+        let reference = self.reference;
+        // Broadcast the new states and apply the wheel commands of one
+        // range of robots, listing those that moved (and those that may
+        // touch another) in index order.
+        let actuate_range = |offset: usize,
+                             slots: &[Slot],
+                             brains: &[Brain],
+                             broadcast: &mut [State],
+                             pose: [&mut [f64]; 4],
+                             moved: &mut Vec<u32>,
+                             may_touch: &mut Vec<u32>| {
+            let [x, y, hx, hy] = pose;
+            for (k, slot) in slots.iter().enumerate() {
+                broadcast[k] = brains[k].state;
+                if physics::actuate(
+                    &drive,
+                    slot.motion,
+                    &mut x[k],
+                    &mut y[k],
+                    &mut hx[k],
+                    &mut hy[k],
+                ) {
+                    physics::clamp_to_wall(&mut x[k], &mut y[k], wall_limit);
+                    let i = (offset + k) as u32;
+                    moved.push(i);
+                    if slot.crowded || reference {
+                        may_touch.push(i);
+                    }
                 }
             }
+        };
+        self.moved.clear();
+        self.may_touch.clear();
+        match pool {
+            Some(pool)
+                if self.brains.len() >= PARALLEL_THRESHOLD && pool.current_num_threads() > 1 =>
+            {
+                let c = PARALLEL_CHUNK;
+                let parts: Vec<(Vec<u32>, Vec<u32>)> = pool.install(|| {
+                    self.slots
+                        .par_chunks(c)
+                        .zip(self.brains.par_chunks(c))
+                        .zip(self.broadcast.par_chunks_mut(c))
+                        .zip(self.x.par_chunks_mut(c))
+                        .zip(self.y.par_chunks_mut(c))
+                        .zip(self.hx.par_chunks_mut(c))
+                        .zip(self.hy.par_chunks_mut(c))
+                        .enumerate()
+                        .map(|(k, ((((((slots, brains), broadcast), x), y), hx), hy))| {
+                            let (mut moved, mut may_touch) = (Vec::new(), Vec::new());
+                            let pose = [x, y, hx, hy];
+                            actuate_range(
+                                k * c,
+                                slots,
+                                brains,
+                                broadcast,
+                                pose,
+                                &mut moved,
+                                &mut may_touch,
+                            );
+                            (moved, may_touch)
+                        })
+                        .collect()
+                });
+                for (moved, may_touch) in parts {
+                    self.moved.extend(moved);
+                    self.may_touch.extend(may_touch);
+                }
+            }
+            _ => actuate_range(
+                0,
+                &self.slots,
+                &self.brains,
+                &mut self.broadcast,
+                [&mut self.x, &mut self.y, &mut self.hx, &mut self.hy],
+                &mut self.moved,
+                &mut self.may_touch,
+            ),
         }
         for &i in &self.moved {
             let i = i as usize;
