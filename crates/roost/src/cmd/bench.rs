@@ -25,8 +25,9 @@ pub struct BenchArgs {
     /// Ticks of each paper-grid run.
     #[arg(long, default_value_t = 100_000)]
     pub ticks: u64,
-    /// Large swarm sizes to time (comma-separated).
-    #[arg(long, value_delimiter = ',', default_values_t = [10_000u32, 100_000, 1_000_000])]
+    /// Swarm sizes to time in the walking regime of a run's first ticks
+    /// (comma-separated); N = 100 is the baseline the large swarms compare to.
+    #[arg(long, value_delimiter = ',', default_values_t = [100u32, 10_000, 100_000, 1_000_000])]
     pub large: Vec<u32>,
     /// Wall seconds to spend stepping each large swarm per thread count.
     #[arg(long, default_value_t = 3.0)]
@@ -105,7 +106,7 @@ pub fn main(args: BenchArgs) -> Result<()> {
             let row = bench_large(robots, threads, args.seconds, profile)?;
             if !args.json {
                 eprintln!(
-                    "N = {:8}, {} thread(s): {:8.1} ticks/s, {:.3e} robot-ticks/s, set-up {:.2} s, {:.0} B/robot (heap), {}",
+                    "first ticks, N = {:8}, {} thread(s): {:8.1} ticks/s, {:.3e} robot-ticks/s, set-up {:.2} s, {:.0} B/robot (heap), {}",
                     row.robots,
                     row.threads,
                     row.ticks_per_second,
@@ -149,17 +150,28 @@ fn bench_large(robots: u32, threads: usize, seconds: f64, profile: Profile) -> R
     let mut world = World::new(&scenario, 1)?;
     let setup_seconds = start.elapsed().as_secs_f64();
     let rss_after = resident_bytes();
-    // Warm up (first ticks touch every page), then time.
-    for _ in 0..3 {
-        world.step_in(&pool);
-    }
-    let start = Instant::now();
+    let heap_bytes = world.heap_bytes();
+    // Every swarm is timed over the first WINDOW ticks of runs (fresh
+    // worlds, seeds 1, 2, ...), where robots mostly walk: the same regime
+    // whatever N, so that robot-ticks/s compare across sizes.
+    const WINDOW: u64 = 2_000;
     let mut ticks = 0u64;
-    while start.elapsed().as_secs_f64() < seconds || ticks < 5 {
-        world.step_in(&pool);
-        ticks += 1;
+    let mut wall = 0.0;
+    let mut seed = 1;
+    'runs: loop {
+        let start = Instant::now();
+        for _ in 0..WINDOW {
+            world.step_in(&pool);
+            ticks += 1;
+            if start.elapsed().as_secs_f64() + wall >= seconds && ticks >= 5 {
+                wall += start.elapsed().as_secs_f64();
+                break 'runs;
+            }
+        }
+        wall += start.elapsed().as_secs_f64();
+        seed += 1;
+        world = World::new(&scenario, seed)?;
     }
-    let wall = start.elapsed().as_secs_f64();
     Ok(LargeRow {
         robots,
         threads,
@@ -167,7 +179,7 @@ fn bench_large(robots: u32, threads: usize, seconds: f64, profile: Profile) -> R
         ticks,
         ticks_per_second: ticks as f64 / wall,
         robot_ticks_per_second: f64::from(robots) * ticks as f64 / wall,
-        heap_bytes_per_robot: world.heap_bytes() as f64 / f64::from(robots),
+        heap_bytes_per_robot: heap_bytes as f64 / f64::from(robots),
         rss_bytes_per_robot: match (rss_before, rss_after) {
             (Some(a), Some(b)) => Some(b.saturating_sub(a) as f64 / f64::from(robots)),
             _ => None,

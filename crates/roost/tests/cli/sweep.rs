@@ -186,7 +186,9 @@ fn jobs_and_shards_give_identical_stores() {
 }
 
 /// Starts a slow sweep (a test delay per run) and waits, reading the store
-/// concurrently, until `at_least` runs are committed.
+/// concurrently, until `at_least` runs are committed. The child is handed
+/// to the caller, which kills and waits for it.
+#[allow(clippy::zombie_processes)]
 fn start_slow_sweep(plan: &Path, store: &Path, at_least: usize) -> std::process::Child {
     let mut child = roost_cmd(&[
         "sweep",
@@ -208,6 +210,7 @@ fn start_slow_sweep(plan: &Path, store: &Path, at_least: usize) -> std::process:
         let n = if store.exists() {
             read_runs(store).map(|r| r.len()).unwrap_or_else(|e| {
                 let _ = child.kill();
+                let _ = child.wait();
                 panic!("concurrent read failed: {e}")
             })
         } else {
@@ -218,6 +221,7 @@ fn start_slow_sweep(plan: &Path, store: &Path, at_least: usize) -> std::process:
         }
         if t.elapsed() > Duration::from_secs(60) {
             let _ = child.kill();
+            let _ = child.wait();
             panic!("sweep made no progress");
         }
         std::thread::sleep(Duration::from_millis(20));
