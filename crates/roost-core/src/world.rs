@@ -21,13 +21,13 @@ use crate::spatial::Grid;
 
 /// Robots per parallel work item: large enough to amortise scheduling,
 /// small enough to balance two to a few dozen threads.
-const PARALLEL_CHUNK: usize = 4096;
+const PARALLEL_CHUNK: usize = 2048;
 
 /// Swarms at least this large are stored in spatial order.
 pub const SPATIAL_LAYOUT_THRESHOLD: usize = 20_000;
 
 /// Swarms at least this large step in parallel when a pool is available.
-pub const PARALLEL_THRESHOLD: usize = 20_000;
+pub const PARALLEL_THRESHOLD: usize = 8_192;
 
 /// The state of one run.
 #[derive(Clone)]
@@ -294,21 +294,30 @@ impl World {
     }
 
     fn control(&mut self, pool: Option<&rayon::ThreadPool>) {
-        let view = View {
-            cfg: &self.sensors,
-            arena_radius: self.scenario.arena.radius,
-            sites: &self.scenario.arena.sites,
-            x: &self.x,
-            y: &self.y,
-            hx: &self.hx,
-            hy: &self.hy,
-            broadcast: &self.broadcast,
-            ids: &self.ids,
-            grid: &self.grid,
-            seed: self.seed,
-            tick: self.tick,
-            reference: self.reference,
-        };
+        // Control writes only the brains and slots; moving them out (free:
+        // a pointer swap) lets the rest of the world be read as one View.
+        let mut brains = std::mem::take(&mut self.brains);
+        let mut slots = std::mem::take(&mut self.slots);
+        self.control_with(&mut brains, &mut slots, pool);
+        self.brains = brains;
+        self.slots = slots;
+        if self.any_driven {
+            for (slot, driven) in self.slots.iter_mut().zip(&self.driven) {
+                if let Some(d) = driven {
+                    slot.motion = *d;
+                    slot.crowded = true;
+                }
+            }
+        }
+    }
+
+    fn control_with(
+        &self,
+        brains: &mut [Brain],
+        slots: &mut [Slot],
+        pool: Option<&rayon::ThreadPool>,
+    ) {
+        let view = self.view();
         let reference = self.reference;
         let controller = &self.controller;
         let informed = &self.informed;
@@ -333,26 +342,16 @@ impl World {
             }
         };
         match pool {
-            Some(pool)
-                if self.brains.len() >= PARALLEL_THRESHOLD && pool.current_num_threads() > 1 =>
-            {
+            Some(pool) if brains.len() >= PARALLEL_THRESHOLD && pool.current_num_threads() > 1 => {
                 pool.install(|| {
-                    self.brains
+                    brains
                         .par_chunks_mut(PARALLEL_CHUNK)
-                        .zip(self.slots.par_chunks_mut(PARALLEL_CHUNK))
+                        .zip(slots.par_chunks_mut(PARALLEL_CHUNK))
                         .enumerate()
                         .for_each(|(c, (b, t))| control_range(c * PARALLEL_CHUNK, b, t));
                 });
             }
-            _ => control_range(0, &mut self.brains, &mut self.slots),
-        }
-        if self.any_driven {
-            for (slot, driven) in self.slots.iter_mut().zip(&self.driven) {
-                if let Some(d) = driven {
-                    slot.motion = *d;
-                    slot.crowded = true;
-                }
-            }
+            _ => control_range(0, brains, slots),
         }
     }
 
@@ -371,17 +370,16 @@ impl World {
                              moved: &mut Vec<u32>,
                              may_touch: &mut Vec<u32>| {
             let [x, y, hx, hy] = pose;
-            for (k, slot) in slots.iter().enumerate() {
-                broadcast[k] = brains[k].state;
-                if physics::actuate(
-                    &drive,
-                    slot.motion,
-                    &mut x[k],
-                    &mut y[k],
-                    &mut hx[k],
-                    &mut hy[k],
-                ) {
-                    physics::clamp_to_wall(&mut x[k], &mut y[k], wall_limit);
+            let columns = slots
+                .iter()
+                .zip(brains)
+                .zip(broadcast.iter_mut())
+                .zip(x.iter_mut().zip(y.iter_mut()))
+                .zip(hx.iter_mut().zip(hy.iter_mut()));
+            for (k, ((((slot, brain), broadcast), (x, y)), (hx, hy))) in columns.enumerate() {
+                *broadcast = brain.state;
+                if physics::actuate(&drive, slot.motion, x, y, hx, hy) {
+                    physics::clamp_to_wall(x, y, wall_limit);
                     let i = (offset + k) as u32;
                     moved.push(i);
                     if slot.crowded || reference {

@@ -102,7 +102,7 @@ pub struct RunArgs {
     /// Print exactly one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
-    /// Threads stepping one run (only swarms of 20,000 robots or more use
+    /// Threads stepping one run (only swarms of 8,192 robots or more use
     /// more than one); 0 = all cores.
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
