@@ -1,20 +1,12 @@
 //! `roost ode`: the command-line contract of the ODE analysis, run against
 //! the built binary.
 
+use crate::roost;
 use std::path::PathBuf;
-use std::process::{Command, Output};
-
-fn roost(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_roost"))
-        .args(args)
-        .output()
-        .expect("run roost")
-}
+use std::process::Output;
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("roost-cli-ode-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    crate::scratch("ode", name)
 }
 
 fn stdout_json(o: &Output) -> serde_json::Value {

@@ -1,13 +1,9 @@
 //! `roost run`: the JSON contract, the series CSV, and bad input.
 
-use std::process::Command;
-
-fn roost() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_roost"))
-}
+use crate::roost_cmd;
 
 fn run_ok(args: &[&str]) -> String {
-    let out = roost().args(args).output().unwrap();
+    let out = roost_cmd(args).output().unwrap();
     assert!(
         out.status.success(),
         "roost {args:?} failed: {}",
@@ -18,7 +14,7 @@ fn run_ok(args: &[&str]) -> String {
 
 /// Runs roost expecting exit code 2; returns stderr.
 fn run_bad(args: &[&str]) -> String {
-    let out = roost().args(args).output().unwrap();
+    let out = roost_cmd(args).output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr).to_string();
     assert_eq!(out.status.code(), Some(2), "roost {args:?}: {stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");

@@ -7,23 +7,11 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+use crate::{roost, roost_cmd};
 use roost_sweep::store::{read_runs, read_series, RunRow};
 
-fn roost_cmd(args: &[&str]) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_roost"));
-    c.args(args);
-    c
-}
-
-fn roost(args: &[&str]) -> Output {
-    roost_cmd(args).output().expect("run roost")
-}
-
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("roost-cli-sweep-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    crate::scratch("sweep", name)
 }
 
 fn p(path: &Path) -> &str {

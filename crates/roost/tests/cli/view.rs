@@ -1,23 +1,15 @@
 //! `roost view`, `roost render` and `roost run --record`: the command-line
 //! contract, run against the built binary.
 
+use crate::roost;
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
 use std::path::PathBuf;
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
-fn roost(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_roost"))
-        .args(args)
-        .output()
-        .expect("run roost")
-}
-
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("roost-cli-view-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    crate::scratch("view", name)
 }
 
 /// A running `roost view`, killed on drop.
