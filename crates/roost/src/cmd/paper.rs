@@ -3,7 +3,6 @@
 //! diagrams of SPEC §7, and the report with the validation of the published
 //! claims, all under one folder.
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -111,8 +110,9 @@ pub fn main(a: PaperArgs) -> Result<()> {
             &SweepOptions {
                 jobs: a.jobs,
                 shard: None,
-                progress: std::io::stderr().is_terminal()
-                    || std::env::var_os("ROOST_PROGRESS").is_some(),
+                // A bar on a terminal, a log line every 10 s otherwise:
+                // the full study runs for many minutes.
+                progress: true,
                 command: command.clone(),
             },
         )
