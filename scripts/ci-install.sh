@@ -3,7 +3,6 @@
 # Idempotent; does nothing for packages already present.
 set -euo pipefail
 need=()
-for pkg in "$@"; do :; done
 # Slurm (one-machine cluster for the sweep round trip), Chromium (viewer e2e).
 command -v slurmctld >/dev/null || need+=(slurmctld slurmd slurm-client munge)
 command -v chromium >/dev/null || need+=(chromium)
