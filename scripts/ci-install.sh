@@ -4,7 +4,7 @@
 set -euo pipefail
 need=()
 # Slurm (one-machine cluster for the sweep round trip), Chromium (viewer e2e).
-command -v slurmctld >/dev/null || need+=(slurmctld slurmd slurm-client munge)
+{ command -v slurmctld || [ -x /usr/sbin/slurmctld ]; } >/dev/null || need+=(slurmctld slurmd slurm-client munge)
 command -v chromium >/dev/null || need+=(chromium)
 if [ ${#need[@]} -gt 0 ]; then
   if [ "$(id -u)" -ne 0 ]; then

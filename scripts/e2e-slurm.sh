@@ -5,6 +5,8 @@
 # binary built by `cargo test --profile ci` (builds it only if missing).
 # Without slurm: a skip note and exit 0, unless CI is set (then an error).
 set -euo pipefail
+# Daemons live in /usr/sbin, which a non-login PATH may lack.
+export PATH="$PATH:/usr/sbin:/sbin"
 cd "$(dirname "$0")/.."
 root=$(pwd)
 

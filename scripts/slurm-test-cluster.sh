@@ -8,6 +8,8 @@
 # SLURM_DIR (default /tmp/roost-slurm) holds config, state, spool and logs;
 # SLURM_SLOTS (default: all cores) sets the node's CPUs.
 set -euo pipefail
+# Daemons live in /usr/sbin, which a non-login PATH may lack.
+export PATH="$PATH:/usr/sbin:/sbin"
 D=${SLURM_DIR:-/tmp/roost-slurm}
 export SLURM_CONF=$D/slurm.conf
 
