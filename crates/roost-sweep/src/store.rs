@@ -299,17 +299,7 @@ impl Store {
         if is_new(path) {
             Store::create_atomically(path, info, cells)?;
         }
-        let conn = Connection::open_with_flags(
-            path,
-            OpenFlags::SQLITE_OPEN_READ_WRITE | OpenFlags::SQLITE_OPEN_NO_MUTEX,
-        )
-        .map_err(sql_err(path))?;
-        check_marks(&conn, path)?;
-        let store = Store {
-            conn,
-            path: path.to_path_buf(),
-        };
-        store.pragmas()?;
+        let store = Store::open_writable(path)?;
         let found = store.sweep_info()?;
         if found.plan_hash != info.plan_hash {
             return Err(StoreError::OtherPlan {
@@ -396,6 +386,12 @@ impl Store {
                 path: path.display().to_string(),
             });
         }
+        Store::open_writable(path)
+    }
+
+    /// Opens a file that must already be a roost store, read-write, with
+    /// the store's pragmas.
+    fn open_writable(path: &Path) -> Result<Store, StoreError> {
         let conn = Connection::open_with_flags(
             path,
             OpenFlags::SQLITE_OPEN_READ_WRITE | OpenFlags::SQLITE_OPEN_NO_MUTEX,
