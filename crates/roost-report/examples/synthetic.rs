@@ -30,23 +30,7 @@ fn write_store(path: &Path, replicates: u32) {
         command: "synthetic example".into(),
     };
     let specs = plan.cells();
-    let tomls: Vec<String> = specs.iter().map(|c| c.scenario.to_toml()).collect();
-    let cells: Vec<CellRow> = specs
-        .iter()
-        .zip(&tomls)
-        .map(|(c, t)| CellRow {
-            cell: &c.key,
-            index: c.index,
-            arena: c.arena.as_deref(),
-            robots: c.robots,
-            informed: c.informed,
-            informed_count: c.informed_count,
-            profile: &c.profile,
-            replicates: c.replicates,
-            params: &c.params,
-            scenario_toml: t.clone(),
-        })
-        .collect();
+    let cells: Vec<CellRow> = specs.iter().map(CellRow::from_spec).collect();
     let mut store = Store::open_or_create(path, &info, &cells).unwrap();
     let spec = Spec {
         replicates,

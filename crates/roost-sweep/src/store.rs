@@ -252,6 +252,24 @@ pub struct CellRow<'a> {
     pub scenario_toml: String,
 }
 
+impl<'a> CellRow<'a> {
+    /// The row of a plan cell.
+    pub fn from_spec(c: &'a crate::plan::CellSpec) -> CellRow<'a> {
+        CellRow {
+            cell: &c.key,
+            index: c.index,
+            arena: c.arena.as_deref(),
+            robots: c.robots,
+            informed: c.informed,
+            informed_count: c.informed_count,
+            profile: &c.profile,
+            replicates: c.replicates,
+            params: &c.params,
+            scenario_toml: c.scenario.to_toml(),
+        }
+    }
+}
+
 /// Checks the marks of an open database: roost's application id and a
 /// schema version this build reads.
 fn check_marks(conn: &Connection, path: &Path) -> Result<(), StoreError> {

@@ -151,28 +151,7 @@ pub fn sweep_info(plan: &Plan, command: &str) -> SweepInfo {
 
 /// Opens (or creates) the store of `plan` at `path` for writing.
 pub fn open_store(plan: &Plan, path: &Path, command: &str) -> Result<Store, StoreError> {
-    let tomls: Vec<String> = plan
-        .cell_specs()
-        .iter()
-        .map(|c| c.scenario.to_toml())
-        .collect();
-    let cells: Vec<CellRow> = plan
-        .cell_specs()
-        .iter()
-        .zip(tomls)
-        .map(|(c, scenario_toml)| CellRow {
-            cell: &c.key,
-            index: c.index,
-            arena: c.arena.as_deref(),
-            robots: c.robots,
-            informed: c.informed,
-            informed_count: c.informed_count,
-            profile: &c.profile,
-            replicates: c.replicates,
-            params: &c.params,
-            scenario_toml,
-        })
-        .collect();
+    let cells: Vec<CellRow> = plan.cell_specs().iter().map(CellRow::from_spec).collect();
     Store::open_or_create(path, &sweep_info(plan, command), &cells)
 }
 
