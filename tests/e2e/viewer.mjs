@@ -4,7 +4,7 @@
 // Env: ROOST_BIN (default target/ci/roost), CHROMIUM (default /usr/bin/chromium),
 // E2E_OUT (default target/e2e, where viewer.png goes).
 import { spawn, spawnSync } from 'node:child_process';
-import { mkdirSync } from 'node:fs';
+import { mkdirSync, writeFileSync } from 'node:fs';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
@@ -165,6 +165,26 @@ async function main() {
   await waitFor(page, () => __roost.tick === 1000, null, 'the slider to seek to tick 1000');
   await page.screenshot({ path: path.join(outDir, 'viewer-replay.png') });
   ok('replay with a time slider', `${replayUrl}, frame 50 = tick 1000`);
+
+  // 10. Four kinds of site: one Phi per kind in the frames, the readout and the chart.
+  const four = path.join(outDir, 'e2e-best-of-4.toml');
+  writeFileSync(four, 'version = 1\nrobots = 20\n[arena]\npreset = "best-of-4"\n');
+  const fourUrl = await startServer(['--scenario', four, '--seed', '3']);
+  await page.goto(fourUrl);
+  await waitFor(page, () => window.__roost && __roost.robots === 20 && __roost.scenario && __roost.scenario.kinds.length === 4,
+    null, 'the best-of-4 scenario');
+  await page.evaluate(() => __roost.send({ type: 'speed', ticks_per_second: 0 }));
+  await page.click('#play');
+  await waitFor(page, () => __roost.tick > 3000 && __roost.phi.length === 4 && __roost.phi.some((p) => p > 0),
+    null, 'a resting robot on one of four kinds', 20000);
+  const fourState = await page.evaluate(() => ({ phi: __roost.phi, lines: __roost.chartLines,
+    readout: document.getElementById('phi-readout').textContent }));
+  if (fourState.lines !== 4) fail(`chart has ${fourState.lines} lines, expected 4`);
+  for (const name of ['black', 'white', 'k3', 'k4']) {
+    if (!fourState.readout.includes(name)) fail(`readout ${JSON.stringify(fourState.readout)} lacks ${name}`);
+  }
+  await page.screenshot({ path: path.join(outDir, 'viewer-best-of-4.png') });
+  ok('four kinds charted', `Phi ${JSON.stringify(fourState.phi.map((p) => +p.toFixed(2)))}; ${fourState.readout.trim()}`);
 
   if (pageErrors.length) fail(`page errors: ${pageErrors.join(' | ')}`);
   ok('no page errors');

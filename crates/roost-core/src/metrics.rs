@@ -55,12 +55,32 @@ impl PaperKinds {
         };
         (phi(self.black), phi(self.white))
     }
+
+    /// (Phi_b, Phi_w) picked from Φ per kind: 0 for a colour the arena
+    /// lacks.
+    pub fn phis_of(&self, phi: &[f64]) -> (f64, f64) {
+        let pick = |k: Option<KindId>| k.and_then(|k| phi.get(usize::from(k)).copied());
+        (
+            pick(self.black).unwrap_or(0.0),
+            pick(self.white).unwrap_or(0.0),
+        )
+    }
 }
 
 /// Phi_b and Phi_w from per-site counts: the largest count over black
 /// sites and over white sites, divided by N.
 pub fn phis(counts: &[u32], site_kinds: &[KindId], kinds: &[Kind], robots: u32) -> (f64, f64) {
     PaperKinds::of(kinds).phis(&largest_per_kind(counts, site_kinds, kinds.len()), robots)
+}
+
+/// Φ of every kind, in kind order: the largest count over its sites
+/// divided by N (0 for a kind without sites).
+pub fn phi_per_kind(counts: &[u32], site_kinds: &[KindId], kinds: usize, robots: u32) -> Vec<f64> {
+    let n = f64::from(robots);
+    largest_per_kind(counts, site_kinds, kinds)
+        .into_iter()
+        .map(|c| f64::from(c) / n)
+        .collect()
 }
 
 /// Whether the largest aggregate holds more than 90 % of the swarm.
@@ -158,6 +178,10 @@ mod tests {
     fn kinds_have_their_largest_aggregate_and_a_winner() {
         let sites = [0, 2, 1, 2];
         assert_eq!(largest_per_kind(&[3, 7, 5, 1], &sites, 4), [3, 5, 7, 0]);
+        assert_eq!(
+            phi_per_kind(&[3, 7, 5, 1], &sites, 4, 20),
+            [0.15, 0.25, 0.35, 0.0]
+        );
         assert_eq!(winner(&[0, 19, 1, 0], &sites, 20), Some(2));
         assert_eq!(winner(&[0, 18, 2, 0], &sites, 20), None);
         assert_eq!(winner(&[], &[], 20), None);

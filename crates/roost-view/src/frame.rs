@@ -16,7 +16,8 @@
 //! headings to 0.7°.
 //!
 //! A live frame (WebSocket binary message) prefixes the columns with a
-//! header of [`HEADER_BYTES`] bytes, all little-endian:
+//! header of [`header_len`]`(K)` bytes for an arena of K kinds of site, all
+//! little-endian:
 //!
 //! | offset | type | field |
 //! |---|---|---|
@@ -31,15 +32,29 @@
 //! | 28 | `i32` | selected robot, −1 for none |
 //! | 32 | `u32` | replay frame index (0 live) |
 //! | 36 | `u32` | replay frame count (0 live) |
+//! | 40 | `u32` | K, kinds of site |
+//! | 44 | `f32` × K | Phi of each kind, in the scenario's kind order |
+//!
+//! Phi_b and Phi_w (0 where the arena lacks the colour) stay at offsets 20
+//! and 24 for readers that know only the paper's two colours; the per-kind
+//! list is what the page charts. The header length is a multiple of 4, so
+//! the `i16` columns stay aligned.
 
 use roost_core::scenario::Arena;
 use roost_core::{State, World};
 
-/// Bytes before the robot columns in a live frame (a multiple of 4, so the
-/// `i16` columns are aligned for typed-array views).
-pub const HEADER_BYTES: usize = 40;
-/// Version of the live frame layout.
-pub const FRAME_VERSION: u8 = 1;
+/// Bytes of the fixed part of a live frame's header, before the per-kind
+/// Phi list.
+pub const FIXED_HEADER_BYTES: usize = 44;
+/// Version of the live frame layout (2: Phi per kind).
+pub const FRAME_VERSION: u8 = 2;
+
+/// Bytes before the robot columns in a live frame of an arena with `kinds`
+/// kinds of site (a multiple of 4, so the `i16` columns are aligned for
+/// typed-array views).
+pub fn header_len(kinds: usize) -> usize {
+    FIXED_HEADER_BYTES + 4 * kinds
+}
 /// Quantisation range: |coordinate| / scale never exceeds this, leaving
 /// headroom below `i16::MAX` for robots pressed into the wall.
 pub const QUANT: f64 = 32_000.0;
@@ -94,7 +109,7 @@ pub fn quantise_heading(theta: f64) -> u8 {
 }
 
 /// The header of a live frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Header {
     /// Playing (not paused).
     pub playing: bool,
@@ -110,6 +125,8 @@ pub struct Header {
     pub phi_b: f64,
     /// Phi_w at this tick.
     pub phi_w: f64,
+    /// Phi of each kind of site at this tick, in kind order.
+    pub phi: Vec<f64>,
     /// The selected robot, if any.
     pub selected: Option<u32>,
     /// Replay: index of this frame.
@@ -134,18 +151,31 @@ impl Header {
         out.extend_from_slice(&sel.to_le_bytes());
         out.extend_from_slice(&self.frame.to_le_bytes());
         out.extend_from_slice(&self.frames.to_le_bytes());
+        out.extend_from_slice(&(self.phi.len() as u32).to_le_bytes());
+        for &p in &self.phi {
+            out.extend_from_slice(&(p as f32).to_le_bytes());
+        }
+    }
+
+    /// Bytes of this header.
+    pub fn len(&self) -> usize {
+        header_len(self.phi.len())
     }
 
     /// Reads a header back (tests, tools); `None` if `bytes` is too short or
-    /// not a version-1 frame.
+    /// not a frame of this version.
     pub fn read(bytes: &[u8]) -> Option<Header> {
-        if bytes.len() < HEADER_BYTES || bytes[0] != 1 || bytes[1] != FRAME_VERSION {
+        if bytes.len() < FIXED_HEADER_BYTES || bytes[0] != 1 || bytes[1] != FRAME_VERSION {
             return None;
         }
         let u32_at = |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().unwrap());
         let f32_at = |o: usize| f64::from(f32::from_le_bytes(bytes[o..o + 4].try_into().unwrap()));
         let flags = u16::from_le_bytes([bytes[2], bytes[3]]);
         let sel = i32::from_le_bytes(bytes[28..32].try_into().unwrap());
+        let kinds = u32_at(40) as usize;
+        if bytes.len() < header_len(kinds) {
+            return None;
+        }
         Some(Header {
             playing: flags & 1 != 0,
             replay: flags & 2 != 0,
@@ -157,6 +187,9 @@ impl Header {
             selected: u32::try_from(sel).ok(),
             frame: u32_at(32),
             frames: u32_at(36),
+            phi: (0..kinds)
+                .map(|k| f32_at(FIXED_HEADER_BYTES + 4 * k))
+                .collect(),
         })
     }
 }
@@ -201,9 +234,10 @@ pub fn decode_columns(cols: &[u8], n: usize, scale: f64) -> Option<Decoded> {
     })
 }
 
-/// Phi_b and Phi_w from robot columns: robots in S with their centre inside
-/// a site (docs/MODEL.md §6), largest count over black and over white sites.
-pub fn phis_from_columns(cols: &[u8], n: usize, scale: f64, arena: &Arena) -> (f64, f64) {
+/// Phi of every kind from robot columns: robots in S with their centre
+/// inside a site (docs/MODEL.md §6), the largest count over the sites of
+/// each kind, divided by N.
+pub fn phis_from_columns(cols: &[u8], n: usize, scale: f64, arena: &Arena) -> Vec<f64> {
     let sites = &arena.sites;
     let mut counts = vec![0u32; sites.len()];
     let flags = &cols[5 * n..6 * n];
@@ -218,7 +252,7 @@ pub fn phis_from_columns(cols: &[u8], n: usize, scale: f64, arena: &Arena) -> (f
             counts[k] += 1;
         }
     }
-    roost_core::metrics::phis(&counts, &arena.site_kinds(), &arena.kinds, n as u32)
+    roost_core::metrics::phi_per_kind(&counts, &arena.site_kinds(), arena.kinds.len(), n as u32)
 }
 
 #[cfg(test)]
@@ -258,14 +292,19 @@ mod tests {
             scale: 0.25,
             phi_b: 0.5,
             phi_w: 0.125,
+            phi: vec![0.5, 0.125, 0.25],
             selected: Some(3),
             frame: 2,
             frames: 9,
         };
         let mut b = Vec::new();
         h.write(&mut b);
-        assert_eq!(b.len(), HEADER_BYTES);
-        assert_eq!(Header::read(&b), Some(h));
+        assert_eq!(b.len(), header_len(3));
+        assert_eq!(b.len(), h.len());
+        assert_eq!(b.len() % 4, 0);
+        assert_eq!(Header::read(&b), Some(h.clone()));
+        // A header cut inside its Phi list is not read as a shorter one.
+        assert_eq!(Header::read(&b[..b.len() - 2]), None);
     }
 
     #[test]

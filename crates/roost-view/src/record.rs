@@ -308,14 +308,15 @@ impl Replay {
         (u64::from_le_bytes(f[..8].try_into().unwrap()), &f[8..])
     }
 
-    /// Phi_b and Phi_w of every frame, for the replay chart.
-    pub fn phis(&self) -> Vec<(u64, f64, f64)> {
+    /// The tick and the Phi of every kind of every frame, for the replay
+    /// chart.
+    pub fn phis(&self) -> Vec<(u64, Vec<f64>)> {
         (0..self.len())
             .map(|k| {
                 let (tick, cols) = self.frame(k);
-                let (b, w) =
+                let phi =
                     frame::phis_from_columns(cols, self.robots(), self.scale, &self.scenario.arena);
-                (tick, b, w)
+                (tick, phi)
             })
             .collect()
     }

@@ -38,7 +38,8 @@ pub struct Session {
     driven: Vec<bool>,
     /// Ticks (live) or frames (replay) owed by the pacing but not yet run.
     due: f64,
-    phis: (f64, f64),
+    /// Phi of each kind of site at the current instant.
+    phi: Vec<f64>,
     dirty: bool,
 }
 
@@ -64,10 +65,10 @@ impl Session {
             selected: None,
             driven: vec![false; n],
             due: 0.0,
-            phis: (0.0, 0.0),
+            phi: Vec::new(),
             dirty: true,
         };
-        s.update_phis();
+        s.update_phi();
         Ok(s)
     }
 
@@ -82,10 +83,10 @@ impl Session {
             selected: None,
             driven: Vec::new(),
             due: 0.0,
-            phis: (0.0, 0.0),
+            phi: Vec::new(),
             dirty: true,
         };
-        s.update_phis();
+        s.update_phi();
         s
     }
 
@@ -97,7 +98,7 @@ impl Session {
         self.selected = None;
         self.due = 0.0;
         self.dirty = true;
-        self.update_phis();
+        self.update_phi();
         Ok(())
     }
 
@@ -139,8 +140,8 @@ impl Session {
         self.scenario().robots
     }
 
-    fn update_phis(&mut self) {
-        self.phis = match &mut self.source {
+    fn update_phi(&mut self) {
+        self.phi = match &mut self.source {
             Source::Live {
                 world,
                 scenario,
@@ -148,7 +149,12 @@ impl Session {
                 counts,
             } => {
                 world.site_counts(counts);
-                roost_core::metrics::phis(counts, colours, &scenario.arena.kinds, scenario.robots)
+                roost_core::metrics::phi_per_kind(
+                    counts,
+                    colours,
+                    scenario.arena.kinds.len(),
+                    scenario.robots,
+                )
             }
             Source::Replay { replay, frame } => {
                 let (_, cols) = replay.frame(*frame);
@@ -201,18 +207,27 @@ impl Session {
         .to_string()
     }
 
-    /// Replay only: the Phi series of the whole recording, for the chart.
+    /// Replay only: the Phi series of the whole recording, for the chart:
+    /// `phi[k]` is the series of kind k; `phi_b` and `phi_w` repeat those of
+    /// the paper's colours (zeros where the arena lacks one).
     pub fn series(&self) -> Option<String> {
         let Source::Replay { replay, .. } = &self.source else {
             return None;
         };
         let p = replay.phis();
+        let kinds = &replay.scenario.arena.kinds;
+        let of_kind =
+            |k: usize| -> Vec<f64> { p.iter().map(|s| (s.1[k] * 1e4).round() / 1e4).collect() };
+        let paper = roost_core::metrics::PaperKinds::of(kinds);
+        let colour =
+            |k: Option<KindId>| k.map_or_else(|| vec![0.0; p.len()], |k| of_kind(usize::from(k)));
         Some(
             serde_json::json!({
                 "type": "series",
                 "ticks": p.iter().map(|s| s.0).collect::<Vec<_>>(),
-                "phi_b": p.iter().map(|s| (s.1 * 1e4).round() / 1e4).collect::<Vec<_>>(),
-                "phi_w": p.iter().map(|s| (s.2 * 1e4).round() / 1e4).collect::<Vec<_>>(),
+                "phi": (0..kinds.len()).map(of_kind).collect::<Vec<_>>(),
+                "phi_b": colour(paper.black),
+                "phi_w": colour(paper.white),
             })
             .to_string(),
         )
@@ -259,7 +274,7 @@ impl Session {
                         *frame = (*frame + n as usize).min(replay.len() - 1)
                     }
                 }
-                self.update_phis();
+                self.update_phi();
             }
             Command::Reset(seed) => {
                 let scenario = self.live_scenario("reset")?;
@@ -287,7 +302,7 @@ impl Session {
                 let i = self.robot(robot)?;
                 let (x, y) = roost_core::world::onto_floor(x, y, self.scenario().arena.radius)?;
                 self.live_world("place")?.place(i, x, y);
-                self.update_phis();
+                self.update_phi();
             }
             Command::Drive { robot, motion } => {
                 let i = self.robot(robot)?;
@@ -312,7 +327,7 @@ impl Session {
                         ));
                     }
                     *frame = k as usize;
-                    self.update_phis();
+                    self.update_phi();
                 }
                 Source::Live { .. } => return Err("seek: only a replay can seek".into()),
             },
@@ -392,7 +407,7 @@ impl Session {
                 }
             }
             if self.dirty {
-                self.update_phis();
+                self.update_phi();
             }
         }
         self.dirty
@@ -403,19 +418,22 @@ impl Session {
         self.dirty = false;
         let sc = self.scenario();
         let n = sc.robots as usize;
-        let mut out = Vec::with_capacity(frame::HEADER_BYTES + frame::columns_len(n));
+        let kinds = &sc.arena.kinds;
+        let mut out = Vec::with_capacity(frame::header_len(kinds.len()) + frame::columns_len(n));
         let (scale, frame_index, frames) = match &self.source {
             Source::Live { scenario, .. } => (frame::scale_for(scenario.arena.radius), 0, 0),
             Source::Replay { replay, frame } => (replay.scale, *frame as u32, replay.len() as u32),
         };
+        let (phi_b, phi_w) = roost_core::metrics::PaperKinds::of(kinds).phis_of(&self.phi);
         Header {
             playing: self.playing,
             replay: self.is_replay(),
             robots: n as u32,
             tick: self.tick(),
             scale,
-            phi_b: self.phis.0,
-            phi_w: self.phis.1,
+            phi_b,
+            phi_w,
+            phi: self.phi.clone(),
             selected: self.selected,
             frame: frame_index,
             frames,
@@ -453,6 +471,7 @@ fn live_source(scenario: Scenario, seed: u64) -> Result<(Source, usize), String>
 mod tests {
     use super::*;
     use crate::protocol::parse;
+    use crate::record::Recorder;
     use roost_core::{Experiment, Profile};
 
     fn session(n: u32) -> Session {
@@ -470,7 +489,61 @@ mod tests {
     #[test]
     fn frames_have_the_documented_size() {
         let mut s = session(50);
-        assert_eq!(s.frame().len(), frame::HEADER_BYTES + 6 * 50);
+        assert_eq!(s.frame().len(), frame::header_len(2) + 6 * 50);
+    }
+
+    #[test]
+    fn frames_and_replay_series_carry_phi_for_every_kind() {
+        let scenario = Scenario::best_of(4, 20, 0.0, Profile::Paper).unwrap();
+        let mut live = Session::live(scenario.clone(), 5).unwrap();
+        cmd(&mut live, r#"{"type":"step","ticks":1000}"#).unwrap();
+        cmd(&mut live, r#"{"type":"step","ticks":1000}"#).unwrap();
+        let f = live.frame();
+        let h = Header::read(&f).unwrap();
+        assert_eq!(f.len(), frame::header_len(4) + 6 * 20);
+        // The header's Phi list is the world's, kind by kind.
+        let world = live.world().unwrap();
+        let mut counts = vec![0; world.site_kinds().len()];
+        world.site_counts(&mut counts);
+        let expected = roost_core::metrics::phi_per_kind(&counts, &world.site_kinds(), 4, 20);
+        assert_eq!(h.phi.len(), 4);
+        for (got, want) in h.phi.iter().zip(&expected) {
+            assert!((got - want).abs() < 1e-6, "{:?} vs {expected:?}", h.phi);
+        }
+        assert!(
+            expected.iter().any(|&p| p > 0.0),
+            "someone rests after 2,000 ticks"
+        );
+
+        let mut rec = Recorder::create(Vec::new(), &scenario, 5, 500).unwrap();
+        roost_core::run_observed(&scenario, 5, roost_core::Stepping::Serial, |w: &World| {
+            if w.tick() <= 2000 {
+                rec.observe(w).unwrap();
+            }
+        })
+        .unwrap();
+        let replay = Session::replay(Arc::new(
+            Replay::from_bytes(&rec.finish().unwrap()).unwrap(),
+        ));
+        let series: serde_json::Value = serde_json::from_str(&replay.series().unwrap()).unwrap();
+        let phi = series["phi"].as_array().unwrap();
+        assert_eq!(phi.len(), 4);
+        assert_eq!(
+            phi[0].as_array().unwrap().len(),
+            series["ticks"].as_array().unwrap().len()
+        );
+        // The frame at tick 2,000 matches the live run within quantisation.
+        let last: Vec<f64> = phi
+            .iter()
+            .map(|k| k.as_array().unwrap()[4].as_f64().unwrap())
+            .collect();
+        assert_eq!(series["ticks"][4], 2000);
+        for (got, want) in last.iter().zip(&expected) {
+            assert!(
+                (got - want).abs() <= 0.05 + 1e-9,
+                "{last:?} vs {expected:?}"
+            );
+        }
     }
 
     #[test]
@@ -486,7 +559,7 @@ mod tests {
         cmd(&mut s, r#"{"type":"drive","robot":4,"motion":"forward"}"#).unwrap();
         let f = s.frame();
         assert_eq!(
-            f[frame::HEADER_BYTES + 5 * 20 + 4] & (frame::FLAG_DRIVEN | frame::FLAG_INFORMED),
+            f[frame::header_len(2) + 5 * 20 + 4] & (frame::FLAG_DRIVEN | frame::FLAG_INFORMED),
             12
         );
         cmd(&mut s, r#"{"type":"release","robot":4}"#).unwrap();

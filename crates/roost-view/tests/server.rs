@@ -8,7 +8,7 @@ use std::time::Duration;
 
 use futures_util::{SinkExt, StreamExt};
 use roost_core::{Experiment, Profile, Scenario};
-use roost_view::frame::{Header, HEADER_BYTES};
+use roost_view::frame::{header_len, Header};
 use roost_view::record::{Recorder, Replay};
 use roost_view::server::{serve, serve_with, Options, Running, Source};
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
@@ -83,7 +83,7 @@ async fn text_of(ws: &mut Ws, kind: &str) -> serde_json::Value {
 async fn frame(ws: &mut Ws) -> (Header, usize) {
     loop {
         if let Message::Binary(b) = next(ws).await {
-            return (Header::read(&b).expect("a version-1 frame"), b.len());
+            return (Header::read(&b).expect("a frame of this version"), b.len());
         }
     }
 }
@@ -136,7 +136,7 @@ async fn a_session_streams_frames_and_answers_bad_messages() {
         (Some(20), Some("live"))
     );
     let (h, len) = frame(&mut ws).await;
-    assert_eq!((h.tick, h.robots, len), (0, 20, HEADER_BYTES + 6 * 20));
+    assert_eq!((h.tick, h.robots, len), (0, 20, header_len(2) + 6 * 20));
 
     send(&mut ws, "not json").await;
     assert!(error(&mut ws).await.starts_with("malformed command"));
@@ -180,7 +180,7 @@ async fn a_session_streams_frames_and_answers_bad_messages() {
         (Some(30), Some(15))
     );
     let (h, len) = frame(&mut ws).await;
-    assert_eq!((h.tick, len), (0, HEADER_BYTES + 6 * 30));
+    assert_eq!((h.tick, len), (0, header_len(2) + 6 * 30));
 }
 
 #[tokio::test]

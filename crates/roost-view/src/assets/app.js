@@ -1,11 +1,16 @@
 // roost view: the page. Receives binary frames (layout in roost-view's
 // frame.rs) over one WebSocket, draws the arena on a canvas, keeps the Phi
-// chart, and sends JSON commands. No libraries: everything it needs is here.
+// chart (one line per kind of site), and sends JSON commands. No libraries:
+// everything it needs is here.
 'use strict';
 
 const COLOURS = { state: ['#3b82f6', '#f59e0b', '#a855f7'], informed: '#ef4444', driven: '#22d3ee',
   heading: '#ffffff', selected: '#fde047', floor: '#808080', wall: '#4b5563', bg: '#1e2228' };
-const FLAG_INFORMED = 4, FLAG_DRIVEN = 8, HEADER = 40, HISTORY_MAX = 4000;
+// Frame layout version 2: a 44-byte fixed header, then one f32 Phi per kind.
+const FLAG_INFORMED = 4, FLAG_DRIVEN = 8, FRAME_VERSION = 2, FIXED_HEADER = 44, HISTORY_MAX = 4000;
+// Chart lines of kinds other than black and white: their floor greys would
+// vanish against the chart's grey, so each gets a hue.
+const KIND_HUES = ['#dc2626', '#2563eb', '#16a34a', '#9333ea', '#ea580c', '#0891b2', '#be185d', '#65a30d'];
 
 const $ = (id) => document.getElementById(id);
 const arena = $('arena'), ctx = arena.getContext('2d', { alpha: false });
@@ -13,7 +18,7 @@ const chart = $('chart'), cctx = chart.getContext('2d');
 
 const S = {
   ws: null, scenario: null, frame: null, series: null,
-  history: { t: [], b: [], w: [] },
+  history: { t: [], phi: [] },
   view: { zoom: 1, panX: 0, panY: 0 },
   drag: null, pendingPlace: null, needsDraw: true,
   errors: [], framesReceived: 0, lastBytes: 0,
@@ -41,7 +46,7 @@ function onText(msg) {
   if (msg.type === 'scenario') {
     S.scenario = msg;
     S.series = null;
-    S.history = { t: [], b: [], w: [] };
+    S.history = { t: [], phi: (msg.kinds || []).map(() => []) };
     const replay = msg.mode === 'replay';
     $('mode').textContent = replay ? `replay of seed ${msg.seed}` : 'live';
     $('replay-controls').hidden = !replay;
@@ -59,9 +64,10 @@ function onText(msg) {
     $('arena-name').textContent = msg.arena ? ['I', 'II', 'III'][msg.arena - 1] : 'custom';
     $('profile-name').textContent = msg.profile;
     kindsLegend(msg.kinds || []);
+    phiReadout(msg.kinds || []);
     S.needsDraw = true;
   } else if (msg.type === 'series') {
-    S.series = { t: msg.ticks, b: msg.phi_b, w: msg.phi_w };
+    S.series = { t: msg.ticks, phi: msg.phi };
   } else if (msg.type === 'error') {
     S.errors.push(msg.message);
     $('error').textContent = msg.message;
@@ -72,24 +78,23 @@ function onText(msg) {
 
 function onFrame(buf) {
   const dv = new DataView(buf);
-  if (buf.byteLength < HEADER || dv.getUint8(0) !== 1 || dv.getUint8(1) !== 1) return;
-  const n = dv.getUint32(4, true);
-  if (buf.byteLength !== HEADER + 6 * n) return;
+  if (buf.byteLength < FIXED_HEADER || dv.getUint8(0) !== 1 || dv.getUint8(1) !== FRAME_VERSION) return;
+  const n = dv.getUint32(4, true), kinds = dv.getUint32(40, true), header = FIXED_HEADER + 4 * kinds;
+  if (buf.byteLength !== header + 6 * n) return;
   const f = {
     playing: (dv.getUint16(2, true) & 1) !== 0,
     replay: (dv.getUint16(2, true) & 2) !== 0,
     n,
     tick: dv.getUint32(8, true) + dv.getUint32(12, true) * 4294967296,
     scale: dv.getFloat32(16, true),
-    phiB: dv.getFloat32(20, true),
-    phiW: dv.getFloat32(24, true),
+    phi: Array.from(new Float32Array(buf, FIXED_HEADER, kinds)),
     selected: dv.getInt32(28, true),
     index: dv.getUint32(32, true),
     frames: dv.getUint32(36, true),
-    xs: new Int16Array(buf, HEADER, n),
-    ys: new Int16Array(buf, HEADER + 2 * n, n),
-    hd: new Uint8Array(buf, HEADER + 4 * n, n),
-    fl: new Uint8Array(buf, HEADER + 5 * n, n),
+    xs: new Int16Array(buf, header, n),
+    ys: new Int16Array(buf, header + 2 * n, n),
+    hd: new Uint8Array(buf, header + 4 * n, n),
+    fl: new Uint8Array(buf, header + 5 * n, n),
   };
   let informed = 0;
   for (let i = 0; i < n; i++) if (f.fl[i] & FLAG_INFORMED) informed++;
@@ -100,14 +105,17 @@ function onFrame(buf) {
   S.perf.frames++;
   if (!f.replay) {
     const h = S.history, last = h.t.length ? h.t[h.t.length - 1] : -1;
-    if (f.tick > last) {
-      h.t.push(f.tick); h.b.push(f.phiB); h.w.push(f.phiW);
+    if (f.tick > last && h.phi.length === f.phi.length) {
+      h.t.push(f.tick);
+      f.phi.forEach((p, k) => h.phi[k].push(p));
       if (h.t.length > HISTORY_MAX) {
         // Halve the resolution rather than forget the start of the run.
-        for (const k of ['t', 'b', 'w']) h[k] = h[k].filter((_, i) => i % 2 === 0 || i === h[k].length - 1);
+        const keep = (_, i, a) => i % 2 === 0 || i === a.length - 1;
+        h.t = h.t.filter(keep);
+        h.phi = h.phi.map((ys) => ys.filter(keep));
       }
-    } else if (f.tick < last) {
-      S.history = { t: [f.tick], b: [f.phiB], w: [f.phiW] };
+    } else if (f.tick < last || h.phi.length !== f.phi.length) {
+      S.history = { t: [f.tick], phi: f.phi.map((p) => [p]) };
     }
   } else if (document.activeElement !== $('slider')) {
     $('slider').value = f.index;
@@ -121,8 +129,7 @@ function updateReadout() {
   $('tick').textContent = f.tick;
   $('time').textContent = (f.tick / 10).toFixed(1);
   $('informed-count').textContent = f.informed;
-  $('phi-b').textContent = f.phiB.toFixed(2);
-  $('phi-w').textContent = f.phiW.toFixed(2);
+  f.phi.forEach((p, k) => { const el = $(`phi-${k}`); if (el) el.textContent = p.toFixed(2); });
   $('play').textContent = f.playing ? 'Pause' : 'Play';
   const sel = f.selected;
   $('toggle-informed').disabled = sel < 0 || f.replay;
@@ -263,8 +270,10 @@ function drawChart() {
   cctx.textAlign = 'right';
   cctx.fillText(`${(tmax / 10).toFixed(0)} s`, L + pw, h - 5);
   cctx.textAlign = 'center';
-  cctx.fillText('Φb (black)  Φw (white)', L + pw / 2, h - 5);
+  const kinds = S.scenario && S.scenario.kinds ? S.scenario.kinds : [];
+  cctx.fillText(kinds.length > 3 ? 'Φ per kind (legend below)' : kinds.map((k) => `Φ ${k.name}`).join('  '), L + pw / 2, h - 5);
   const line = (ys, colour) => {
+    if (!ys) return;
     cctx.beginPath();
     for (let i = 0; i < data.t.length; i++) {
       const x = L + pw * data.t[i] / tmax, y = T + ph * (1 - ys[i]);
@@ -272,8 +281,9 @@ function drawChart() {
     }
     cctx.strokeStyle = colour; cctx.lineWidth = 1.6; cctx.stroke();
   };
-  line(data.w, '#ffffff');
-  line(data.b, '#000000');
+  // Darkest last, so black stays on top as in the paper's figures.
+  const order = kinds.map((k, i) => i).sort((a, b) => kinds[b].reading - kinds[a].reading);
+  for (const k of order) line(data.phi[k], kindLineColour(kinds[k], k));
   if (S.frame) {
     const x = L + pw * Math.min(1, S.frame.tick / tmax);
     cctx.beginPath(); cctx.moveTo(x, T); cctx.lineTo(x, T + ph);
@@ -415,6 +425,8 @@ window.__roost = {
   get playing() { return !!(S.frame && S.frame.playing); },
   get selected() { return S.frame ? S.frame.selected : -1; },
   get scenario() { return S.scenario; },
+  get phi() { return S.frame ? S.frame.phi.slice() : []; },
+  get chartLines() { return (S.series || S.history).phi.length; },
   get framesReceived() { return S.framesReceived; },
   get frameBytes() { return S.lastBytes; },
   get perf() { return S.perf.text; },
@@ -443,17 +455,44 @@ function readingGrey(r) {
   return `rgb(${v},${v},${v})`;
 }
 
-// The arena's kinds of site, as swatches in their reading's grey.
+// The colour of kind k's line in the chart: black and white as the paper
+// draws them, any other kind a hue of its own.
+function kindLineColour(kind, k) {
+  if (kind.name === 'black') return '#000000';
+  if (kind.name === 'white') return '#ffffff';
+  return KIND_HUES[k % KIND_HUES.length];
+}
+
+// The arena's kinds of site: a swatch in the reading's grey (the floor) and
+// a bar in the chart line's colour.
 function kindsLegend(kinds) {
   const el = $('kinds-legend');
   if (!el) return;
   el.textContent = '';
   if (kinds.length === 0) return;
   el.append('sites:');
-  for (const k of kinds) {
+  kinds.forEach((k, i) => {
     const sw = document.createElement('span');
     sw.className = 'swatch';
     sw.style.background = readingGrey(k.reading);
-    el.append(sw, `${k.name} (${k.reading})`);
-  }
+    const bar = document.createElement('span');
+    bar.className = 'line-key';
+    bar.style.background = kindLineColour(k, i);
+    el.append(sw, `${k.name} (${k.reading})`, bar);
+  });
+}
+
+// One "Φ kind value" entry per kind in the readout, updated per frame.
+function phiReadout(kinds) {
+  const el = $('phi-readout');
+  el.textContent = '';
+  kinds.forEach((k, i) => {
+    const sw = document.createElement('span');
+    sw.className = 'swatch';
+    sw.style.background = readingGrey(k.reading);
+    const v = document.createElement('b');
+    v.id = `phi-${i}`;
+    v.textContent = '0.00';
+    el.append(sw, `Φ ${k.name} `, v, ' ');
+  });
 }

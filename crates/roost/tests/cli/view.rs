@@ -246,7 +246,9 @@ fn run_records_a_trajectory_that_view_replays() {
     assert_eq!(replay.frame(20).0, 400);
     // The last recorded frame agrees with the run's own result.
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let (_, b, w) = replay.phis()[20];
+    // The default kinds are black then white.
+    let (_, phi) = &replay.phis()[20];
+    let (b, w) = (phi[0], phi[1]);
     assert!(
         (b - v["phi_b"].as_f64().unwrap()).abs() < 1e-9,
         "{b} vs {}",
