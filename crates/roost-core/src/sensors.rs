@@ -111,6 +111,10 @@ pub struct SensorConfig {
     pub(crate) line_of_sight: bool,
     pub(crate) rab_noise: f64,
     pub(crate) rab_drop: f64,
+    /// Senders closer than this cannot be hidden by a third robot that
+    /// overlaps neither end by more than [`crate::physics::OVERLAP_TOLERANCE`]
+    /// (see [`unblockable_distance`]); at most [`NEAR_SENDERS`].
+    pub(crate) unblockable: f64,
 }
 
 impl SensorConfig {
@@ -146,8 +150,22 @@ impl SensorConfig {
             line_of_sight: params.rab.line_of_sight,
             rab_noise: params.rab.distance_noise,
             rab_drop: params.rab.packet_drop,
+            unblockable: unblockable_distance(robot.body_radius).min(NEAR_SENDERS),
         }
     }
+}
+
+/// The distance below which no third disc of radius r can cut the segment
+/// between two robots' centres without overlapping one of them by more
+/// than the contact tolerance. A disc cuts the segment when its centre is
+/// within r of it; the point within r of a segment of length d that is
+/// farthest from both ends lies r off its midpoint, sqrt(d²/4 + r²) from
+/// each. So with every centre at least R = 2r − tolerance from the others,
+/// nothing cuts a segment shorter than 2 sqrt(R² − r²) (0.294 m for the
+/// foot-bot). A small margin keeps rounding on the safe side.
+pub fn unblockable_distance(r: f64) -> f64 {
+    let min_gap = 2.0 * r - crate::physics::OVERLAP_TOLERANCE;
+    0.999 * 2.0 * (min_gap * min_gap - r * r).max(0.0).sqrt()
 }
 
 /// A read-only snapshot of the world at the start of a tick.
@@ -185,6 +203,10 @@ pub struct View<'a> {
     /// Change stamps, when a robot may reuse its message count (not in the
     /// reference stepping, nor with message noise or drops).
     pub stamps: Option<&'a Stamps>,
+    /// No two robots overlap by more than the contact tolerance (every
+    /// contact resolution so far converged), so the nearest senders need
+    /// no line-of-sight test.
+    pub separated: bool,
 }
 
 /// What one neighbourhood scan of a robot found.
@@ -494,12 +516,40 @@ impl View<'_> {
         }
         let range = self.cfg.rab_range;
         if range > NEAR_SENDERS {
-            let n = self.count_stay(i, limit, NEAR_SENDERS, near);
+            let n = if self.separated && self.cfg.line_of_sight {
+                self.count_unblockable(i, limit)
+            } else {
+                self.count_stay(i, limit, NEAR_SENDERS, near)
+            };
             if n >= limit {
                 return n;
             }
         }
         self.count_stay(i, limit, range, near)
+    }
+
+    /// min(n, limit) for the senders closer than the unblockable distance:
+    /// no gathering, no sorting, no line-of-sight test, and it stops at the
+    /// limit. Exact only while robots are separated ([`View::separated`]).
+    fn count_unblockable(&self, i: usize, limit: u32) -> u32 {
+        let reach = self.cfg.unblockable;
+        let (px, py) = (self.x[i], self.y[i]);
+        let mut n = 0;
+        self.grid.for_each_near(px, py, reach, |j| {
+            let j = j as usize;
+            let dx = self.x[j] - px;
+            let dy = self.y[j] - py;
+            let d2 = dx * dx + dy * dy;
+            if j != i
+                && d2 < reach * reach
+                && self.broadcast[j] == State::Stay
+                && self.survives_noise(i, j, d2)
+            {
+                n += 1;
+            }
+            n < limit
+        });
+        n
     }
 
     /// n by brute force: every robot as a sender, every robot as a blocker.
@@ -529,15 +579,22 @@ impl View<'_> {
         let (px, py) = (self.x[i], self.y[i]);
         let gather = if los { senders + r } else { senders };
         near.clear();
+        let mut senders_near = false;
         self.grid.for_each_near(px, py, gather, |j| {
             let dx = self.x[j as usize] - px;
             let dy = self.y[j as usize] - py;
             let d2 = dx * dx + dy * dy;
             if j as usize != i && d2 < gather * gather {
                 near.push((d2, j));
+                senders_near |= d2 < senders * senders && self.broadcast[j as usize] == State::Stay;
             }
             true
         });
+        // Nobody in range broadcasts Stay (a walker far from any
+        // aggregate): n = 0 without sorting or line-of-sight tests.
+        if !senders_near {
+            return 0;
+        }
         // Nearest first: the nearest senders are the likeliest in sight, so
         // the count reaches its limit soonest, and a sender's possible
         // blockers (nearer than it plus a body radius) are a prefix of the
@@ -655,6 +712,8 @@ mod tests {
                 tick: 0,
                 reference: false,
                 stamps: None,
+                separated: crate::physics::max_overlap(&self.x, &self.y, self.cfg.body_radius)
+                    < crate::physics::OVERLAP_TOLERANCE,
             }
         }
     }
@@ -815,6 +874,70 @@ mod tests {
         assert_eq!(v.stay_messages(0, 12, &mut Vec::new()), 3);
         assert_eq!(v.stay_messages(0, 2, &mut Vec::new()), 2);
         assert_eq!(v.stay_messages(0, 0, &mut Vec::new()), 0);
+    }
+
+    #[test]
+    fn no_third_foot_bot_can_hide_a_sender_closer_than_the_unblockable_distance() {
+        let r = 0.085;
+        let d = unblockable_distance(r);
+        assert!(d > NEAR_SENDERS && d < 2.0 * 3f64.sqrt() * r, "{d}");
+        // The farthest point from both ends within r of the segment: a disc
+        // there is just under the contact distance from each end.
+        let from_end = ((d / 2.0).powi(2) + r * r).sqrt();
+        assert!(from_end < 2.0 * r - crate::physics::OVERLAP_TOLERANCE);
+    }
+
+    #[test]
+    fn the_unblockable_pass_counts_exactly_in_packed_crowds() {
+        use crate::rng::Pcg32;
+        let mut rng = Pcg32::new(11, 3);
+        for trial in 0..200 {
+            // A dense random packing without overlaps, in a 1.2 m square.
+            let mut robots: Vec<(f64, f64, f64)> = Vec::new();
+            for _ in 0..2000 {
+                let (x, y) = (1.2 * rng.uniform() - 0.6, 1.2 * rng.uniform() - 0.6);
+                if robots.iter().all(|&(a, b, _)| (a - x).hypot(b - y) >= 0.17) {
+                    robots.push((x, y, 0.0));
+                }
+            }
+            let states = robots
+                .iter()
+                .map(|_| {
+                    if rng.uniform() < 0.6 {
+                        State::Stay
+                    } else {
+                        State::RandomWalk
+                    }
+                })
+                .collect();
+            let f = Fixture::new(&robots, states);
+            let v = f.view();
+            assert!(v.separated, "trial {trial}");
+            let mut near = Vec::new();
+            for i in 0..robots.len() {
+                let n = v.stay_messages_reference(i);
+                for limit in [1, 2, 3, 12] {
+                    assert_eq!(
+                        v.stay_messages(i, limit, &mut near),
+                        n.min(limit),
+                        "trial {trial}, robot {i}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn overlapping_robots_get_the_line_of_sight_test_for_near_senders_too() {
+        use State::*;
+        // 2 overlaps both 0 and 1, 0.27 m apart, and hides 1 from 0.
+        let f = Fixture::new(
+            &[(0.0, 0.0, 0.0), (0.27, 0.0, 0.0), (0.135, 0.0, 0.0)],
+            vec![RandomWalk, Stay, RandomWalk],
+        );
+        assert!(!f.view().separated);
+        assert_eq!(f.view().stay_messages(0, 1, &mut Vec::new()), 0);
+        assert_eq!(f.view().stay_messages_reference(0), 0);
     }
 
     #[test]

@@ -36,12 +36,21 @@ impl Default for CountCache {
 }
 
 /// Change stamps per coarse cell; see the module documentation.
+///
+/// Cells are stored with a border of one empty cell on each side, so that
+/// every real cell has eight neighbours in the arrays. Besides each cell's
+/// own stamp, `block` holds the newest stamp in the 3 × 3 cells around each
+/// cell, written when a stamp is made: a robot's check before reusing its
+/// count, made far more often than stamps, is then a single load.
 #[derive(Clone, Debug)]
 pub struct Stamps {
     origin: f64,
     inv_cell: f64,
     side: usize,
+    /// Row length of the padded arrays: side + 2.
+    stride: usize,
     tick: Vec<u64>,
+    block: Vec<u64>,
     cell_of: Vec<u32>,
 }
 
@@ -55,11 +64,14 @@ impl Stamps {
         let max_cells = (4 * x.len() + 1024) as f64;
         let cell = reach.max(extent / max_cells.sqrt()).max(1e-3);
         let side = ((extent / cell).ceil() as usize).max(1);
+        let stride = side + 2;
         let mut s = Stamps {
             origin: -radius,
             inv_cell: 1.0 / cell,
             side,
-            tick: vec![0; side * side],
+            stride,
+            tick: vec![0; stride * stride],
+            block: vec![0; stride * stride],
             cell_of: Vec::with_capacity(x.len()),
         };
         for (&px, &py) in x.iter().zip(y) {
@@ -75,9 +87,26 @@ impl Stamps {
         c.clamp(0, self.side as isize - 1) as usize
     }
 
+    /// The padded index of the cell holding (x, y).
     #[inline]
     fn cell_at(&self, x: f64, y: f64) -> u32 {
-        (self.coord(y) * self.side + self.coord(x)) as u32
+        ((self.coord(y) + 1) * self.stride + self.coord(x) + 1) as u32
+    }
+
+    /// Cell c changed as of control tick `tick`: it and the blocks of its
+    /// eight neighbours see the change (at most once per tick).
+    #[inline]
+    fn stamp(&mut self, c: u32, tick: u64) {
+        let c = c as usize;
+        if self.tick[c] >= tick {
+            return;
+        }
+        self.tick[c] = tick;
+        for row in [c - self.stride, c, c + self.stride] {
+            for b in &mut self.block[row - 1..=row + 1] {
+                *b = (*b).max(tick);
+            }
+        }
     }
 
     /// Robot i is now at (x, y): its cell, and the one it left, changed as
@@ -86,9 +115,9 @@ impl Stamps {
     pub fn moved(&mut self, i: usize, x: f64, y: f64, tick: u64) {
         let c = self.cell_at(x, y);
         let old = self.cell_of[i];
-        self.tick[c as usize] = tick;
+        self.stamp(c, tick);
         if old != c {
-            self.tick[old as usize] = tick;
+            self.stamp(old, tick);
             self.cell_of[i] = c;
         }
     }
@@ -96,27 +125,18 @@ impl Stamps {
     /// Robot i started or stopped broadcasting Stay, as of control tick `tick`.
     #[inline]
     pub fn flipped(&mut self, i: usize, tick: u64) {
-        self.tick[self.cell_of[i] as usize] = tick;
+        self.stamp(self.cell_of[i], tick);
     }
 
     /// The newest stamp in the 3 × 3 cells around robot i.
     #[inline]
     pub fn newest_around(&self, i: usize) -> u64 {
-        let c = self.cell_of[i] as usize;
-        let (cx, cy) = (c % self.side, c / self.side);
-        let mut newest = 0;
-        for gy in cy.saturating_sub(1)..=(cy + 1).min(self.side - 1) {
-            let row = &self.tick[gy * self.side..(gy + 1) * self.side];
-            for &t in &row[cx.saturating_sub(1)..=(cx + 1).min(self.side - 1)] {
-                newest = newest.max(t);
-            }
-        }
-        newest
+        self.block[self.cell_of[i] as usize]
     }
 
     /// Bytes held.
     pub fn heap_bytes(&self) -> usize {
-        8 * self.tick.len() + 4 * self.cell_of.len()
+        8 * (self.tick.len() + self.block.len()) + 4 * self.cell_of.len()
     }
 }
 
@@ -139,5 +159,53 @@ mod tests {
         // Leaving a cell stamps it too.
         s.moved(1, 2.9, 0.0, 12);
         assert_eq!(s.newest_around(0), 12);
+    }
+
+    #[test]
+    fn blocks_hold_the_newest_stamp_of_their_three_by_three_cells() {
+        use crate::rng::Pcg32;
+        // Against the definition, over random moves and flips, corners and
+        // edges included (robots at and beyond the arena's extent).
+        let mut rng = Pcg32::new(4, 4);
+        let n = 40;
+        let mut x: Vec<f64> = (0..n).map(|_| 10.0 * rng.uniform() - 5.0).collect();
+        let mut y: Vec<f64> = (0..n).map(|_| 10.0 * rng.uniform() - 5.0).collect();
+        let mut s = Stamps::new(4.0, 1.0, &x, &y);
+        let mut own = vec![0u64; n];
+        for tick in 1..300u64 {
+            for _ in 0..3 {
+                let i = (rng.uniform() * n as f64) as usize;
+                if rng.uniform() < 0.5 {
+                    x[i] = 10.0 * rng.uniform() - 5.0;
+                    y[i] = 10.0 * rng.uniform() - 5.0;
+                    s.moved(i, x[i], y[i], tick);
+                } else {
+                    s.flipped(i, tick);
+                }
+                own[i] = tick;
+            }
+            let cell = |k: usize| (s.coord(x[k]) as i64, s.coord(y[k]) as i64);
+            for i in 0..n {
+                let (cx, cy) = cell(i);
+                // Every stamp is made where a robot is or was; the newest
+                // around i is at least that of any robot within one cell now.
+                let near_newest = (0..n)
+                    .filter(|&k| {
+                        let (kx, ky) = cell(k);
+                        (kx - cx).abs() <= 1 && (ky - cy).abs() <= 1
+                    })
+                    .map(|k| own[k])
+                    .max()
+                    .unwrap();
+                assert!(s.newest_around(i) >= near_newest, "tick {tick}, robot {i}");
+                let (px, py) = (cx as usize + 1, cy as usize + 1);
+                let brute = (py - 1..=py + 1)
+                    .flat_map(|gy| (px - 1..=px + 1).map(move |gx| (gx, gy)))
+                    .map(|(gx, gy)| s.tick[gy * s.stride + gx])
+                    .max()
+                    .unwrap();
+                assert_eq!(s.newest_around(i), brute, "tick {tick}, robot {i}");
+            }
+        }
     }
 }

@@ -263,6 +263,7 @@ impl World {
             } else {
                 self.stamps.as_ref()
             },
+            separated: self.contacts.cap_hits() == 0,
         }
     }
 
