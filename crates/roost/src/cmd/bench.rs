@@ -16,9 +16,10 @@ pub struct BenchArgs {
     /// Print one JSON object instead of tables.
     #[arg(long)]
     pub json: bool,
-    /// Parameter profile.
-    #[arg(long, value_enum, default_value = "paper")]
-    pub profile: ProfileArg,
+    /// Parameter profiles of the paper grid and its study projection
+    /// (comma-separated); the large-swarm and kinds rows use the first.
+    #[arg(long, value_enum, value_delimiter = ',', default_values = ["paper", "argos-2018"])]
+    pub profile: Vec<ProfileArg>,
     /// Full runs per (arena, N) of the paper grid (at least 1).
     #[arg(long, default_value_t = 3, allow_negative_numbers = true)]
     pub runs: u64,
@@ -27,8 +28,8 @@ pub struct BenchArgs {
     pub ticks: u64,
     /// Swarm sizes to time in the walking regime of a run's first ticks
     /// (comma-separated, each at least 1); N = 100 is the baseline the
-    /// large swarms compare to.
-    #[arg(long, value_delimiter = ',', default_values_t = [100u32, 10_000, 100_000, 1_000_000], allow_negative_numbers = true)]
+    /// large swarms compare to. `--large` with no value: skip.
+    #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = [100u32, 10_000, 100_000, 1_000_000], allow_negative_numbers = true)]
     pub large: Vec<u32>,
     /// Wall seconds to spend stepping each large swarm per thread count,
     /// in (0, 86400].
@@ -36,8 +37,8 @@ pub struct BenchArgs {
     pub seconds: f64,
     /// Kinds of site to time on one ring of eight sites (comma-separated;
     /// each with no informed groups and with one group per kind); 2 is the
-    /// baseline, today's two colours. Empty: skip.
-    #[arg(long, value_delimiter = ',', default_values_t = [2usize, 4, 8])]
+    /// baseline, today's two colours. `--kinds` with no value: skip.
+    #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = [2usize, 4, 8])]
     pub kinds: Vec<usize>,
     /// Swarm size of the kinds rows.
     #[arg(long, default_value_t = 50)]
@@ -115,6 +116,7 @@ fn kinds_scenario(
 
 #[derive(Serialize)]
 struct GridRow {
+    profile: &'static str,
     arena: &'static str,
     robots: u32,
     runs: u64,
@@ -137,13 +139,15 @@ struct LargeRow {
 #[derive(Serialize)]
 struct BenchReport {
     roost_version: &'static str,
+    /// The profile of the large-swarm and kinds rows.
     profile: &'static str,
     cores: usize,
     paper_grid: Vec<GridRow>,
     large: Vec<LargeRow>,
     kinds: Vec<KindsRow>,
-    /// Projected wall time of `roost sweep --preset paper` on all cores, s.
-    projected_paper_preset_seconds: f64,
+    /// Projected wall time of the paper's study (`roost paper`, 19,800
+    /// runs) on all cores, s, per profile of the paper grid.
+    projected_study_seconds: std::collections::BTreeMap<&'static str, f64>,
 }
 
 /// The longest --seconds: a day per swarm size and thread count.
@@ -176,39 +180,17 @@ fn check(args: &BenchArgs, profile: Profile) -> Result<()> {
 }
 
 pub fn main(args: BenchArgs) -> Result<()> {
-    let profile = Profile::from(args.profile);
+    let profiles: Vec<Profile> = args.profile.iter().map(|&p| Profile::from(p)).collect();
+    let Some(&profile) = profiles.first() else {
+        bail!("--profile: expected at least one profile");
+    };
     check(&args, profile)?;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let mut grid_rows = Vec::new();
-    let mut projected_core_seconds = 0.0;
-    for exp in Experiment::ALL {
-        for robots in [20u32, 50, 100] {
-            let mut scenario = Scenario::preset(exp, robots, 0.0, profile)?;
-            scenario.ticks = args.ticks;
-            let mut seconds = 0.0;
-            for seed in 1..=args.runs {
-                // Half the runs with informed robots so that both regimes count.
-                scenario.informed = if seed % 2 == 0 { 0.3 } else { 0.0 };
-                seconds += roost_core::run(&scenario, seed)?.wall_seconds;
-            }
-            let rate = f64::from(robots) * (args.ticks * args.runs) as f64 / seconds;
-            // The paper preset: 11 proportions × 200 runs × 100,000 ticks per cell.
-            projected_core_seconds += f64::from(robots) * 1e5 * 11.0 * 200.0 / rate;
-            let row = GridRow {
-                arena: exp.roman(),
-                robots,
-                runs: args.runs,
-                ticks: args.ticks,
-                robot_ticks_per_second: rate,
-            };
-            if !args.json {
-                eprintln!(
-                    "arena {:3} N = {:3}: {:.3e} robot-ticks/s on one core",
-                    row.arena, row.robots, row.robot_ticks_per_second
-                );
-            }
-            grid_rows.push(row);
-        }
+    let mut projected = std::collections::BTreeMap::new();
+    for &grid_profile in &profiles {
+        let core_seconds = bench_grid(&args, grid_profile, &mut grid_rows)?;
+        projected.insert(grid_profile.name(), core_seconds / cores as f64);
     }
     let mut large_rows = Vec::new();
     for &robots in &args.large {
@@ -280,17 +262,56 @@ pub fn main(args: BenchArgs) -> Result<()> {
         paper_grid: grid_rows,
         large: large_rows,
         kinds: kinds_rows,
-        projected_paper_preset_seconds: projected_core_seconds / cores as f64,
+        projected_study_seconds: projected,
     };
     if args.json {
         out!("{}", serde_json::to_string(&report)?);
     } else {
-        eprintln!(
-            "projected wall time of `roost sweep --preset paper` on {cores} cores: {:.1} min",
-            report.projected_paper_preset_seconds / 60.0
-        );
+        for (name, seconds) in &report.projected_study_seconds {
+            eprintln!(
+                "projected wall time of `roost paper --profile {name}` (19,800 runs) on {cores} cores: {:.1} min",
+                seconds / 60.0
+            );
+        }
     }
     Ok(())
+}
+
+/// Times the paper grid (arenas I–III × N = 20, 50, 100) with `profile`,
+/// appending its rows; returns the projected core-seconds of the study.
+fn bench_grid(args: &BenchArgs, profile: Profile, rows: &mut Vec<GridRow>) -> Result<f64> {
+    let mut projected_core_seconds = 0.0;
+    for exp in Experiment::ALL {
+        for robots in [20u32, 50, 100] {
+            let mut scenario = Scenario::preset(exp, robots, 0.0, profile)?;
+            scenario.ticks = args.ticks;
+            let mut seconds = 0.0;
+            for seed in 1..=args.runs {
+                // Half the runs with informed robots so that both regimes count.
+                scenario.informed = if seed % 2 == 0 { 0.3 } else { 0.0 };
+                seconds += roost_core::run(&scenario, seed)?.wall_seconds;
+            }
+            let rate = f64::from(robots) * (args.ticks * args.runs) as f64 / seconds;
+            // The paper preset: 11 proportions × 200 runs × 100,000 ticks per cell.
+            projected_core_seconds += f64::from(robots) * 1e5 * 11.0 * 200.0 / rate;
+            let row = GridRow {
+                profile: profile.name(),
+                arena: exp.roman(),
+                robots,
+                runs: args.runs,
+                ticks: args.ticks,
+                robot_ticks_per_second: rate,
+            };
+            if !args.json {
+                eprintln!(
+                    "{:10} arena {:3} N = {:3}: {:.3e} robot-ticks/s on one core",
+                    row.profile, row.arena, row.robots, row.robot_ticks_per_second
+                );
+            }
+            rows.push(row);
+        }
+    }
+    Ok(projected_core_seconds)
 }
 
 fn bench_large(robots: u32, threads: usize, seconds: f64, profile: Profile) -> Result<LargeRow> {
