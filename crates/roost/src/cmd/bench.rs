@@ -45,10 +45,40 @@ pub struct BenchArgs {
     pub kinds_robots: u32,
 }
 
+/// Which kinds the informed groups of a kinds row accept.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+enum GroupsAccept {
+    /// No informed groups.
+    NoGroups,
+    /// One group per kind, each accepting every kind: the group code runs
+    /// for 30 % of the robots, but they behave as the others do, so the
+    /// row measures the groups' overhead alone.
+    EveryKind,
+    /// One group per kind, each accepting its own kind only: the robots
+    /// also behave differently (they rest on fewer sites, so more walk).
+    OwnKind,
+}
+
+impl GroupsAccept {
+    fn label(self) -> &'static str {
+        match self {
+            GroupsAccept::NoGroups => "no groups",
+            GroupsAccept::EveryKind => "each accepting every kind",
+            GroupsAccept::OwnKind => "each accepting its own kind",
+        }
+    }
+}
+
 #[derive(Serialize)]
 struct KindsRow {
     kinds: usize,
     groups: usize,
+    groups_accept: GroupsAccept,
+    /// Mean share of the swarm in aggregates over the runs' samples: what
+    /// changes the cost per robot-tick (a walking robot costs more than
+    /// a standing one).
+    aggregated_share: f64,
     robots: u32,
     runs: u64,
     ticks: u64,
@@ -62,12 +92,12 @@ struct KindsRow {
 const BENCH_READINGS: [f64; 8] = [0.0, 1.0, 0.1, 0.9, 0.2, 0.8, 0.3, 0.7];
 
 /// A ring of eight sites of the paper's radius for N, site i of kind
-/// i mod `kinds`; with `groups`, one informed group per kind (together
-/// 30 % of the swarm), each accepting its kind only. The geometry does not
-/// depend on `kinds`, so the rows differ only in kinds and groups.
+/// i mod `kinds`; with groups, one informed group per kind (together 30 %
+/// of the swarm), accepting as `groups` says. The geometry does not depend
+/// on `kinds`, so the rows differ only in kinds and groups.
 fn kinds_scenario(
     kinds: usize,
-    groups: bool,
+    groups: GroupsAccept,
     robots: u32,
     ticks: u64,
     profile: Profile,
@@ -100,12 +130,17 @@ fn kinds_scenario(
     };
     s.experiment = None;
     s.params.controller.ground_tolerance = 0.045;
-    if groups {
+    if groups != GroupsAccept::NoGroups {
+        let every: Vec<String> = (0..kinds).map(|k| format!("k{k}")).collect();
         s.groups = (0..kinds)
             .map(|k| Group {
                 name: format!("g{k}"),
                 proportion: 0.3 / kinds as f64,
-                accepts: vec![format!("k{k}")],
+                accepts: if groups == GroupsAccept::EveryKind {
+                    every.clone()
+                } else {
+                    vec![format!("k{k}")]
+                },
             })
             .collect();
     }
@@ -213,7 +248,7 @@ pub fn main(args: BenchArgs) -> Result<()> {
         }
     }
     let mut kinds_rows: Vec<KindsRow> = Vec::new();
-    let mut cases: Vec<(usize, bool)> = vec![(2, false)];
+    let mut cases: Vec<(usize, GroupsAccept)> = vec![(2, GroupsAccept::NoGroups)];
     for &k in &args.kinds {
         anyhow::ensure!(
             (1..=BENCH_READINGS.len()).contains(&k),
@@ -221,9 +256,10 @@ pub fn main(args: BenchArgs) -> Result<()> {
             BENCH_READINGS.len()
         );
         if k != 2 {
-            cases.push((k, false));
+            cases.push((k, GroupsAccept::NoGroups));
         }
-        cases.push((k, true));
+        cases.push((k, GroupsAccept::EveryKind));
+        cases.push((k, GroupsAccept::OwnKind));
     }
     if args.kinds.is_empty() {
         cases.clear();
@@ -231,8 +267,19 @@ pub fn main(args: BenchArgs) -> Result<()> {
     for (k, groups) in cases {
         let scenario = kinds_scenario(k, groups, args.kinds_robots, args.ticks, profile)?;
         let mut seconds = 0.0;
+        let (mut aggregated, mut samples) = (0u64, 0u64);
         for seed in 1..=args.runs {
-            seconds += roost_core::run(&scenario, seed)?.wall_seconds;
+            let result = roost_core::run(&scenario, seed)?;
+            seconds += result.wall_seconds;
+            for k in 0..result.series.len() {
+                aggregated += result
+                    .series
+                    .sample(k)
+                    .iter()
+                    .map(|&c| u64::from(c))
+                    .sum::<u64>();
+                samples += 1;
+            }
         }
         let rate = f64::from(args.kinds_robots) * (args.ticks * args.runs) as f64 / seconds;
         let base = kinds_rows
@@ -240,7 +287,14 @@ pub fn main(args: BenchArgs) -> Result<()> {
             .map_or(rate, |b| b.robot_ticks_per_second);
         let row = KindsRow {
             kinds: k,
-            groups: if groups { k } else { 0 },
+            groups: if groups == GroupsAccept::NoGroups {
+                0
+            } else {
+                k
+            },
+            groups_accept: groups,
+            aggregated_share: aggregated as f64
+                / (samples.max(1) as f64 * f64::from(args.kinds_robots)),
             robots: args.kinds_robots,
             runs: args.runs,
             ticks: args.ticks,
@@ -249,8 +303,14 @@ pub fn main(args: BenchArgs) -> Result<()> {
         };
         if !args.json {
             eprintln!(
-                "ring of 8 sites, {} kinds, {} groups, N = {}: {:.3e} robot-ticks/s on one core ({:.2} × two kinds)",
-                row.kinds, row.groups, row.robots, row.robot_ticks_per_second, row.relative_to_two_kinds
+                "ring of 8 sites, {} kinds, {} groups ({}), N = {}: {:.3e} robot-ticks/s on one core ({:.2} × two kinds), {:.0} % aggregated",
+                row.kinds,
+                row.groups,
+                row.groups_accept.label(),
+                row.robots,
+                row.robot_ticks_per_second,
+                row.relative_to_two_kinds,
+                100.0 * row.aggregated_share
             );
         }
         kinds_rows.push(row);
@@ -368,4 +428,37 @@ fn resident_bytes() -> Option<u64> {
     let line = status.lines().find(|l| l.starts_with("VmRSS:"))?;
     let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kb * 1024)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn groups_that_accept_every_kind_behave_as_no_groups_do() {
+        // The premise of the overhead rows: the same runs, bit for bit.
+        for profile in Profile::ALL {
+            for kinds in [2, 8] {
+                let plain =
+                    kinds_scenario(kinds, GroupsAccept::NoGroups, 30, 3000, profile).unwrap();
+                let every =
+                    kinds_scenario(kinds, GroupsAccept::EveryKind, 30, 3000, profile).unwrap();
+                let own = kinds_scenario(kinds, GroupsAccept::OwnKind, 30, 3000, profile).unwrap();
+                let (a, b) = (
+                    roost_core::run(&plain, 4).unwrap(),
+                    roost_core::run(&every, 4).unwrap(),
+                );
+                assert_eq!(a.series, b.series, "{profile:?}, {kinds} kinds");
+                assert_eq!(a.final_counts, b.final_counts);
+                let in_groups = |s: &Scenario| {
+                    s.acceptance()
+                        .iter()
+                        .filter(|&&m| m != roost_core::scenario::ALL_KINDS)
+                        .count()
+                };
+                assert_eq!(in_groups(&every), in_groups(&own));
+                assert!(in_groups(&every) >= 8, "30 % of 30 robots in groups");
+            }
+        }
+    }
 }
