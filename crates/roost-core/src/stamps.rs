@@ -38,10 +38,12 @@ impl Default for CountCache {
 /// Change stamps per coarse cell; see the module documentation.
 ///
 /// Cells are stored with a border of one empty cell on each side, so that
-/// every real cell has eight neighbours in the arrays. Besides each cell's
-/// own stamp, `block` holds the newest stamp in the 3 × 3 cells around each
-/// cell, written when a stamp is made: a robot's check before reusing its
-/// count, made far more often than stamps, is then a single load.
+/// every real cell has eight neighbours in the array: the check before a
+/// count is reused reads three runs of three stamps, without clamping.
+/// (Keeping the newest stamp of each 3 × 3 block instead, written with
+/// every stamp, made that check one load but cost nine writes per moving
+/// robot: 20–30 % slower at 10⁴–10⁶ robots, where robots move far more
+/// often than they count.)
 #[derive(Clone, Debug)]
 pub struct Stamps {
     origin: f64,
@@ -50,7 +52,6 @@ pub struct Stamps {
     /// Row length of the padded arrays: side + 2.
     stride: usize,
     tick: Vec<u64>,
-    block: Vec<u64>,
     cell_of: Vec<u32>,
 }
 
@@ -60,8 +61,9 @@ impl Stamps {
     pub fn new(radius: f64, reach: f64, x: &[f64], y: &[f64]) -> Stamps {
         let extent = 2.0 * radius;
         // Coarse enough that a count's reach spans at most one cell each
-        // way, and at most 4 N + 1024 cells, however large the arena.
-        let max_cells = (4 * x.len() + 1024) as f64;
+        // way, and at most 2 N + 1024 cells, however large the arena (about
+        // 16 bytes per robot).
+        let max_cells = (2 * x.len() + 1024) as f64;
         let cell = reach.max(extent / max_cells.sqrt()).max(1e-3);
         let side = ((extent / cell).ceil() as usize).max(1);
         let stride = side + 2;
@@ -71,7 +73,6 @@ impl Stamps {
             side,
             stride,
             tick: vec![0; stride * stride],
-            block: vec![0; stride * stride],
             cell_of: Vec::with_capacity(x.len()),
         };
         for (&px, &py) in x.iter().zip(y) {
@@ -93,20 +94,11 @@ impl Stamps {
         ((self.coord(y) + 1) * self.stride + self.coord(x) + 1) as u32
     }
 
-    /// Cell c changed as of control tick `tick`: it and the blocks of its
-    /// eight neighbours see the change (at most once per tick).
+    /// Cell c changed as of control tick `tick`.
     #[inline]
     fn stamp(&mut self, c: u32, tick: u64) {
-        let c = c as usize;
-        if self.tick[c] >= tick {
-            return;
-        }
-        self.tick[c] = tick;
-        for row in [c - self.stride, c, c + self.stride] {
-            for b in &mut self.block[row - 1..=row + 1] {
-                *b = (*b).max(tick);
-            }
-        }
+        let t = &mut self.tick[c as usize];
+        *t = (*t).max(tick);
     }
 
     /// Robot i is now at (x, y): its cell, and the one it left, changed as
@@ -131,12 +123,17 @@ impl Stamps {
     /// The newest stamp in the 3 × 3 cells around robot i.
     #[inline]
     pub fn newest_around(&self, i: usize) -> u64 {
-        self.block[self.cell_of[i] as usize]
+        let c = self.cell_of[i] as usize;
+        let s = self.stride;
+        [c - s - 1, c - 1, c + s - 1]
+            .into_iter()
+            .flat_map(|row| self.tick[row..row + 3].iter().copied())
+            .fold(0, u64::max)
     }
 
     /// Bytes held.
     pub fn heap_bytes(&self) -> usize {
-        8 * (self.tick.len() + self.block.len()) + 4 * self.cell_of.len()
+        8 * self.tick.len() + 4 * self.cell_of.len()
     }
 }
 
@@ -162,7 +159,7 @@ mod tests {
     }
 
     #[test]
-    fn blocks_hold_the_newest_stamp_of_their_three_by_three_cells() {
+    fn the_newest_stamp_around_a_robot_is_that_of_its_three_by_three_cells() {
         use crate::rng::Pcg32;
         // Against the definition, over random moves and flips, corners and
         // edges included (robots at and beyond the arena's extent).

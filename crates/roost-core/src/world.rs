@@ -402,8 +402,10 @@ impl World {
                     // A standing robot between draws does nothing: skip it until
                     // its draw (its slot still says Still).
                     if slot.wake > tick {
+                        slot.skipped = true;
                         continue;
                     }
+                    slot.skipped = false;
                     let i = offset + k;
                     let mut senses = Senses::new(&view, i, near, &mut slot.count);
                     slot.motion = brain.step(&mut senses, controller, accepts[i]);
@@ -449,6 +451,13 @@ impl World {
             let robots = slots.iter().zip(brains).zip(broadcast.iter_mut());
             for (k, (((slot, brain), broadcast), pose)) in robots.zip(poses.iter_mut()).enumerate()
             {
+                // Skipped by control this tick: its brain has not changed
+                // since the tick its state was broadcast, and it stands
+                // still (unless tele-operated): nothing to do.
+                if slot.skipped && slot.motion == Motion::Still {
+                    debug_assert_eq!(*broadcast, brain.state);
+                    continue;
+                }
                 if (*broadcast == State::Stay) != (brain.state == State::Stay) {
                     lists.flipped.push((offset + k) as u32);
                 }
@@ -575,6 +584,7 @@ impl World {
             + 4)
             + self.grid.heap_bytes()
             + self.contacts.heap_bytes()
+            + self.stamps.as_ref().map_or(0, Stamps::heap_bytes)
     }
 }
 
@@ -636,6 +646,8 @@ struct Slot {
     crowded: bool,
     /// The robot is standing and has nothing to do before this tick.
     wake: u64,
+    /// Control skipped the robot this tick (it is waiting for its draw).
+    skipped: bool,
     /// Its last count of Stay messages, for reuse.
     count: CountCache,
 }
@@ -646,6 +658,7 @@ impl Default for Slot {
             motion: Motion::Still,
             crowded: true,
             wake: 0,
+            skipped: false,
             count: CountCache::default(),
         }
     }

@@ -48,5 +48,8 @@ fn main() {
         stay_all += stay;
         off_all += off;
     }
-    println!("all: stay samples {stay_all}, off site {off_all} ({:.1} %)", 100.0 * off_all as f64 / stay_all as f64);
+    println!(
+        "all: stay samples {stay_all}, off site {off_all} ({:.1} %)",
+        100.0 * off_all as f64 / stay_all as f64
+    );
 }
