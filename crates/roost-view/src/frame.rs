@@ -158,7 +158,7 @@ impl Header {
     }
 
     /// Bytes of this header.
-    pub fn len(&self) -> usize {
+    pub fn byte_len(&self) -> usize {
         header_len(self.phi.len())
     }
 
@@ -300,7 +300,7 @@ mod tests {
         let mut b = Vec::new();
         h.write(&mut b);
         assert_eq!(b.len(), header_len(3));
-        assert_eq!(b.len(), h.len());
+        assert_eq!(b.len(), h.byte_len());
         assert_eq!(b.len() % 4, 0);
         assert_eq!(Header::read(&b), Some(h.clone()));
         // A header cut inside its Phi list is not read as a shorter one.
