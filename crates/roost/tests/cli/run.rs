@@ -551,23 +551,25 @@ fn bench_refuses_flags_that_never_end_or_name_the_wrong_field() {
     assert!(run_bad(&["bench", "--ticks", "0"]).contains("--ticks 0"));
 }
 
-#[test]
-fn bench_times_both_profiles_and_projects_both_studies() {
-    let out = run_ok(&[
+/// `roost bench --json` with short runs and `extra` flags, parsed.
+fn bench_json(extra: &[&str]) -> serde_json::Value {
+    let mut args = vec![
         "bench",
         "--runs",
         "1",
         "--ticks",
         "50",
-        "--large",
-        "100",
         "--seconds",
         "0.05",
-        "--kinds",
-        "2",
         "--json",
-    ]);
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    ];
+    args.extend_from_slice(extra);
+    serde_json::from_str(&run_ok(&args)).unwrap()
+}
+
+#[test]
+fn bench_times_both_profiles_and_projects_both_studies() {
+    let v = bench_json(&["--large", "100", "--kinds", "2"]);
     let grid = v["paper_grid"].as_array().unwrap();
     assert_eq!(grid.len(), 18, "9 cells × 2 profiles");
     for profile in ["paper", "argos-2018"] {
@@ -575,22 +577,12 @@ fn bench_times_both_profiles_and_projects_both_studies() {
         let s = v["projected_study_seconds"][profile].as_f64().unwrap();
         assert!(s.is_finite() && s > 0.0, "{profile}: {s}");
     }
-    let one = run_ok(&[
-        "bench",
-        "--profile",
-        "argos-2018",
-        "--runs",
-        "1",
-        "--ticks",
-        "50",
-        "--large",
-        "100",
-        "--seconds",
-        "0.05",
-        "--kinds",
-        "--json",
-    ]);
-    let v: serde_json::Value = serde_json::from_str(&one).unwrap();
+    assert_eq!(
+        v["kinds"].as_array().unwrap().len(),
+        3,
+        "2 kinds: three group settings"
+    );
+    let v = bench_json(&["--profile", "argos-2018", "--large", "100", "--kinds"]);
     assert_eq!(v["paper_grid"].as_array().unwrap().len(), 9);
     assert_eq!(v["profile"], "argos-2018");
     assert!(v["projected_study_seconds"]["paper"].is_null());
@@ -599,19 +591,7 @@ fn bench_times_both_profiles_and_projects_both_studies() {
         0,
         "--kinds with no value skips them"
     );
-    let v: serde_json::Value = serde_json::from_str(&run_ok(&[
-        "bench",
-        "--profile",
-        "paper",
-        "--runs",
-        "1",
-        "--ticks",
-        "10",
-        "--large",
-        "--kinds",
-        "--json",
-    ]))
-    .unwrap();
+    let v = bench_json(&["--profile", "paper", "--large", "--kinds"]);
     assert_eq!(
         v["large"].as_array().unwrap().len(),
         0,
