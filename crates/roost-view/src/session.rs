@@ -216,18 +216,23 @@ impl Session {
         };
         let p = replay.phis();
         let kinds = &replay.scenario.arena.kinds;
-        let of_kind =
-            |k: usize| -> Vec<f64> { p.iter().map(|s| (s.1[k] * 1e4).round() / 1e4).collect() };
+        let round = |v: f64| (v * 1e4).round() / 1e4;
+        let of_kind = |k: usize| -> Vec<f64> { p.iter().map(|s| round(s.1[k])).collect() };
         let paper = roost_core::metrics::PaperKinds::of(kinds);
-        let colour =
-            |k: Option<KindId>| k.map_or_else(|| vec![0.0; p.len()], |k| of_kind(usize::from(k)));
+        let (phi_b, phi_w): (Vec<f64>, Vec<f64>) = p
+            .iter()
+            .map(|s| {
+                let (b, w) = paper.phis_of(&s.1);
+                (round(b), round(w))
+            })
+            .unzip();
         Some(
             serde_json::json!({
                 "type": "series",
                 "ticks": p.iter().map(|s| s.0).collect::<Vec<_>>(),
                 "phi": (0..kinds.len()).map(of_kind).collect::<Vec<_>>(),
-                "phi_b": colour(paper.black),
-                "phi_w": colour(paper.white),
+                "phi_b": phi_b,
+                "phi_w": phi_w,
             })
             .to_string(),
         )
