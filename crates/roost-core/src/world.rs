@@ -521,9 +521,13 @@ impl World {
         self.flipped = lists.flipped;
         let seen_at = self.tick + 1;
         if let Some(stamps) = &mut self.stamps {
-            for &i in self.moved.iter().chain(&self.flipped) {
+            for &i in &self.moved {
                 let i = i as usize;
                 stamps.moved(i, self.poses.x[i], self.poses.y[i], seen_at);
+            }
+            // Moves are binned first, so a flipped robot's cell is current.
+            for &i in &self.flipped {
+                stamps.flipped(i as usize, seen_at);
             }
         }
         for &i in &self.moved {
