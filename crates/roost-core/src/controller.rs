@@ -251,6 +251,16 @@ impl<'v, 'a> Senses<'v, 'a> {
         }
     }
 
+    /// Whether a ground check confirmed last tick still holds for a robot
+    /// the world has not ungrounded since: in the world, unless stepping
+    /// for reference; never for a script, whose readings are arbitrary.
+    fn ground_persists(&self) -> bool {
+        match &self.source {
+            Source::World { view, .. } => !view.reference,
+            Source::Script(_) => false,
+        }
+    }
+
     /// Whether to decide draws the straightforward way (count all, compare).
     fn reference(&self) -> bool {
         match &self.source {
@@ -339,14 +349,14 @@ impl Brain {
     /// One tick of control for a robot that rests only on the kinds in
     /// `accepts` ([`ALL_KINDS`] unless it is informed).
     pub fn step(&mut self, s: &mut Senses, cfg: &ControllerConfig, accepts: KindMask) -> Motion {
-        self.grounded = false;
+        let was_grounded = std::mem::replace(&mut self.grounded, false);
         if self.avoid > 0 {
             self.avoid -= 1;
             return self.wheels;
         }
         match self.state {
             State::RandomWalk => self.walk_step(s, cfg, accepts),
-            State::Stay => self.stay_step(s, cfg, accepts),
+            State::Stay => self.stay_step(s, cfg, accepts, was_grounded),
             State::Leave => self.leave_step(s, cfg, accepts),
         }
         self.wheels
@@ -431,7 +441,7 @@ impl Brain {
         if draw && self.join_draw(s, cfg) {
             self.state = State::Stay;
             self.over_site = false;
-            self.confirm_stay(s, cfg, accepts);
+            self.confirm_stay(s, cfg, accepts, false);
             return;
         }
         if p.over_site_walk == OverSiteWalk::Continue {
@@ -539,7 +549,13 @@ impl Brain {
 
     /// Stay: the walk-in until its budget is spent, then standing with the
     /// P_leave draws.
-    fn stay_step(&mut self, s: &mut Senses, cfg: &ControllerConfig, accepts: KindMask) {
+    fn stay_step(
+        &mut self,
+        s: &mut Senses,
+        cfg: &ControllerConfig,
+        accepts: KindMask,
+        was_grounded: bool,
+    ) {
         let p = &cfg.params;
         if self.walked < self.budget {
             self.move_step(s, cfg);
@@ -566,22 +582,34 @@ impl Brain {
         self.border = 0;
         if self.waited + 1 < p.leave_period {
             self.waited += 1;
-            self.confirm_stay(s, cfg, accepts);
+            self.confirm_stay(s, cfg, accepts, was_grounded);
         } else {
             self.waited = 0;
             if self.leave_draw(s, cfg) {
                 self.leave(s, cfg);
             } else {
-                self.confirm_stay(s, cfg, accepts);
+                self.confirm_stay(s, cfg, accepts, was_grounded);
             }
         }
     }
 
     /// Stay confirmed on the ground (the code's `UpdateState(STAY)`): still
     /// wheels if any sensor is on an acceptable site, else Leave.
-    fn confirm_stay(&mut self, s: &mut Senses, cfg: &ControllerConfig, accepts: KindMask) {
+    ///
+    /// `was_grounded`: the previous step confirmed the ground. With
+    /// noiseless sensors the check then reads what it read, unless the
+    /// robot was moved, turned or re-informed since, which the world tells
+    /// by [`Brain::unground`]: the check is skipped.
+    fn confirm_stay(
+        &mut self,
+        s: &mut Senses,
+        cfg: &ControllerConfig,
+        accepts: KindMask,
+        was_grounded: bool,
+    ) {
         self.state = State::Stay;
-        if self.find(s, cfg, accepts, Perception::AnySensor) == Found::Acceptable {
+        let known = was_grounded && !cfg.noisy_ground() && s.ground_persists();
+        if known || self.find(s, cfg, accepts, Perception::AnySensor) == Found::Acceptable {
             self.wheels = Motion::Still;
             self.grounded = true;
         } else {
@@ -627,6 +655,13 @@ impl Brain {
     pub fn fast_forward_standing(&mut self, ticks: u32) {
         debug_assert!(self.standing());
         self.waited += ticks;
+    }
+
+    /// Forgets that the ground under the robot was confirmed: the world
+    /// calls this whenever it moves, turns or re-informs a robot other than
+    /// by the robot's own wheels.
+    pub fn unground(&mut self) {
+        self.grounded = false;
     }
 
     /// Undoes the last `ticks` of a fast-forward (the robot was moved

@@ -125,10 +125,14 @@ impl Stamps {
     pub fn newest_around(&self, i: usize) -> u64 {
         let c = self.cell_of[i] as usize;
         let s = self.stride;
-        [c - s - 1, c - 1, c + s - 1]
-            .into_iter()
-            .flat_map(|row| self.tick[row..row + 3].iter().copied())
-            .fold(0, u64::max)
+        // Three rows of three, written out: the iterator form cost about
+        // twice the instructions (callgrind), and this is read on most
+        // draws.
+        let row = |r: usize| {
+            let t = &self.tick[r..r + 3];
+            t[0].max(t[1]).max(t[2])
+        };
+        row(c - s - 1).max(row(c - 1)).max(row(c + s - 1))
     }
 
     /// Bytes held.

@@ -333,15 +333,18 @@ impl World {
         }
     }
 
-    /// Makes robot k step again from `tick` on: a skipped standing robot's
-    /// brain, fast-forwarded to its draw, is set back to where stepping it
-    /// every tick would have left it.
+    /// Makes robot k step again from `tick` on, after something other than
+    /// its wheels moved, turned or re-informed it: a skipped standing
+    /// robot's brain, fast-forwarded to its draw, is set back to where
+    /// stepping it every tick would have left it, and the ground it
+    /// confirmed is checked again.
     fn wake(&mut self, k: usize, tick: u64) {
         let slot = &mut self.slots[k];
         if slot.wake > tick {
             self.brains[k].rewind_standing((slot.wake - tick) as u32);
         }
         slot.wake = 0;
+        self.brains[k].unground();
     }
 
     /// Turns robot i to heading `theta`, rad (viewer, Python).
@@ -375,10 +378,13 @@ impl World {
         self.slots = slots;
         self.near = near;
         if self.any_driven {
-            for (slot, driven) in self.slots.iter_mut().zip(&self.driven) {
-                if let Some(d) = driven {
-                    slot.motion = *d;
-                    slot.crowded = true;
+            for k in 0..self.slots.len() {
+                if let Some(d) = self.driven[k] {
+                    // Its wheels are not its brain's: it must step every
+                    // tick and check the ground it is driven over.
+                    self.wake(k, self.tick + 1);
+                    self.slots[k].motion = d;
+                    self.slots[k].crowded = true;
                 }
             }
         }

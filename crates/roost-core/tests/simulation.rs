@@ -229,13 +229,27 @@ fn placement_has_no_overlap_and_a_million_robots_place() {
 /// sensing and contacts, no skipped robots, draws decided by counting every
 /// message) side by side and demands the same bits.
 fn assert_fast_equals_reference(scenario: &Scenario, seed: u64) -> u32 {
+    assert_fast_equals_reference_with(scenario, seed, 50, |_, _| {})
+}
+
+/// [`assert_fast_equals_reference`] with `meddle` applied to both worlds
+/// before each tick (as a viewer user or a Python script would), compared
+/// every `every` ticks.
+fn assert_fast_equals_reference_with(
+    scenario: &Scenario,
+    seed: u64,
+    every: u64,
+    mut meddle: impl FnMut(u64, &mut World),
+) -> u32 {
     let mut fast = World::new(scenario, seed).unwrap();
     let mut reference = World::new(scenario, seed).unwrap();
     reference.set_reference(true);
     for tick in 1..=scenario.ticks {
+        meddle(tick, &mut fast);
+        meddle(tick, &mut reference);
         fast.step();
         reference.step();
-        if tick % 50 == 0 || tick == scenario.ticks {
+        if tick % every == 0 || tick == scenario.ticks {
             for i in 0..fast.len() {
                 let same_pose = fast.xs()[i].to_bits() == reference.xs()[i].to_bits()
                     && fast.ys()[i].to_bits() == reference.ys()[i].to_bits()
@@ -279,6 +293,39 @@ fn fast_stepping_equals_reference_stepping_arena_three_and_authors_profile() {
         4,
     );
     assert!(aggregated > 0);
+}
+
+/// Standing robots skip their waiting ticks and their ground checks while
+/// nothing but their own wheels could have moved them; dragging, turning,
+/// driving and re-informing them must end both skips at once.
+#[test]
+fn fast_stepping_equals_reference_stepping_when_robots_are_moved_by_hand() {
+    for profile in [Profile::Paper, Profile::Argos2018] {
+        let s = preset(Experiment::I, 20, 0.0, profile, 30_000);
+        // The first robot found standing from tick 2000 on, and when (the
+        // same in both worlds, which are the same until then).
+        let mut picked: Option<(u64, usize)> = None;
+        assert_fast_equals_reference_with(&s, 2, 1, |tick, w| {
+            if picked.is_none() && tick >= 2_000 {
+                picked = (0..w.len())
+                    .find(|&i| w.brains()[i].standing())
+                    .map(|i| (tick, i));
+            }
+            let Some((t0, i)) = picked else { return };
+            match tick - t0 {
+                0 => w.set_heading(i, 1.0),
+                1_000 => w.place(i, w.xs()[i] + 0.3, w.ys()[i]),
+                2_000 => w.drive(i, Some(roost_core::Motion::Forward)),
+                2_300 => w.drive(i, None),
+                3_000 => w.place(i, 0.0, 3.5),
+                4_000 => w.set_informed(i, true),
+                5_000 => w.set_informed(i, false),
+                _ => {}
+            }
+        });
+        let (t0, _) = picked.expect("a robot stood");
+        assert!(t0 + 5_000 < s.ticks, "{profile:?}: first stood at {t0}");
+    }
 }
 
 /// A walk-in that ends on an obstacle, with a zero-tick avoidance turn,
