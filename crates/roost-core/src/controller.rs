@@ -27,7 +27,7 @@ pub use crate::state::{Motion, State};
 /// Constants derived once from [`ControllerParams`].
 #[derive(Clone, Debug)]
 pub struct ControllerConfig {
-    params: ControllerParams,
+    pub(crate) params: ControllerParams,
     turn_per_tick: f64,
     /// P_stay(n) for n = 0..len (n capped; ends where it stops changing).
     stay_table: Vec<f64>,
@@ -664,6 +664,27 @@ impl Brain {
         self.grounded = false;
     }
 
+    /// The P_leave draw of a standing robot fast-forwarded to it, made
+    /// without stepping when its outcome is certain: with `count` of its
+    /// Stay messages still exact, a draw that it survives. Then its stream
+    /// moves on and it is fast-forwarded to its next draw, as stepping
+    /// would leave it; otherwise (`false`) nothing changes and the robot
+    /// must be stepped.
+    pub fn certain_stay(&mut self, cfg: &ControllerConfig, count: CountCache) -> bool {
+        debug_assert!(self.standing() && self.grounded);
+        debug_assert_eq!(self.waited + 1, cfg.params.leave_period.max(1));
+        let mut rng = self.rng.clone();
+        // `count.n` is min(n, the limit it was made with): it reaches a
+        // threshold exactly when n does.
+        match cfg.leave_threshold(rng.uniform()) {
+            Some(m) if count.n >= m => {
+                self.rng = rng;
+                true
+            }
+            _ => false,
+        }
+    }
+
     /// Undoes the last `ticks` of a fast-forward (the robot was moved
     /// before its draw).
     pub fn rewind_standing(&mut self, ticks: u32) {
@@ -868,6 +889,62 @@ mod tests {
         assert_eq!(b.budget, 500);
         tick(&mut b, &cfg, RIM, false);
         assert_eq!(b.state, State::RandomWalk);
+    }
+
+    /// A standing robot's draw made without stepping (the world's fast
+    /// path) keeps it exactly when stepping it with that many messages does,
+    /// and leaves it as stepping and fast-forwarding to the next draw do.
+    #[test]
+    fn a_certain_stay_is_a_draw_that_stepping_survives() {
+        for (params, heard) in [
+            (Params::argos_2018(), 1),
+            (Params::argos_2018(), 2),
+            (Params::paper(), 1),
+        ] {
+            let mut params = params;
+            params.controller.stay_base = 1.0;
+            params.controller.stay_gain = 0.0;
+            let cfg = ControllerConfig::new(&params, 20);
+            let script = Script {
+                obstacle: false,
+                ground: ON_BLACK,
+                kinds: &KINDS,
+                stay_messages: heard,
+            };
+            let count = CountCache {
+                at: 0,
+                n: heard,
+                exact: true,
+            };
+            let (mut stayed, mut left) = (0, 0);
+            for seed in 0..40 {
+                let mut b = Brain::new(Pcg32::new(seed, 7), &cfg);
+                tick(&mut b, &cfg, GREY, false);
+                while !b.standing() || !b.grounded {
+                    tick(&mut b, &cfg, ON_BLACK, false);
+                }
+                // Fast-forwarded to its draw, as the world leaves it.
+                b.fast_forward_standing(b.standing_wait(&cfg).unwrap());
+                for _ in 0..50 {
+                    let mut quick = b.clone();
+                    let certain = quick.certain_stay(&cfg, count);
+                    b.step(&mut Senses::scripted(&script), &cfg, ALL_KINDS);
+                    if b.state != State::Stay {
+                        assert!(!certain, "seed {seed}: a leaving draw taken as certain");
+                        left += 1;
+                        break;
+                    }
+                    assert!(
+                        certain,
+                        "seed {seed}: a surviving draw not taken as certain"
+                    );
+                    b.fast_forward_standing(b.standing_wait(&cfg).unwrap());
+                    assert_eq!(quick, b, "seed {seed}");
+                    stayed += 1;
+                }
+            }
+            assert!(stayed > 40 && left > 5, "{stayed} stays, {left} leaves");
+        }
     }
 
     #[test]

@@ -20,6 +20,7 @@ use crate::rng::Pcg32;
 use crate::scenario::{KindId, KindMask, Scenario, ALL_KINDS};
 use crate::sensors::{Near, SensorConfig, View};
 use crate::spatial::Grid;
+use crate::stamps::NEVER;
 use crate::stamps::{CountCache, Stamps};
 use crate::state::{Motion, State};
 
@@ -402,6 +403,7 @@ impl World {
         let controller = &self.controller;
         let accepts = &self.accepts;
         let tick = self.tick;
+        let period = u64::from(controller.params.leave_period);
         let control_range =
             |offset: usize, brains: &mut [Brain], slots: &mut [Slot], near: &mut Near| {
                 for (k, (brain, slot)) in brains.iter_mut().zip(slots.iter_mut()).enumerate() {
@@ -411,8 +413,21 @@ impl World {
                         slot.skipped = true;
                         continue;
                     }
-                    slot.skipped = false;
                     let i = offset + k;
+                    // Its draw is due: if the count it kept still holds and
+                    // the draw keeps it, the draw is all there is to do.
+                    if slot.wake == tick {
+                        let count = slot.count;
+                        let holds = view
+                            .stamps
+                            .is_some_and(|s| count.at != NEVER && s.newest_around(i) <= count.at);
+                        if holds && brain.certain_stay(controller, count) {
+                            slot.wake = tick + period;
+                            slot.skipped = true;
+                            continue;
+                        }
+                    }
+                    slot.skipped = false;
                     let mut senses = Senses::new(&view, i, near, &mut slot.count);
                     slot.motion = brain.step(&mut senses, controller, accepts[i]);
                     slot.crowded = senses.crowded();
