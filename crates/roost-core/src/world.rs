@@ -20,8 +20,7 @@ use crate::rng::Pcg32;
 use crate::scenario::{KindId, KindMask, Scenario, ALL_KINDS};
 use crate::sensors::{Near, SensorConfig, View};
 use crate::spatial::Grid;
-use crate::stamps::NEVER;
-use crate::stamps::{CountCache, Stamps};
+use crate::stamps::{CountCache, Stamps, NEVER};
 use crate::state::{Motion, State};
 
 /// The thread pool large swarms step on: rayon's, or (without the
