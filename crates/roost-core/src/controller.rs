@@ -21,7 +21,7 @@ use crate::params::{
 use crate::rng::{wrapped_cauchy, Pcg32};
 use crate::scenario::{KindId, KindMask, ALL_KINDS};
 use crate::sensors::{Near, Scan, View};
-use crate::stamps::{CountCache, NEVER};
+use crate::stamps::CountCache;
 pub use crate::state::{Motion, State};
 
 /// Constants derived once from [`ControllerParams`].
@@ -233,10 +233,7 @@ impl<'v, 'a> Senses<'v, 'a> {
                     return view.stay_messages(*i, limit, near);
                 };
                 let kept = **count;
-                if kept.at != NEVER
-                    && (kept.exact || kept.n >= limit)
-                    && stamps.newest_around(*i) <= kept.at
-                {
+                if (kept.exact || kept.n >= limit) && kept.holds(stamps, *i) {
                     return kept.n.min(limit);
                 }
                 let n = view.stay_messages(*i, limit, near);

@@ -25,6 +25,15 @@ pub struct CountCache {
 /// No count kept.
 pub const NEVER: u64 = u64::MAX;
 
+impl CountCache {
+    /// Whether the kept count is still exact for robot i: nothing changed
+    /// around it since the tick it was made.
+    #[inline]
+    pub fn holds(&self, stamps: &Stamps, i: usize) -> bool {
+        self.at != NEVER && stamps.newest_around(i) <= self.at
+    }
+}
+
 impl Default for CountCache {
     fn default() -> CountCache {
         CountCache {

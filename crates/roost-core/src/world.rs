@@ -20,7 +20,7 @@ use crate::rng::Pcg32;
 use crate::scenario::{KindId, KindMask, Scenario, ALL_KINDS};
 use crate::sensors::{Near, SensorConfig, View};
 use crate::spatial::Grid;
-use crate::stamps::{CountCache, Stamps, NEVER};
+use crate::stamps::{CountCache, Stamps};
 use crate::state::{Motion, State};
 
 /// The thread pool large swarms step on: rayon's, or (without the
@@ -417,9 +417,7 @@ impl World {
                     // the draw keeps it, the draw is all there is to do.
                     if slot.wake == tick {
                         let count = slot.count;
-                        let holds = view
-                            .stamps
-                            .is_some_and(|s| count.at != NEVER && s.newest_around(i) <= count.at);
+                        let holds = view.stamps.is_some_and(|s| count.holds(s, i));
                         if holds && brain.certain_stay(controller, count) {
                             slot.wake = tick + period;
                             slot.skipped = true;
