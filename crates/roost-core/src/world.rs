@@ -11,6 +11,7 @@
 #[cfg(feature = "parallel")]
 use rayon::prelude::*;
 
+use crate::calendar::Calendar;
 use crate::controller::{Brain, ControllerConfig, Senses};
 use crate::error::ScenarioError;
 use crate::params::StartArea;
@@ -70,6 +71,11 @@ pub struct World {
     brains: Vec<Brain>,
     /// What each robot's control decided this tick.
     slots: Vec<Slot>,
+    /// The robots each tick must visit, when stepped on the calling thread
+    /// (`None` for P_leave periods too long to keep one).
+    calendar: Option<Calendar>,
+    /// The robots the calendar said were due this tick, in index order.
+    due: Vec<u32>,
     /// Commands that override the controller (tele-operation), if any.
     driven: Vec<Option<Motion>>,
     any_driven: bool,
@@ -137,6 +143,8 @@ impl World {
             )
         });
         Ok(World {
+            calendar: Calendar::new(n, controller.params.leave_period),
+            due: Vec::new(),
             stamps,
             flipped: Vec::new(),
             near: Near::new(),
@@ -340,6 +348,11 @@ impl World {
     /// confirmed is checked again.
     fn wake(&mut self, k: usize, tick: u64) {
         let slot = &mut self.slots[k];
+        if slot.wake >= tick {
+            if let Some(calendar) = &mut self.calendar {
+                calendar.woken(k as u32);
+            }
+        }
         if slot.wake > tick {
             self.brains[k].rewind_standing((slot.wake - tick) as u32);
         }
@@ -367,16 +380,46 @@ impl World {
         self.finish_tick(Some(pool));
     }
 
+    /// The pool this tick's loops run on: `pool` for a swarm large enough
+    /// to pay for it, else none (the calling thread).
+    #[allow(clippy::unused_self)]
+    fn parallel<'p>(&self, pool: Option<&'p Pool>) -> Option<&'p Pool> {
+        #[cfg(feature = "parallel")]
+        if let Some(pool) = pool {
+            if self.brains.len() >= PARALLEL_THRESHOLD && pool.current_num_threads() > 1 {
+                return Some(pool);
+            }
+        }
+        let _ = pool;
+        None
+    }
+
     fn control(&mut self, pool: Option<&Pool>) {
-        // Control writes only the brains and slots; moving them out (free:
-        // a pointer swap) lets the rest of the world be read as one View.
+        // Control writes only the brains, slots and calendar; moving them
+        // out (free: a pointer swap) lets the rest of the world be read as
+        // one View.
+        let pool = self.parallel(pool);
         let mut brains = std::mem::take(&mut self.brains);
         let mut slots = std::mem::take(&mut self.slots);
         let mut near = std::mem::take(&mut self.near);
-        self.control_with(&mut brains, &mut slots, &mut near, pool);
+        let mut calendar = self.calendar.take();
+        match (pool, &mut calendar) {
+            (None, Some(calendar)) => {
+                let mut due = std::mem::take(&mut self.due);
+                self.control_due(&mut brains, &mut slots, &mut near, calendar, &mut due);
+                self.due = due;
+            }
+            _ => {
+                if let Some(calendar) = &mut calendar {
+                    calendar.invalidate();
+                }
+                self.control_all(&mut brains, &mut slots, &mut near, pool);
+            }
+        }
         self.brains = brains;
         self.slots = slots;
         self.near = near;
+        self.calendar = calendar;
         if self.any_driven {
             for k in 0..self.slots.len() {
                 if let Some(d) = self.driven[k] {
@@ -390,7 +433,88 @@ impl World {
         }
     }
 
-    fn control_with(
+    /// Steps robot i's controller, unless it is standing between draws (or
+    /// its due draw keeps it, which needs no step): then it is marked
+    /// skipped, and its slot still says Still.
+    // Inlined into both loops: a call per robot-tick costs what skipping a
+    // robot does.
+    #[inline(always)]
+    fn control_one(
+        view: &View,
+        controller: &ControllerConfig,
+        accepts: KindMask,
+        i: usize,
+        brain: &mut Brain,
+        slot: &mut Slot,
+        near: &mut Near,
+    ) {
+        // Hoisted out of the robot loops by hand: the loads were not.
+        let (tick, period) = (view.tick, u64::from(controller.params.leave_period));
+        if slot.wake > tick {
+            slot.skipped = true;
+            return;
+        }
+        // Its draw is due: if the count it kept still holds and the draw
+        // keeps it, the draw is all there is to do.
+        if slot.wake == tick {
+            let count = slot.count;
+            let holds = view.stamps.is_some_and(|s| count.holds(s, i));
+            if holds && brain.certain_stay(controller, count) {
+                slot.wake = tick + period;
+                slot.skipped = true;
+                return;
+            }
+        }
+        slot.skipped = false;
+        let mut senses = Senses::new(view, i, near, &mut slot.count);
+        slot.motion = brain.step(&mut senses, controller, accepts);
+        slot.crowded = senses.crowded();
+        if let Some(wait) = brain.standing_wait(controller) {
+            if wait > 0 && !view.reference {
+                brain.fast_forward_standing(wait);
+                slot.wake = tick + 1 + u64::from(wait);
+            }
+        }
+    }
+
+    /// Control of the robots the calendar says are due; the others stand
+    /// between draws and are not looked at.
+    fn control_due(
+        &self,
+        brains: &mut [Brain],
+        slots: &mut [Slot],
+        near: &mut Near,
+        calendar: &mut Calendar,
+        due: &mut Vec<u32>,
+    ) {
+        let view = self.view();
+        let tick = self.tick;
+        calendar.take_due(tick, |k| slots[k].wake, due);
+        // The calendar is a cache of the slots' wake ticks: check it.
+        debug_assert!(
+            due.iter()
+                .map(|&k| k as usize)
+                .eq((0..slots.len()).filter(|&k| slots[k].wake <= tick)),
+            "tick {tick}: the calendar lost or invented a due robot"
+        );
+        for &i in due.iter() {
+            let k = i as usize;
+            let (brain, slot) = (&mut brains[k], &mut slots[k]);
+            World::control_one(
+                &view,
+                &self.controller,
+                self.accepts[k],
+                k,
+                brain,
+                slot,
+                near,
+            );
+            calendar.file(i, tick, slot.wake);
+        }
+    }
+
+    /// Control of every robot, spread over `pool` when given.
+    fn control_all(
         &self,
         brains: &mut [Brain],
         slots: &mut [Slot],
@@ -398,47 +522,19 @@ impl World {
         pool: Option<&Pool>,
     ) {
         let view = self.view();
-        let reference = self.reference;
         let controller = &self.controller;
         let accepts = &self.accepts;
-        let tick = self.tick;
-        let period = u64::from(controller.params.leave_period);
         let control_range =
             |offset: usize, brains: &mut [Brain], slots: &mut [Slot], near: &mut Near| {
-                for (k, (brain, slot)) in brains.iter_mut().zip(slots.iter_mut()).enumerate() {
-                    // A standing robot between draws does nothing: skip it until
-                    // its draw (its slot still says Still).
-                    if slot.wake > tick {
-                        slot.skipped = true;
-                        continue;
-                    }
+                let robots = brains.iter_mut().zip(slots.iter_mut());
+                for (k, ((brain, slot), &accepts)) in robots.zip(&accepts[offset..]).enumerate() {
                     let i = offset + k;
-                    // Its draw is due: if the count it kept still holds and
-                    // the draw keeps it, the draw is all there is to do.
-                    if slot.wake == tick {
-                        let count = slot.count;
-                        let holds = view.stamps.is_some_and(|s| count.holds(s, i));
-                        if holds && brain.certain_stay(controller, count) {
-                            slot.wake = tick + period;
-                            slot.skipped = true;
-                            continue;
-                        }
-                    }
-                    slot.skipped = false;
-                    let mut senses = Senses::new(&view, i, near, &mut slot.count);
-                    slot.motion = brain.step(&mut senses, controller, accepts[i]);
-                    slot.crowded = senses.crowded();
-                    if let Some(wait) = brain.standing_wait(controller) {
-                        if wait > 0 && !reference {
-                            brain.fast_forward_standing(wait);
-                            slot.wake = tick + 1 + u64::from(wait);
-                        }
-                    }
+                    World::control_one(&view, controller, accepts, i, brain, slot, near);
                 }
             };
         match pool {
             #[cfg(feature = "parallel")]
-            Some(pool) if brains.len() >= PARALLEL_THRESHOLD && pool.current_num_threads() > 1 => {
+            Some(pool) => {
                 pool.install(|| {
                     brains
                         .par_chunks_mut(PARALLEL_CHUNK)
@@ -454,42 +550,10 @@ impl World {
     }
 
     fn finish_tick(&mut self, pool: Option<&Pool>) {
-        let drive = self.drive;
-        let wall_limit = self.wall_limit;
-        let reference = self.reference;
-        // Broadcast the new states and apply the wheel commands of one
-        // range of robots, listing those that moved (and those that may
-        // touch another, and those whose Stay-ness changed) in index order.
-        let actuate_range = |offset: usize,
-                             slots: &[Slot],
-                             brains: &[Brain],
-                             broadcast: &mut [State],
-                             mut poses: PosesMut,
-                             lists: &mut Lists| {
-            let robots = slots.iter().zip(brains).zip(broadcast.iter_mut());
-            for (k, (((slot, brain), broadcast), pose)) in robots.zip(poses.iter_mut()).enumerate()
-            {
-                // Skipped by control this tick: its brain has not changed
-                // since the tick its state was broadcast, and it stands
-                // still (unless tele-operated): nothing to do.
-                if slot.skipped && slot.motion == Motion::Still {
-                    debug_assert_eq!(*broadcast, brain.state);
-                    continue;
-                }
-                if (*broadcast == State::Stay) != (brain.state == State::Stay) {
-                    lists.flipped.push((offset + k) as u32);
-                }
-                *broadcast = brain.state;
-                let PoseMut { x, y, hx, hy } = pose;
-                if physics::actuate(&drive, slot.motion, x, y, hx, hy) {
-                    physics::clamp_to_wall(x, y, wall_limit);
-                    let i = (offset + k) as u32;
-                    lists.moved.push(i);
-                    if slot.crowded || reference {
-                        lists.may_touch.push(i);
-                    }
-                }
-            }
+        let act = Actuation {
+            drive: self.drive,
+            wall_limit: self.wall_limit,
+            reference: self.reference,
         };
         let mut lists = Lists {
             moved: std::mem::take(&mut self.moved),
@@ -499,11 +563,9 @@ impl World {
         lists.moved.clear();
         lists.may_touch.clear();
         lists.flipped.clear();
-        match pool {
+        match (self.parallel(pool), &self.calendar) {
             #[cfg(feature = "parallel")]
-            Some(pool)
-                if self.brains.len() >= PARALLEL_THRESHOLD && pool.current_num_threads() > 1 =>
-            {
+            (Some(pool), _) => {
                 let c = PARALLEL_CHUNK;
                 let parts: Vec<Lists> = pool.install(|| {
                     self.slots
@@ -514,7 +576,7 @@ impl World {
                         .enumerate()
                         .map(|(k, (((slots, brains), broadcast), poses))| {
                             let mut part = Lists::default();
-                            actuate_range(k * c, slots, brains, broadcast, poses, &mut part);
+                            act.range(k * c, slots, brains, broadcast, poses, &mut part);
                             part
                         })
                         .collect()
@@ -525,7 +587,24 @@ impl World {
                     lists.flipped.extend(part.flipped);
                 }
             }
-            _ => actuate_range(
+            // Only the robots control visited can have anything to do
+            // (tele-operated ones are woken every tick, so they are among
+            // them).
+            (None, Some(_)) => {
+                let poses = &mut self.poses;
+                for &i in &self.due {
+                    let i = i as usize;
+                    let pose = PoseMut {
+                        x: &mut poses.x[i],
+                        y: &mut poses.y[i],
+                        hx: &mut poses.hx[i],
+                        hy: &mut poses.hy[i],
+                    };
+                    let (slot, brain) = (&self.slots[i], &self.brains[i]);
+                    act.one(i, slot, brain, &mut self.broadcast[i], pose, &mut lists);
+                }
+            }
+            _ => act.range(
                 0,
                 &self.slots,
                 &self.brains,
@@ -607,6 +686,7 @@ impl World {
             + self.grid.heap_bytes()
             + self.contacts.heap_bytes()
             + self.stamps.as_ref().map_or(0, Stamps::heap_bytes)
+            + self.calendar.as_ref().map_or(0, Calendar::heap_bytes)
     }
 }
 
@@ -645,6 +725,70 @@ fn metres(v: f64) -> String {
         format!("{v}")
     } else {
         format!("{v:e}")
+    }
+}
+
+/// What actuation needs to know of the world.
+#[derive(Clone, Copy)]
+struct Actuation {
+    drive: Drive,
+    wall_limit: f64,
+    reference: bool,
+}
+
+impl Actuation {
+    /// Broadcasts robot i's new state and applies its wheel command,
+    /// listing it if it moved (and if it may touch another, and if its
+    /// Stay-ness changed).
+    #[inline(always)]
+    fn one(
+        self,
+        i: usize,
+        slot: &Slot,
+        brain: &Brain,
+        broadcast: &mut State,
+        pose: PoseMut,
+        lists: &mut Lists,
+    ) {
+        // Skipped by control this tick: its brain has not changed since the
+        // tick its state was broadcast, and it stands still (unless
+        // tele-operated): nothing to do.
+        if slot.skipped && slot.motion == Motion::Still {
+            debug_assert_eq!(*broadcast, brain.state);
+            return;
+        }
+        if (*broadcast == State::Stay) != (brain.state == State::Stay) {
+            lists.flipped.push(i as u32);
+        }
+        *broadcast = brain.state;
+        let PoseMut { x, y, hx, hy } = pose;
+        if physics::actuate(&self.drive, slot.motion, x, y, hx, hy) {
+            physics::clamp_to_wall(x, y, self.wall_limit);
+            lists.moved.push(i as u32);
+            if slot.crowded || self.reference {
+                lists.may_touch.push(i as u32);
+            }
+        }
+    }
+}
+
+impl Actuation {
+    /// [`Actuation::one`] for a range of robots from `offset` on, in index
+    /// order.
+    #[inline(always)]
+    fn range(
+        self,
+        offset: usize,
+        slots: &[Slot],
+        brains: &[Brain],
+        broadcast: &mut [State],
+        mut poses: PosesMut,
+        lists: &mut Lists,
+    ) {
+        let robots = slots.iter().zip(brains).zip(broadcast.iter_mut());
+        for (k, (((slot, brain), broadcast), pose)) in robots.zip(poses.iter_mut()).enumerate() {
+            self.one(offset + k, slot, brain, broadcast, pose, lists);
+        }
     }
 }
 

@@ -441,3 +441,42 @@ fn a_robot_pushes_a_standing_one_at_half_its_speed_as_in_argos() {
     assert!((mx - 0.947_716).abs() < 0.03, "mover x {mx}");
     assert!((sx - 0.041_177).abs() < 0.03, "stander x {sx}");
 }
+
+/// A world stepped now on one thread, now on a pool (as the viewer or a
+/// Python user may), gives the bits of one stepped on one thread only: the
+/// calendar of standing robots that the serial stepping keeps is rebuilt
+/// after each parallel tick.
+#[test]
+fn switching_between_serial_and_parallel_stepping_changes_no_bit() {
+    let s = preset(Experiment::I, 10_000, 0.1, Profile::Paper, 600);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let mut serial = World::new(&s, 8).unwrap();
+    let mut mixed = World::new(&s, 8).unwrap();
+    for tick in 1..=s.ticks {
+        serial.step();
+        // Runs of serial ticks of every length from 1 to 6 between
+        // parallel ones.
+        if tick % 7 < (tick / 7) % 7 {
+            mixed.step_in(&pool);
+        } else {
+            mixed.step();
+        }
+    }
+    let standing = serial.brains().iter().filter(|b| b.standing()).count();
+    assert!(
+        standing > 100,
+        "only {standing} robots stand: the calendar was not exercised"
+    );
+    for i in 0..serial.len() {
+        assert!(
+            mixed.xs()[i].to_bits() == serial.xs()[i].to_bits()
+                && mixed.ys()[i].to_bits() == serial.ys()[i].to_bits()
+                && mixed.states()[i] == serial.states()[i]
+                && (serial.brains()[i].standing() || mixed.brains()[i] == serial.brains()[i]),
+            "robot {i} diverged"
+        );
+    }
+}
