@@ -185,7 +185,9 @@ mod tests {
             // Wake a few sleepers between ticks.
             for _ in 0..(next() % 3) {
                 let k = (next() as usize) % n;
-                if wakes[k] >= tick + 1 {
+                // Filed for the next tick or later (the world wakes exactly
+                // these).
+                if wakes[k] > tick {
                     wakes[k] = 0;
                     cal.woken(k as u32);
                 }
