@@ -385,6 +385,10 @@ impl View<'_> {
         if self.reference {
             return self.ground_sites_each(i);
         }
+        // Most of a walk is far from every site: the robot's cell says so.
+        if self.grid.far_from_discs(i) {
+            return [None; 4];
+        }
         let (px, py) = (self.x[i], self.y[i]);
         let reach = self.cfg.ground_reach;
         let mut on_a_border = false;

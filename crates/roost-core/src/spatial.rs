@@ -26,6 +26,9 @@ pub struct Grid {
     next: Vec<u32>,
     prev: Vec<u32>,
     cell_of: Vec<u32>,
+    /// Per cell: no disc of [`Grid::mark_far_from`] comes near it, so a
+    /// robot binned there is over no site. Empty until marked.
+    far: Vec<bool>,
 }
 
 /// Smallest cell side, m: at least the obstacle reach between two centres
@@ -50,7 +53,38 @@ impl Grid {
             next: vec![NONE; robots],
             prev: vec![NONE; robots],
             cell_of: vec![NONE; robots],
+            far: Vec::new(),
         }
+    }
+
+    /// Marks the cells that no disc (centre x, centre y, radius) reaches,
+    /// with a margin far above rounding, so that [`Grid::far_from_discs`]
+    /// can answer "is robot i outside every disc" from its cell alone.
+    /// The outer rows and columns count as reaching to infinity (positions
+    /// beyond the grid are binned there).
+    pub fn mark_far_from(&mut self, discs: &[(f64, f64, f64)]) {
+        const MARGIN: f64 = 1e-6;
+        let side = self.side;
+        let edge = |k: usize| self.origin + k as f64 * self.cell;
+        let low = |k: usize| if k == 0 { f64::NEG_INFINITY } else { edge(k) };
+        let high = |k: usize| if k + 1 == side { f64::INFINITY } else { edge(k + 1) };
+        self.far = (0..side * side)
+            .map(|c| {
+                let (gx, gy) = (c % side, c / side);
+                discs.iter().all(|&(x, y, r)| {
+                    let dx = (low(gx) - x).max(x - high(gx)).max(0.0);
+                    let dy = (low(gy) - y).max(y - high(gy)).max(0.0);
+                    dx.hypot(dy) > r + MARGIN
+                })
+            })
+            .collect();
+    }
+
+    /// Whether robot i's cell is clear of every disc given to
+    /// [`Grid::mark_far_from`] (false when none were).
+    #[inline]
+    pub fn far_from_discs(&self, i: usize) -> bool {
+        !self.far.is_empty() && self.far[self.cell_of[i] as usize]
     }
 
     /// Cell side, m.
@@ -147,6 +181,7 @@ impl Grid {
     /// Bytes held by the grid (for memory reports).
     pub fn heap_bytes(&self) -> usize {
         4 * (self.head.len() + self.next.len() + self.prev.len() + self.cell_of.len())
+            + self.far.len()
     }
 }
 
@@ -180,6 +215,31 @@ mod tests {
                 assert_eq!(found, expected);
             }
         }
+    }
+
+    #[test]
+    fn a_cell_marked_far_holds_no_point_of_any_disc() {
+        let mut rng = Pcg32::new(7, 7);
+        let n = 4000;
+        // Points well beyond the grid too (they are binned at its edges).
+        let x: Vec<f64> = (0..n).map(|_| 12.0 * rng.uniform() - 6.0).collect();
+        let y: Vec<f64> = (0..n).map(|_| 12.0 * rng.uniform() - 6.0).collect();
+        let mut grid = Grid::new(4.0, n);
+        grid.rebuild(&x, &y);
+        assert!(!grid.far_from_discs(0), "nothing is far before marking");
+        let discs = [(1.0, 0.5, 0.8), (-2.5, -1.0, 0.31), (3.9, 3.9, 0.5)];
+        grid.mark_far_from(&discs);
+        let mut far = 0;
+        for i in 0..n {
+            if grid.far_from_discs(i) {
+                far += 1;
+                for &(cx, cy, r) in &discs {
+                    assert!((x[i] - cx).hypot(y[i] - cy) > r, "point {i} in a disc");
+                }
+            }
+        }
+        // The shortcut answers for most of the floor.
+        assert!(far > n / 2, "only {far} of {n} points far");
     }
 
     #[test]

@@ -133,6 +133,12 @@ impl World {
             poses.permute(&ids);
         }
         grid.rebuild(&poses.x, &poses.y);
+        // A ground sensor reaches `ground_reach` from the centre.
+        let reach = SensorConfig::new(params).ground_reach;
+        let site_reach: Vec<_> = (scenario.arena.sites.iter())
+            .map(|s| (s.x, s.y, s.radius + reach))
+            .collect();
+        grid.mark_far_from(&site_reach);
         let quiet_channel = params.rab.packet_drop == 0.0 && params.rab.distance_noise == 0.0;
         let stamps = quiet_channel.then(|| {
             Stamps::new(
