@@ -362,6 +362,7 @@ impl Brain {
     /// The site test: which site the ground sensors report, under `rule`,
     /// with the controller's reading noise, and whether this robot (which
     /// accepts the kinds `accepts`) may rest on it.
+    #[inline(always)]
     fn find(
         &mut self,
         s: &mut Senses,
@@ -473,6 +474,7 @@ impl Brain {
 
     /// The random walk's motion: a straight step of `step_ticks`, then a
     /// turn, then the next step.
+    #[inline(always)]
     fn walk_motion(&mut self, s: &mut Senses, cfg: &ControllerConfig) {
         if self.turn.is_none() && self.counter < cfg.params.step_ticks {
             let avoiding = self.move_step(s, cfg);
@@ -507,6 +509,7 @@ impl Brain {
 
     /// Forward with the obstacle test (the code's `MoveStep`). Returns
     /// whether it started an avoidance turn.
+    #[inline(always)]
     fn move_step(&mut self, s: &mut Senses, cfg: &ControllerConfig) -> bool {
         if !s.obstacle() {
             self.wheels = Motion::Forward;

@@ -164,9 +164,11 @@ impl Grid {
         let x1 = self.coord(px + reach);
         let y0 = self.coord(py - reach);
         let y1 = self.coord(py + reach);
-        for cy in y0..=y1 {
+        // Half-open ranges: an inclusive range's iterator carries an
+        // exhaustion flag that cost a third of the query (callgrind).
+        for cy in y0..y1 + 1 {
             let row = cy * self.side;
-            for cx in x0..=x1 {
+            for cx in x0..x1 + 1 {
                 let mut j = self.head[row + cx];
                 while j != NONE {
                     if !visit(j) {
