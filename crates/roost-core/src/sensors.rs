@@ -291,9 +291,9 @@ impl View<'_> {
         let mut n_front = 0;
         let mut overflow = false;
         let mut crowded = false;
-        self.grid.for_each_near(px, py, scan_reach, |j| {
+        let mut visit = |j: u32| {
             if j as usize == i {
-                return true;
+                return;
             }
             let dx = self.x[j as usize] - px;
             let dy = self.y[j as usize] - py;
@@ -308,8 +308,18 @@ impl View<'_> {
                     overflow = true;
                 }
             }
-            true
-        });
+        };
+        // The grid's cells are at least the reach of the paper's robots, so
+        // their 3 × 3 block around the robot holds every robot within it;
+        // robots made larger by their parameters query the square instead.
+        if scan_reach <= self.grid.cell_size() {
+            self.grid.for_each_around(i, &mut visit);
+        } else {
+            self.grid.for_each_near(px, py, scan_reach, |j| {
+                visit(j);
+                true
+            });
+        }
         let Some(reach) = reach else {
             return Scan {
                 obstacle: false,

@@ -22,6 +22,10 @@ pub struct Grid {
     inv_cell: f64,
     cell: f64,
     side: usize,
+    /// Row length of the padded cell array: side + 2. A border of empty
+    /// cells lets [`Grid::for_each_around`] read a robot's 3 × 3 cells
+    /// without clamping.
+    stride: usize,
     head: Vec<u32>,
     next: Vec<u32>,
     prev: Vec<u32>,
@@ -44,12 +48,14 @@ impl Grid {
         let max_cells = (8 * robots).max(4096) as f64;
         let cell = MIN_CELL.max(extent / max_cells.sqrt());
         let side = ((extent / cell).ceil() as usize).max(1);
+        let stride = side + 2;
         Grid {
             origin: -radius,
             inv_cell: 1.0 / cell,
             cell,
             side,
-            head: vec![NONE; side * side],
+            stride,
+            head: vec![NONE; stride * stride],
             next: vec![NONE; robots],
             prev: vec![NONE; robots],
             cell_of: vec![NONE; robots],
@@ -64,13 +70,18 @@ impl Grid {
     /// beyond the grid are binned there).
     pub fn mark_far_from(&mut self, discs: &[(f64, f64, f64)]) {
         const MARGIN: f64 = 1e-6;
-        let side = self.side;
+        let (side, stride) = (self.side, self.stride);
         let edge = |k: usize| self.origin + k as f64 * self.cell;
         let low = |k: usize| if k == 0 { f64::NEG_INFINITY } else { edge(k) };
         let high = |k: usize| if k + 1 == side { f64::INFINITY } else { edge(k + 1) };
-        self.far = (0..side * side)
+        self.far = (0..stride * stride)
             .map(|c| {
-                let (gx, gy) = (c % side, c / side);
+                let (px, py) = (c % stride, c / stride);
+                // The border holds no robot.
+                if px == 0 || py == 0 || px > side || py > side {
+                    return false;
+                }
+                let (gx, gy) = (px - 1, py - 1);
                 discs.iter().all(|&(x, y, r)| {
                     let dx = (low(gx) - x).max(x - high(gx)).max(0.0);
                     let dy = (low(gy) - y).max(y - high(gy)).max(0.0);
@@ -103,9 +114,10 @@ impl Grid {
         self.cell_at(x, y)
     }
 
+    /// The padded index of the cell holding (x, y).
     #[inline]
     fn cell_at(&self, x: f64, y: f64) -> u32 {
-        (self.coord(y) * self.side + self.coord(x)) as u32
+        ((self.coord(y) + 1) * self.stride + self.coord(x) + 1) as u32
     }
 
     #[inline]
@@ -166,14 +178,35 @@ impl Grid {
         let y1 = self.coord(py + reach);
         // Half-open ranges: an inclusive range's iterator carries an
         // exhaustion flag that cost a third of the query (callgrind).
-        for cy in y0..y1 + 1 {
-            let row = cy * self.side;
-            for cx in x0..x1 + 1 {
+        for cy in y0 + 1..y1 + 2 {
+            let row = cy * self.stride;
+            for cx in x0 + 1..x1 + 2 {
                 let mut j = self.head[row + cx];
                 while j != NONE {
                     if !visit(j) {
                         return;
                     }
+                    j = self.next[j as usize];
+                }
+            }
+        }
+    }
+
+    /// Calls `visit(j)` for every robot binned in the 3 × 3 cells around
+    /// robot i's own (i included), in no particular order: every robot
+    /// within one cell side of it, and more. Nine cells whatever the
+    /// position, so the loop has no data-dependent bounds to mispredict
+    /// (two thirds of a walking robot's mispredicted branches were those of
+    /// [`Grid::for_each_near`]'s ranges, cachegrind).
+    #[inline]
+    pub fn for_each_around(&self, i: usize, mut visit: impl FnMut(u32)) {
+        let c = self.cell_of[i] as usize;
+        let s = self.stride;
+        for row in [c - s - 1, c - 1, c + s - 1] {
+            for cell in &self.head[row..row + 3] {
+                let mut j = *cell;
+                while j != NONE {
+                    visit(j);
                     j = self.next[j as usize];
                 }
             }
@@ -280,7 +313,8 @@ mod tests {
     #[test]
     fn large_arenas_bound_the_cell_count() {
         let g = Grid::new(894.0, 1_000_000);
-        assert!(g.head.len() <= 8_000_000 + 4 * 2000);
+        // 8 N cells, rounded up to whole rows, and the border of empty ones.
+        assert!(g.head.len() <= 8_000_000 + 8 * 3000 + 4);
         assert!(g.cell_size() >= MIN_CELL);
     }
 }
