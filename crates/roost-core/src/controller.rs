@@ -233,7 +233,9 @@ impl<'v, 'a> Senses<'v, 'a> {
                     return view.stay_messages(*i, limit, near);
                 };
                 let kept = **count;
-                if (kept.exact || kept.n >= limit) && kept.holds(stamps, *i) {
+                if (kept.exact || kept.n >= limit)
+                    && kept.holds(stamps, *i, view.tick, &mut near.around)
+                {
                     return kept.n.min(limit);
                 }
                 let n = view.stay_messages(*i, limit, near);

@@ -26,7 +26,7 @@ use crate::params::{Params, Perception};
 use crate::rng::mix64;
 use crate::scenario::{Kind, KindId, Site, GREY_READING};
 use crate::spatial::Grid;
-use crate::stamps::Stamps;
+use crate::stamps::{AroundMemo, Stamps};
 use crate::state::State;
 
 /// Number of proximity rays.
@@ -533,13 +533,13 @@ impl View<'_> {
             let n = if self.separated && self.cfg.line_of_sight {
                 self.count_unblockable(i, limit)
             } else {
-                self.count_stay(i, limit, NEAR_SENDERS, near)
+                self.count_stay(i, limit, NEAR_SENDERS, &mut near.robots)
             };
             if n >= limit {
                 return n;
             }
         }
-        self.count_stay(i, limit, range, near)
+        self.count_stay(i, limit, range, &mut near.robots)
     }
 
     /// min(n, limit) for the senders closer than the unblockable distance:
@@ -647,9 +647,22 @@ impl View<'_> {
     }
 }
 
-/// Scratch for [`View::stay_messages`]: the robots near a receiver, with
-/// their squared distances. One per thread of control, reused every tick.
-pub type Near = Vec<(f64, u32)>;
+/// Scratch of one thread of control, reused every tick: the robots near a
+/// receiver with their squared distances ([`View::stay_messages`]), and the
+/// newest change stamps around the cells read this tick.
+#[derive(Clone, Debug, Default)]
+pub struct Near {
+    robots: Vec<(f64, u32)>,
+    /// For [`crate::stamps::CountCache::holds`].
+    pub around: AroundMemo,
+}
+
+impl Near {
+    /// Empty scratch.
+    pub fn new() -> Near {
+        Near::default()
+    }
+}
 
 /// Sender distance of the first, cheap pass of [`View::stay_messages`], m:
 /// beyond the touching distance of two foot-bots (0.17 m) and below the
@@ -853,19 +866,19 @@ mod tests {
             &[(0.0, 0.0, 0.0), (0.8, 0.0, 0.0), (0.4, 0.0, 0.0)],
             vec![RandomWalk, Stay, RandomWalk],
         );
-        assert_eq!(f.view().stay_messages(0, 12, &mut Vec::new()), 0);
+        assert_eq!(f.view().stay_messages(0, 12, &mut Near::new()), 0);
         // The same robot 0.2 m beside the line does not block.
         let f = Fixture::new(
             &[(0.0, 0.0, 0.0), (0.8, 0.0, 0.0), (0.4, 0.2, 0.0)],
             vec![RandomWalk, Stay, RandomWalk],
         );
-        assert_eq!(f.view().stay_messages(0, 12, &mut Vec::new()), 1);
+        assert_eq!(f.view().stay_messages(0, 12, &mut Near::new()), 1);
         // Grazing: 0.08 m beside the line, within a body radius, blocks.
         let f = Fixture::new(
             &[(0.0, 0.0, 0.0), (0.8, 0.0, 0.0), (0.4, 0.08, 0.0)],
             vec![RandomWalk, Stay, RandomWalk],
         );
-        assert_eq!(f.view().stay_messages(0, 12, &mut Vec::new()), 0);
+        assert_eq!(f.view().stay_messages(0, 12, &mut Near::new()), 0);
     }
 
     #[test]
@@ -885,9 +898,9 @@ mod tests {
         let v = f.view();
         // 1, 2 and 4 are in Stay and in range; 3 is leaving; 5 is too far;
         // 0 itself is excluded.
-        assert_eq!(v.stay_messages(0, 12, &mut Vec::new()), 3);
-        assert_eq!(v.stay_messages(0, 2, &mut Vec::new()), 2);
-        assert_eq!(v.stay_messages(0, 0, &mut Vec::new()), 0);
+        assert_eq!(v.stay_messages(0, 12, &mut Near::new()), 3);
+        assert_eq!(v.stay_messages(0, 2, &mut Near::new()), 2);
+        assert_eq!(v.stay_messages(0, 0, &mut Near::new()), 0);
     }
 
     #[test]
@@ -927,7 +940,7 @@ mod tests {
             let f = Fixture::new(&robots, states);
             let v = f.view();
             assert!(v.separated, "trial {trial}");
-            let mut near = Vec::new();
+            let mut near = Near::new();
             for i in 0..robots.len() {
                 let n = v.stay_messages_reference(i);
                 for limit in [1, 2, 3, 12] {
@@ -950,7 +963,7 @@ mod tests {
             vec![RandomWalk, Stay, RandomWalk],
         );
         assert!(!f.view().separated);
-        assert_eq!(f.view().stay_messages(0, 1, &mut Vec::new()), 0);
+        assert_eq!(f.view().stay_messages(0, 1, &mut Near::new()), 0);
         assert_eq!(f.view().stay_messages_reference(0), 0);
     }
 
@@ -959,12 +972,12 @@ mod tests {
         use State::*;
         let mut f = Fixture::new(&[(0.0, 0.0, 0.0), (0.3, 0.0, 0.0)], vec![Stay, Stay]);
         f.cfg.rab_drop = 1.0;
-        assert_eq!(f.view().stay_messages(0, 12, &mut Vec::new()), 0);
+        assert_eq!(f.view().stay_messages(0, 12, &mut Near::new()), 0);
         f.cfg.rab_drop = 0.0;
         f.cfg.rab_noise = 0.2;
         // With noise the count is random but bounded and reproducible.
-        let a = f.view().stay_messages(0, 12, &mut Vec::new());
-        assert_eq!(a, f.view().stay_messages(0, 12, &mut Vec::new()));
+        let a = f.view().stay_messages(0, 12, &mut Near::new());
+        assert_eq!(a, f.view().stay_messages(0, 12, &mut Near::new()));
         assert!(a <= 1);
     }
 }

@@ -73,7 +73,13 @@ impl Grid {
         let (side, stride) = (self.side, self.stride);
         let edge = |k: usize| self.origin + k as f64 * self.cell;
         let low = |k: usize| if k == 0 { f64::NEG_INFINITY } else { edge(k) };
-        let high = |k: usize| if k + 1 == side { f64::INFINITY } else { edge(k + 1) };
+        let high = |k: usize| {
+            if k + 1 == side {
+                f64::INFINITY
+            } else {
+                edge(k + 1)
+            }
+        };
         self.far = (0..stride * stride)
             .map(|c| {
                 let (px, py) = (c % stride, c / stride);

@@ -26,12 +26,33 @@ pub struct CountCache {
 pub const NEVER: u64 = u64::MAX;
 
 impl CountCache {
-    /// Whether the kept count is still exact for robot i: nothing changed
-    /// around it since the tick it was made.
+    /// Whether the kept count is still exact for robot i at control tick
+    /// `tick`: nothing changed around it since the tick it was made.
+    /// `memo` keeps what was read for other robots of the same cell this
+    /// tick.
     #[inline]
-    pub fn holds(&self, stamps: &Stamps, i: usize) -> bool {
-        self.at != NEVER && stamps.newest_around(i) <= self.at
+    pub fn holds(&self, stamps: &Stamps, i: usize, tick: u64, memo: &mut AroundMemo) -> bool {
+        self.at != NEVER && stamps.newest_around_memo(i, tick, memo) <= self.at
     }
+}
+
+/// Entries of an [`AroundMemo`].
+const MEMO_SLOTS: usize = 64;
+
+/// The newest stamps around the cells read during one control tick, so
+/// that the robots of an aggregate, who share a few cells, read each 3 × 3
+/// block once per tick rather than once each (under `argos-2018`, whose
+/// standing robots draw every other tick, the reads had been a quarter of
+/// an aggregated run). Direct-mapped by cell; each entry carries the
+/// control tick it was read at, and stamps change only between control
+/// ticks, so entries lapse by themselves.
+///
+/// Empty until first read: the world moves its scratch out and back every
+/// tick, which must cost nothing.
+#[derive(Clone, Debug, Default)]
+pub struct AroundMemo {
+    /// (cell, control tick, newest stamp around the cell).
+    entries: Vec<(u32, u64, u64)>,
 }
 
 impl Default for CountCache {
@@ -129,10 +150,36 @@ impl Stamps {
         self.stamp(self.cell_of[i], tick);
     }
 
+    /// [`Stamps::newest_around`] through `memo`, during control tick `tick`.
+    #[inline(always)]
+    pub fn newest_around_memo(&self, i: usize, tick: u64, memo: &mut AroundMemo) -> u64 {
+        let c = self.cell_of[i];
+        match memo.entries.get(c as usize % MEMO_SLOTS) {
+            Some(&(cell, at, newest)) if cell == c && at == tick => newest,
+            _ => self.read_into(c, tick, memo),
+        }
+    }
+
+    /// The miss of [`Stamps::newest_around_memo`]: read, and keep.
+    #[inline(never)]
+    fn read_into(&self, c: u32, tick: u64, memo: &mut AroundMemo) -> u64 {
+        if memo.entries.is_empty() {
+            memo.entries = vec![(u32::MAX, NEVER, 0); MEMO_SLOTS];
+        }
+        let newest = self.newest_around_cell(c as usize);
+        memo.entries[c as usize % MEMO_SLOTS] = (c, tick, newest);
+        newest
+    }
+
     /// The newest stamp in the 3 × 3 cells around robot i.
     #[inline]
     pub fn newest_around(&self, i: usize) -> u64 {
-        let c = self.cell_of[i] as usize;
+        self.newest_around_cell(self.cell_of[i] as usize)
+    }
+
+    /// The newest stamp in the 3 × 3 cells around (padded) cell c.
+    #[inline]
+    fn newest_around_cell(&self, c: usize) -> u64 {
         let s = self.stride;
         // Three rows of three, written out: the iterator form cost about
         // twice the instructions (callgrind), and this is read on most
@@ -182,6 +229,7 @@ mod tests {
         let mut y: Vec<f64> = (0..n).map(|_| 10.0 * rng.uniform() - 5.0).collect();
         let mut s = Stamps::new(4.0, 1.0, &x, &y);
         let mut own = vec![0u64; n];
+        let mut memo = AroundMemo::default();
         for tick in 1..300u64 {
             for _ in 0..3 {
                 let i = (rng.uniform() * n as f64) as usize;
@@ -215,6 +263,12 @@ mod tests {
                     .max()
                     .unwrap();
                 assert_eq!(s.newest_around(i), brute, "tick {tick}, robot {i}");
+                // Read through the memo (as control does, after the tick's
+                // stamps), twice: the second read is the memo's.
+                for _ in 0..2 {
+                    let memoised = s.newest_around_memo(i, tick, &mut memo);
+                    assert_eq!(memoised, brute, "tick {tick}, robot {i}, memo");
+                }
             }
         }
     }

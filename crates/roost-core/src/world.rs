@@ -464,7 +464,9 @@ impl World {
         // keeps it, the draw is all there is to do.
         if slot.wake == tick {
             let count = slot.count;
-            let holds = view.stamps.is_some_and(|s| count.holds(s, i));
+            let holds = view
+                .stamps
+                .is_some_and(|s| count.holds(s, i, tick, &mut near.around));
             if holds && brain.certain_stay(controller, count) {
                 slot.wake = tick + period;
                 slot.skipped = true;

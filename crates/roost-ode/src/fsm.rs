@@ -1031,7 +1031,7 @@ fn messages_of(
         grid: &grid,
         ..*base
     };
-    let mut near = Vec::new();
+    let mut near = roost_core::sensors::Near::new();
     which
         .iter()
         .map(|&i| cap(view.stay_messages(i, u32::MAX, &mut near)))
