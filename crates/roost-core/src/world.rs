@@ -74,6 +74,10 @@ pub struct World {
     /// The robots each tick must visit, when stepped on the calling thread
     /// (`None` for P_leave periods too long to keep one).
     calendar: Option<Calendar>,
+    /// Whether this tick steps the robots of the calendar only.
+    calendar_on: bool,
+    /// How many robots were due last tick (stepped or drawing).
+    last_due: usize,
     /// The robots the calendar said were due this tick, in index order.
     due: Vec<u32>,
     /// Commands that override the controller (tele-operation), if any.
@@ -150,6 +154,8 @@ impl World {
         });
         Ok(World {
             calendar: Calendar::new(n, controller.params.leave_period),
+            calendar_on: false,
+            last_due: n,
             due: Vec::new(),
             stamps,
             flipped: Vec::new(),
@@ -409,17 +415,26 @@ impl World {
         let mut slots = std::mem::take(&mut self.slots);
         let mut near = std::mem::take(&mut self.near);
         let mut calendar = self.calendar.take();
-        match (pool, &mut calendar) {
-            (None, Some(calendar)) => {
+        // The calendar pays only while most robots wait: visiting a robot
+        // through it costs more than passing it in the loop over all
+        // (walking phase, arena II, N = 100: 577 instructions per
+        // robot-tick with it against 540 without). Switch on below a
+        // quarter due, off above a half, so as not to rebuild it often.
+        let n = slots.len();
+        let threshold = if self.calendar_on { n / 2 } else { n / 4 };
+        self.calendar_on = pool.is_none() && calendar.is_some() && self.last_due <= threshold;
+        match (&mut calendar, self.calendar_on) {
+            (Some(calendar), true) => {
                 let mut due = std::mem::take(&mut self.due);
                 self.control_due(&mut brains, &mut slots, &mut near, calendar, &mut due);
+                self.last_due = due.len();
                 self.due = due;
             }
             _ => {
                 if let Some(calendar) = &mut calendar {
                     calendar.invalidate();
                 }
-                self.control_all(&mut brains, &mut slots, &mut near, pool);
+                self.last_due = self.control_all(&mut brains, &mut slots, &mut near, pool);
             }
         }
         self.brains = brains;
@@ -521,24 +536,29 @@ impl World {
         }
     }
 
-    /// Control of every robot, spread over `pool` when given.
+    /// Control of every robot, spread over `pool` when given. Returns how
+    /// many were due (all of them, when in parallel).
     fn control_all(
         &self,
         brains: &mut [Brain],
         slots: &mut [Slot],
         near: &mut Near,
         pool: Option<&Pool>,
-    ) {
+    ) -> usize {
         let view = self.view();
         let controller = &self.controller;
         let accepts = &self.accepts;
+        let tick = self.tick;
         let control_range =
             |offset: usize, brains: &mut [Brain], slots: &mut [Slot], near: &mut Near| {
+                let mut due = 0;
                 let robots = brains.iter_mut().zip(slots.iter_mut());
                 for (k, ((brain, slot), &accepts)) in robots.zip(&accepts[offset..]).enumerate() {
+                    due += usize::from(slot.wake <= tick);
                     let i = offset + k;
                     World::control_one(&view, controller, accepts, i, brain, slot, near);
                 }
+                due
             };
         match pool {
             #[cfg(feature = "parallel")]
@@ -549,9 +569,10 @@ impl World {
                         .zip(slots.par_chunks_mut(PARALLEL_CHUNK))
                         .enumerate()
                         .for_each(|(c, (b, t))| {
-                            control_range(c * PARALLEL_CHUNK, b, t, &mut Near::new())
+                            control_range(c * PARALLEL_CHUNK, b, t, &mut Near::new());
                         });
                 });
+                brains.len()
             }
             _ => control_range(0, brains, slots, near),
         }
@@ -571,7 +592,7 @@ impl World {
         lists.moved.clear();
         lists.may_touch.clear();
         lists.flipped.clear();
-        match (self.parallel(pool), &self.calendar) {
+        match (self.parallel(pool), self.calendar_on) {
             #[cfg(feature = "parallel")]
             (Some(pool), _) => {
                 let c = PARALLEL_CHUNK;
@@ -598,7 +619,7 @@ impl World {
             // Only the robots control visited can have anything to do
             // (tele-operated ones are woken every tick, so they are among
             // them).
-            (None, Some(_)) => {
+            (None, true) => {
                 let poses = &mut self.poses;
                 for &i in &self.due {
                     let i = i as usize;
