@@ -35,9 +35,10 @@ pub type Pool = rayon::ThreadPool;
 pub enum Pool {}
 
 /// Robots per parallel work item: large enough to amortise scheduling,
-/// small enough to balance two to a few dozen threads.
+/// small enough to balance two to a few dozen threads (2,048 left a
+/// 10⁴-robot swarm five items for two threads).
 #[cfg(feature = "parallel")]
-const PARALLEL_CHUNK: usize = 2048;
+const PARALLEL_CHUNK: usize = 512;
 
 /// Swarms at least this large are stored in spatial order.
 pub const SPATIAL_LAYOUT_THRESHOLD: usize = 20_000;
@@ -388,8 +389,44 @@ impl World {
     /// Advances one tick, sensing and control spread over `pool` for large
     /// swarms. Bit-identical to [`World::step`] for any pool size.
     pub fn step_in(&mut self, pool: &Pool) {
+        #[cfg(feature = "parallel")]
+        if let Some(pool) = self.parallel(Some(pool)) {
+            self.step_on(pool);
+            return;
+        }
         self.control(Some(pool));
         self.finish_tick(Some(pool));
+    }
+
+    /// One tick on the pool's threads, which stay awake for all of it. A
+    /// tick has two parallel loops with serial work around them, and a
+    /// pool's idle threads sleep within microseconds: on this project's
+    /// virtual machine waking a sleeping thread took about 70 µs, a quarter
+    /// of a 10⁴-robot tick's parallel work, twice a tick. So every thread
+    /// but one spins (running any loop chunks queued meanwhile) until the
+    /// tick is done, and the serial work runs on a pool thread rather than
+    /// on the caller's, which would compete with them for the cores.
+    #[cfg(feature = "parallel")]
+    fn step_on(&mut self, pool: &Pool) {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        let done = AtomicBool::new(false);
+        let helpers = pool.current_num_threads() - 1;
+        pool.install(|| {
+            rayon::scope(|scope| {
+                for _ in 0..helpers {
+                    scope.spawn(|_| {
+                        while !done.load(Ordering::Acquire) {
+                            if rayon::yield_now() != Some(rayon::Yield::Executed) {
+                                std::hint::spin_loop();
+                            }
+                        }
+                    });
+                }
+                self.control(Some(pool));
+                self.finish_tick(Some(pool));
+                done.store(true, Ordering::Release);
+            });
+        });
     }
 
     /// The pool this tick's loops run on: `pool` for a swarm large enough
