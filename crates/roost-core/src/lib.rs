@@ -7,7 +7,8 @@
 //! contacts) → [`metrics`] (aggregates, Φ per kind, Phi_b, Phi_w) → [`run`] (one run
 //! from start to end). [`params`] holds every constant and the two
 //! profiles; [`rng`] the version-stable random streams; [`spatial`] the
-//! neighbour grid. This crate parses no command line and prints nothing.
+//! neighbour grid; [`stamps`] the change stamps for reusing message
+//! counts; [`calendar`] the wake ticks of robots waiting for a draw. This crate parses no command line and prints nothing.
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
