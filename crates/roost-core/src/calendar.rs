@@ -8,7 +8,8 @@
 //! the ring is longer than any sleep, so a bucket emptied at tick w holds
 //! only robots that were put to sleep until w (or were since woken, which
 //! their slot tells). It can always be rebuilt from the slots, which is what
-//! happens after a tick stepped without it (the parallel loops).
+//! happens after a tick stepped without it: in parallel, or by the loop
+//! over all robots, which the world prefers while many robots are due.
 
 /// Shortest P_leave period the calendar serves. With a period of 2
 /// (`argos-2018`) a standing robot is due every other tick, most robots are

@@ -254,6 +254,19 @@ mod tests {
                     .filter(|&j| (x[j] - x[i]).hypot(y[j] - y[i]) <= reach)
                     .collect();
                 assert_eq!(found, expected);
+                // The 3 × 3 cells around robot i's hold every robot within
+                // one cell side of it, edges and corners of the grid included.
+                if reach <= grid.cell_size() {
+                    let mut around = Vec::new();
+                    grid.for_each_around(i, |j| {
+                        let j = j as usize;
+                        if (x[j] - x[i]).hypot(y[j] - y[i]) <= reach {
+                            around.push(j);
+                        }
+                    });
+                    around.sort_unstable();
+                    assert_eq!(around, expected, "robot {i}, reach {reach}");
+                }
             }
         }
     }
