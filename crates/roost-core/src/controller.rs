@@ -27,7 +27,7 @@ pub use crate::state::{Motion, State};
 /// Constants derived once from [`ControllerParams`].
 #[derive(Clone, Debug)]
 pub struct ControllerConfig {
-    pub(crate) params: ControllerParams,
+    params: ControllerParams,
     turn_per_tick: f64,
     /// P_stay(n) for n = 0..len (n capped; ends where it stops changing).
     stay_table: Vec<f64>,

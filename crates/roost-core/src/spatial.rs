@@ -115,7 +115,8 @@ impl Grid {
         c.clamp(0, self.side as isize - 1) as usize
     }
 
-    /// Index of the cell holding (x, y), row-major.
+    /// Index of the cell holding (x, y), row-major (in the array with its
+    /// border of empty cells).
     pub fn cell_index(&self, x: f64, y: f64) -> u32 {
         self.cell_at(x, y)
     }
@@ -231,14 +232,22 @@ mod tests {
     use super::*;
     use crate::rng::Pcg32;
 
+    /// n robots uniform in the square of half side `half` (all x, then all
+    /// y), binned in the grid of an arena of radius 4 m.
+    fn scattered(rng: &mut Pcg32, n: usize, half: f64) -> (Vec<f64>, Vec<f64>, Grid) {
+        let mut coords =
+            || -> Vec<f64> { (0..n).map(|_| 2.0 * half * rng.uniform() - half).collect() };
+        let (x, y) = (coords(), coords());
+        let mut grid = Grid::new(4.0, n);
+        grid.rebuild(&x, &y);
+        (x, y, grid)
+    }
+
     #[test]
     fn finds_exactly_the_robots_within_reach() {
         let mut rng = Pcg32::new(5, 5);
         let n = 500;
-        let x: Vec<f64> = (0..n).map(|_| 8.0 * rng.uniform() - 4.0).collect();
-        let y: Vec<f64> = (0..n).map(|_| 8.0 * rng.uniform() - 4.0).collect();
-        let mut grid = Grid::new(4.0, n);
-        grid.rebuild(&x, &y);
+        let (x, y, grid) = scattered(&mut rng, n, 4.0);
         for i in 0..n {
             for reach in [0.2, 0.5, 1.1] {
                 let mut found = Vec::new();
@@ -276,10 +285,7 @@ mod tests {
         let mut rng = Pcg32::new(7, 7);
         let n = 4000;
         // Points well beyond the grid too (they are binned at its edges).
-        let x: Vec<f64> = (0..n).map(|_| 12.0 * rng.uniform() - 6.0).collect();
-        let y: Vec<f64> = (0..n).map(|_| 12.0 * rng.uniform() - 6.0).collect();
-        let mut grid = Grid::new(4.0, n);
-        grid.rebuild(&x, &y);
+        let (x, y, mut grid) = scattered(&mut rng, n, 6.0);
         assert!(!grid.far_from_discs(0), "nothing is far before marking");
         let discs = [(1.0, 0.5, 0.8), (-2.5, -1.0, 0.31), (3.9, 3.9, 0.5)];
         grid.mark_far_from(&discs);
@@ -300,10 +306,7 @@ mod tests {
     fn incremental_updates_match_a_rebuild() {
         let mut rng = Pcg32::new(6, 6);
         let n = 300;
-        let mut x: Vec<f64> = (0..n).map(|_| 8.0 * rng.uniform() - 4.0).collect();
-        let mut y: Vec<f64> = (0..n).map(|_| 8.0 * rng.uniform() - 4.0).collect();
-        let mut grid = Grid::new(4.0, n);
-        grid.rebuild(&x, &y);
+        let (mut x, mut y, mut grid) = scattered(&mut rng, n, 4.0);
         for _ in 0..50 {
             for i in 0..n {
                 if rng.coin() {

@@ -171,9 +171,10 @@ impl Stamps {
         newest
     }
 
-    /// The newest stamp in the 3 × 3 cells around robot i.
-    #[inline]
-    pub fn newest_around(&self, i: usize) -> u64 {
+    /// The newest stamp in the 3 × 3 cells around robot i, read directly
+    /// (the world reads through [`Stamps::newest_around_memo`]).
+    #[cfg(test)]
+    fn newest_around(&self, i: usize) -> u64 {
         self.newest_around_cell(self.cell_of[i] as usize)
     }
 

@@ -154,7 +154,7 @@ impl World {
             )
         });
         Ok(World {
-            calendar: Calendar::new(n, controller.params.leave_period),
+            calendar: Calendar::new(n, controller.params().leave_period),
             calendar_on: false,
             last_due: n,
             due: Vec::new(),
@@ -467,11 +467,12 @@ impl World {
                 self.last_due = due.len();
                 self.due = due;
             }
-            _ => {
-                if let Some(calendar) = &mut calendar {
-                    calendar.invalidate();
-                }
-                self.last_due = self.control_all(&mut brains, &mut slots, &mut near, pool);
+            (Some(calendar), false) => {
+                calendar.invalidate();
+                self.last_due = self.control_all::<true>(&mut brains, &mut slots, &mut near, pool);
+            }
+            (None, _) => {
+                self.control_all::<false>(&mut brains, &mut slots, &mut near, pool);
             }
         }
         self.brains = brains;
@@ -507,7 +508,7 @@ impl World {
         near: &mut Near,
     ) {
         // Hoisted out of the robot loops by hand: the loads were not.
-        let (tick, period) = (view.tick, u64::from(controller.params.leave_period));
+        let (tick, period) = (view.tick, u64::from(controller.params().leave_period));
         if slot.wake > tick {
             slot.skipped = true;
             return;
@@ -574,8 +575,10 @@ impl World {
     }
 
     /// Control of every robot, spread over `pool` when given. Returns how
-    /// many were due (all of them, when in parallel).
-    fn control_all(
+    /// many were due (all of them when in parallel, none counted unless
+    /// `COUNT`: only a world with a calendar needs the count, and counting
+    /// cost `argos-2018`, which has none, 5 instructions per robot-tick).
+    fn control_all<const COUNT: bool>(
         &self,
         brains: &mut [Brain],
         slots: &mut [Slot],
@@ -591,7 +594,9 @@ impl World {
                 let mut due = 0;
                 let robots = brains.iter_mut().zip(slots.iter_mut());
                 for (k, ((brain, slot), &accepts)) in robots.zip(&accepts[offset..]).enumerate() {
-                    due += usize::from(slot.wake <= tick);
+                    if COUNT {
+                        due += usize::from(slot.wake <= tick);
+                    }
                     let i = offset + k;
                     World::control_one(&view, controller, accepts, i, brain, slot, near);
                 }
