@@ -50,7 +50,7 @@ sys.exit(0 if managed and sys.prefix == sys.base_prefix else 1)'; then
 fi
 
 target=${CARGO_TARGET_DIR:-target}
-export MATURIN_PEP517_ARGS=${MATURIN_PEP517_ARGS:---profile ci}
+export MATURIN_PEP517_ARGS=${MATURIN_PEP517_ARGS:---profile ci --features test-hooks}
 echo "== python: pip install ./python (maturin $MATURIN_PEP517_ARGS)"
 start=$(date +%s)
 # The installed maturin builds it (no isolated build environment to fetch).

@@ -8,6 +8,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo test --profile ci --workspace
+# A per-run metric added as one entry of the run record reaches the store,
+# the exports and the tidy table of Python's DataFrame (roost-store's
+# feature test-metric adds the entry; a build of its own).
+cargo test --profile ci -p roost-sweep --features test-metric,parquet --test record_metric
 scripts/test-python.sh
 for e2e in scripts/e2e-*.sh; do
   [ -e "$e2e" ] || continue

@@ -9,6 +9,8 @@ simulator is roost's Rust core; this package drives it from Python.
 - :func:`sweep` runs a plan into a resumable SQLite store, as ``roost sweep``.
 - :func:`open_store` reads a store into DataFrames; :func:`report` builds the
   HTML report of one.
+- :func:`paper`, :func:`study`, :func:`calibrate` and :func:`compare` are the
+  commands of the same names, the same library calls.
 - :mod:`roost.ode` analyses the macroscopic ODE model.
 
 Units: lengths in m, angles in rad, wheel speeds in m/s, time in ticks of
@@ -25,6 +27,7 @@ from ._roost import RobotIndexError, Snapshot, World, __version__, git_commit
 from .report import report
 from .result import RunResult, run, scenario_toml
 from .store import Store, open_store
+from .study import calibrate, compare, paper, study
 from .sweeps import SweepSummary, plan_info, sweep
 
 __all__ = [
@@ -35,12 +38,16 @@ __all__ = [
     "SweepSummary",
     "World",
     "__version__",
+    "calibrate",
+    "compare",
     "git_commit",
     "ode",
     "open_store",
+    "paper",
     "plan_info",
     "report",
     "run",
     "scenario_toml",
+    "study",
     "sweep",
 ]

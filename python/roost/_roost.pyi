@@ -20,10 +20,13 @@ __all__ = [
     "Snapshot",
     "World",
     "__version__",
+    "_calibrate",
+    "_compare",
     "_ode_bifurcation",
     "_ode_equilibria",
     "_ode_fold_curve",
     "_ode_integrate",
+    "_paper",
     "_plan_info",
     "_report",
     "_run",
@@ -31,6 +34,8 @@ __all__ = [
     "_store_info",
     "_store_runs",
     "_store_series",
+    "_store_table",
+    "_study",
     "_sweep",
     "git_commit",
 ]
@@ -180,6 +185,8 @@ def _scenario_toml(
     sample_every: Optional[int] = None,
     params: Optional[Mapping[str, Any]] = None,
 ) -> str: ...
+_Observer = Callable[[str, Any], Any]
+
 def _sweep(
     plan: Any,
     *,
@@ -188,13 +195,13 @@ def _sweep(
     quick: bool = False,
     jobs: int = 0,
     shard: Optional[Tuple[int, int]] = None,
-    progress: Optional[Callable[[Dict[str, Any]], Any]] = None,
+    observer: Optional[_Observer] = None,
     command: Optional[str] = None,
-    run_delay_ms: Optional[int] = None,
 ) -> Dict[str, Any]: ...
 def _plan_info(plan: Any, *, profile: Optional[str] = None, quick: bool = False) -> Dict[str, Any]: ...
 def _store_info(path: _Path) -> Dict[str, Any]: ...
 def _store_runs(path: _Path) -> Dict[str, Any]: ...
+def _store_table(path: _Path) -> List[Tuple[str, str, Any]]: ...
 def _store_series(path: _Path, run_ids: Optional[List[int]] = None) -> Dict[str, Any]: ...
 def _report(
     store: _Path,
@@ -202,7 +209,53 @@ def _report(
     *,
     time_course_arena: Optional[_Arena] = None,
     time_course_robots: int = 100,
+    ode: bool = True,
+    ode_bootstrap: int = 200,
+    observer: Optional[_Observer] = None,
     command: Optional[str] = None,
+) -> Dict[str, Any]: ...
+def _paper(
+    *,
+    out: _Path,
+    quick: bool = False,
+    profile: Optional[str] = None,
+    jobs: int = 0,
+    report_only: bool = False,
+    ode_bootstrap: int = 200,
+    runs: Optional[int] = None,
+    ticks: Optional[int] = None,
+    observer: Optional[_Observer] = None,
+    command: Optional[str] = None,
+) -> Dict[str, Any]: ...
+def _study(
+    plan: Any,
+    *,
+    out: _Path,
+    quick: bool = False,
+    jobs: int = 0,
+    report_only: bool = False,
+    observer: Optional[_Observer] = None,
+    command: Optional[str] = None,
+) -> Dict[str, Any]: ...
+def _calibrate(
+    *,
+    out: _Path,
+    target: Optional[_Path] = None,
+    screen_runs: int = 20,
+    refine_runs: int = 40,
+    confirm_runs: int = 60,
+    refine_factors: int = 4,
+    ticks: int = 100000,
+    jobs: int = 0,
+    observer: Optional[_Observer] = None,
+    command: Optional[str] = None,
+) -> Dict[str, Any]: ...
+def _compare(
+    store: _Path,
+    references: List[_Path],
+    *,
+    out: Optional[_Path] = None,
+    observer: Optional[_Observer] = None,
 ) -> Dict[str, Any]: ...
 def _ode_bifurcation(
     *,

@@ -71,48 +71,14 @@ class Store:
         arena has fewer sites), site_colours (the kind of each site,
         "black;white;…") and wall_seconds (s). Needs pandas."""
         pd = _optional.pandas("Store.runs")
-        c = _roost._store_runs(self.path)
-        n = len(c["run_id"])
-        keys: List[str] = []
-        for p in c["params"]:
-            for k in p:
-                if k not in _FIXED and k not in keys:
-                    keys.append(k)
+        # The tidy table of `roost export`: the same columns, the same order.
         data: Dict[str, Any] = {}
-        for k in ("run_id", "run_key", "cell", "arena", "robots", "informed",
-                  "informed_count", "profile", "replicate", "seed", "ticks", "sample_every"):
-            data[k] = c[k]
-        for k in keys:
-            data[k] = [p.get(k) for p in c["params"]]
-        data["phi_b"] = c["phi_b"]
-        data["phi_w"] = c["phi_w"]
-        data["first_tick_over_90"] = pd.array(c["first_tick_over_90"], dtype="Int64")
-        data["winner"] = c["winner"]
-        names: List[str] = []
-        for per_run in c["kinds"]:
-            for k in per_run:
-                if k["name"] not in names:
-                    names.append(k["name"])
-        for name in names:
-            stats = [next((k for k in per_run if k["name"] == name), None) for per_run in c["kinds"]]
-            data[f"phi_{name}"] = np.array(
-                [np.nan if s is None else s["phi"] for s in stats], dtype=np.float64
-            )
-            largest = [None if s is None else s["largest"] for s in stats]
-            data[f"largest_{name}"] = (
-                np.array(largest, dtype=np.uint32)
-                if all(v is not None for v in largest)
-                else pd.array(largest, dtype="UInt32")
-            )
-        width = max((len(f) for f in c["final_counts"]), default=0)
-        same = all(len(f) == width for f in c["final_counts"])
-        for k in range(width):
-            values = [f[k] if k < len(f) else None for f in c["final_counts"]]
-            data[f"site_{k}"] = (
-                np.array(values, dtype=np.uint32) if same else pd.array(values, dtype="UInt32")
-            )
-        data["site_colours"] = [";".join(s) for s in c["site_colours"]]
-        data["wall_seconds"] = c["wall_seconds"]
+        n = 0
+        for name, kind, values in _roost._store_table(self.path):
+            n = len(values)
+            if isinstance(values, list) and kind in ("u32", "u64"):
+                values = pd.array(values, dtype="UInt32" if kind == "u32" else "Int64")
+            data[name] = values
         df = pd.DataFrame(data, index=pd.RangeIndex(n))
         return df
 

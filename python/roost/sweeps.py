@@ -161,6 +161,43 @@ class _Progress:
         self.done = True
 
 
+class _Observer:
+    """Renders a pipeline's events as the command line does: a progress
+    display per sweep (a new one for each stage of a calibration), the
+    pipeline's lines on stderr unless quiet, and its warnings as Python
+    warnings. A callable ``progress`` receives the sweeps' progress dicts
+    instead of the display."""
+
+    def __init__(self, progress: Union[bool, Callable[[ProgressInfo], Any], None], quiet: bool = False) -> None:
+        if progress is not True and progress is not False and progress is not None and not callable(progress):
+            raise TypeError(f"progress: expected True, False or a callable, got {type(progress).__name__}")
+        self.progress = progress
+        self.quiet = quiet
+        self.display: Optional[_Progress] = None
+
+    def __call__(self, kind: str, payload: Any) -> None:
+        if kind == "sweep":
+            if callable(self.progress):
+                self.progress(payload)
+            elif self.progress is True:
+                if self.display is None:
+                    self.display = _Progress()
+                self.display(payload)
+                if payload["finished"]:
+                    self.display.close()
+                    self.display = None
+        elif kind == "line":
+            if not self.quiet:
+                print(payload, file=sys.stderr, flush=True)
+        elif kind == "warning":
+            warnings.warn(payload, RuntimeWarning, stacklevel=3)
+
+    def close(self) -> None:
+        if self.display is not None:
+            self.display.close()
+            self.display = None
+
+
 def _shard(shard: Union[None, str, Tuple[int, int]]) -> Optional[Tuple[int, int]]:
     if shard is None:
         return None
@@ -232,17 +269,7 @@ def sweep(
     if shard is not None:
         parts.append(f"shard={shard!r}")
     command = "python: roost.sweep(" + ", ".join(parts) + ")"
-    display: Optional[_Progress] = None
-    callback: Optional[Callable[[ProgressInfo], Any]]
-    if progress is True:
-        display = _Progress()
-        callback = display
-    elif progress is False or progress is None:
-        callback = None
-    elif callable(progress):
-        callback = progress
-    else:
-        raise TypeError(f"progress: expected True, False or a callable, got {type(progress).__name__}")
+    observer = _Observer(progress)
     try:
         s = _roost._sweep(
             dict(plan) if isinstance(plan, Mapping) else plan,
@@ -251,21 +278,12 @@ def sweep(
             quick=quick,
             jobs=jobs,
             shard=_shard(shard),
-            progress=callback,
+            observer=observer,
             command=command,
-            run_delay_ms=_test_run_delay_ms(),
         )
     finally:
-        if display is not None:
-            display.close()
+        observer.close()
     return SweepSummary(**s)
-
-
-def _test_run_delay_ms() -> Optional[int]:
-    """A pause before each run, for the tests that interrupt sweeps of
-    tiny runs (ROOST_TEST_RUN_DELAY_MS; like `roost sweep --run-delay-ms`)."""
-    v = os.environ.get("ROOST_TEST_RUN_DELAY_MS")
-    return int(v) if v else None
 
 
 def plan_info(

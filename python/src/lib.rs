@@ -18,8 +18,10 @@ use pyo3::types::{PyDict, PyList};
 
 mod args;
 mod ode;
+mod pipeline;
 mod run;
 mod store;
+mod study;
 mod sweep;
 mod world;
 
@@ -133,6 +135,7 @@ fn _roost(m: &Bound<'_, PyModule>) -> PyResult<()> {
     world::register(m)?;
     sweep::register(m)?;
     store::register(m)?;
+    study::register(m)?;
     ode::register(m)?;
     Ok(())
 }

@@ -3,13 +3,11 @@
 //! `roost.report`.
 
 use std::collections::HashMap;
-use std::path::Path;
 
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use roost_report::{build_report, ReportError, ReportOptions};
 use roost_store::{read_cells, read_sweep_info, Reader, RunRow};
 
 use crate::{args, json_to_py, store_err};
@@ -53,6 +51,57 @@ fn column<'py, T: numpy::Element + Copy>(
     f: impl Fn(&RunRow) -> T,
 ) -> Bound<'py, PyArray1<T>> {
     PyArray1::from_vec(py, rows.iter().map(f).collect())
+}
+
+/// The tidy runs table (`roost_store::record::tidy_runs`, the table `roost
+/// export` writes), as a list of `(name, kind, values)`: kind is `u32`,
+/// `u64`, `f64`, `num` (axis values as the plan wrote them) or `text`;
+/// values a numpy array for a column that cannot lack a value (reals:
+/// always, with NaN for none), else a list with None.
+#[pyfunction]
+fn _store_table<'py>(py: Python<'py>, path: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyList>> {
+    use roost_store::record::TidyData;
+    let path = args::path("store", path)?;
+    let rows = py
+        .detach(|| Reader::open(&path)?.runs())
+        .map_err(store_err)?;
+    let table = roost_store::record::tidy_runs(&rows);
+    let out = PyList::empty(py);
+    for c in &table {
+        let gaps = c.nullable;
+        let (kind, values): (&str, Bound<'py, PyAny>) = match &c.data {
+            TidyData::U32(v) if !gaps => (
+                "u32",
+                PyArray1::from_vec(py, v.iter().map(|x| x.unwrap_or(0)).collect()).into_any(),
+            ),
+            TidyData::U64(v) if !gaps => (
+                "u64",
+                PyArray1::from_vec(py, v.iter().map(|x| x.unwrap_or(0)).collect()).into_any(),
+            ),
+            TidyData::U32(v) => ("u32", v.clone().into_pyobject(py)?.into_any()),
+            TidyData::U64(v) => ("u64", v.clone().into_pyobject(py)?.into_any()),
+            TidyData::F64(v) => (
+                "f64",
+                PyArray1::from_vec(py, v.iter().map(|x| x.unwrap_or(f64::NAN)).collect())
+                    .into_any(),
+            ),
+            TidyData::Num(v) => {
+                let list = PyList::empty(py);
+                for x in v {
+                    match x {
+                        Some(n) => {
+                            list.append(json_to_py(py, &serde_json::Value::Number(n.clone()))?)?
+                        }
+                        None => list.append(py.None())?,
+                    }
+                }
+                ("num", list.into_any())
+            }
+            TidyData::Text(v) => ("text", v.clone().into_pyobject(py)?.into_any()),
+        };
+        out.append((c.name.as_str(), kind, values))?;
+    }
+    Ok(out)
 }
 
 /// Every finished run, as columns (numpy arrays, or lists where a value
@@ -237,104 +286,11 @@ fn _store_series<'py>(
     Ok(d)
 }
 
-fn report_err(e: ReportError) -> PyErr {
-    match &e {
-        ReportError::Io { cause, .. } => crate::os_error(cause.kind(), e.to_string()),
-        ReportError::Plot { .. } => pyo3::exceptions::PyOSError::new_err(e.to_string()),
-        ReportError::Store { .. } | ReportError::NoData { .. } => {
-            PyValueError::new_err(e.to_string())
-        }
-        // A fit that did not converge: a run-time failure, not bad input.
-        ReportError::Ode { .. } => pyo3::exceptions::PyRuntimeError::new_err(e.to_string()),
-    }
-}
-
-/// Builds the report of a store into `out` (index.html, figures/, data/,
-/// tables.txt), as `roost report` does. Returns a summary dict.
-#[pyfunction]
-#[pyo3(signature = (store, out, *, time_course_arena=None, time_course_robots=100, command=None))]
-fn _report<'py>(
-    py: Python<'py>,
-    store: &Bound<'py, PyAny>,
-    out: &Bound<'py, PyAny>,
-    time_course_arena: Option<&Bound<'py, PyAny>>,
-    time_course_robots: u32,
-    command: Option<String>,
-) -> PyResult<Bound<'py, PyDict>> {
-    let store = args::path("store", store)?;
-    let out = args::path("out", out)?;
-    let arena = args::arena(time_course_arena)?.unwrap_or(1);
-    let arena = roost_core::Experiment::from_number(arena).ok_or_else(|| {
-        args::value_error(
-            "time_course_arena",
-            arena,
-            "1, 2 or 3 (experiments I, II, III)",
-        )
-    })?;
-    if !Path::new(&store).exists() {
-        return Err(store_err(roost_store::StoreError::Missing {
-            path: store.display().to_string(),
-        }));
-    }
-    let opts = ReportOptions {
-        time_course_arena: arena,
-        time_course_robots,
-        command: command.unwrap_or_default(),
-        ..ReportOptions::default()
-    };
-    let summary = py
-        .detach(|| {
-            let study = roost_report::load(
-                &store,
-                opts.time_course_arena,
-                opts.time_course_robots,
-                &opts.time_course_rhos,
-            )?;
-            build_report(&study, &out, &opts)
-        })
-        .map_err(report_err)?;
-    let d = PyDict::new(py);
-    d.set_item("index", summary.index.display().to_string())?;
-    d.set_item(
-        "files",
-        summary
-            .files
-            .iter()
-            .map(|f| f.display().to_string())
-            .collect::<Vec<_>>(),
-    )?;
-    d.set_item("runs", summary.runs)?;
-    let missing = PyList::empty(py);
-    for (cell, found, expected) in &summary.missing_cells {
-        let m = PyDict::new(py);
-        m.set_item("arena", cell.arena)?;
-        m.set_item("robots", cell.robots)?;
-        m.set_item("informed", f64::from(cell.rho_milli) / 1000.0)?;
-        m.set_item("found", found)?;
-        m.set_item("expected", expected)?;
-        missing.append(m)?;
-    }
-    d.set_item("missing_cells", missing)?;
-    let checks = PyList::empty(py);
-    for c in &summary.checks {
-        let m = PyDict::new(py);
-        m.set_item("id", &c.id)?;
-        m.set_item("claim", &c.claim)?;
-        m.set_item("paper", &c.paper)?;
-        m.set_item("ours", &c.ours)?;
-        m.set_item("interval", &c.interval)?;
-        m.set_item("verdict", c.verdict.name())?;
-        checks.append(m)?;
-    }
-    d.set_item("checks", checks)?;
-    Ok(d)
-}
-
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_store_info, m)?)?;
     m.add_function(wrap_pyfunction!(_store_runs, m)?)?;
+    m.add_function(wrap_pyfunction!(_store_table, m)?)?;
     m.add_function(wrap_pyfunction!(_store_series, m)?)?;
-    m.add_function(wrap_pyfunction!(_report, m)?)?;
     Ok(())
 }
 

@@ -1,7 +1,97 @@
-//! The core's error type. Every message names the field, the value and what
-//! was expected, so that the binary can print it as is and exit with code 2.
+//! The core's error type, and the error classes every library's errors
+//! belong to. Every message names the field, the value and what was
+//! expected, so that a front end can print it as is; its [`ErrorClass`]
+//! tells the front end whether the user's input was at fault (the command
+//! line exits 2) or the run-time environment (exit 1).
 
 use std::path::Path;
+
+/// Whose fault an error is: the exit policy of ARCHITECTURE.md.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ErrorClass {
+    /// Bad usage or bad input: a flag, a file's contents, a store of another
+    /// plan, a path that cannot be used. Fixing the input fixes it.
+    Input,
+    /// A failure at run time: a full disk, an I/O or SQLite error, a figure
+    /// that could not be drawn, a fit that did not converge. The same input
+    /// may succeed on another machine or another day.
+    Runtime,
+}
+
+/// An error that knows its [`ErrorClass`]. Every library error type of
+/// roost implements it, next to its variants, so that a front end asks the
+/// error instead of keeping a list of types; a wrapping error answers with
+/// the class of what it wraps.
+pub trait Classify {
+    /// The class of this error.
+    fn class(&self) -> ErrorClass;
+
+    /// The operating-system error at its root, if it has one (a front end
+    /// picks its exception by it: Python's FileNotFoundError, …). The cause
+    /// is in the message, never a `source`, so that it prints once.
+    fn io_error(&self) -> Option<&std::io::Error> {
+        None
+    }
+}
+
+/// An operating-system error by its kind: a path that cannot be used (no
+/// such file, no permission, a folder where a file was expected, a
+/// read-only file system, a name too long) is bad input; anything else
+/// (a full disk, a quota, a device error) is a failure at run time.
+impl Classify for std::io::Error {
+    fn class(&self) -> ErrorClass {
+        use std::io::ErrorKind as K;
+        if self.raw_os_error().is_some_and(unusable_path_errno) {
+            return ErrorClass::Input;
+        }
+        match self.kind() {
+            K::NotFound
+            | K::PermissionDenied
+            | K::AlreadyExists
+            | K::InvalidInput
+            | K::InvalidData
+            | K::NotADirectory
+            | K::IsADirectory
+            | K::DirectoryNotEmpty
+            | K::ReadOnlyFilesystem
+            | K::Unsupported => ErrorClass::Input,
+            _ => ErrorClass::Runtime,
+        }
+    }
+
+    fn io_error(&self) -> Option<&std::io::Error> {
+        Some(self)
+    }
+}
+
+/// ENAMETOOLONG and ELOOP, which have no stable `ErrorKind`.
+#[cfg(target_os = "linux")]
+fn unusable_path_errno(code: i32) -> bool {
+    matches!(code, 36 | 40)
+}
+
+#[cfg(not(target_os = "linux"))]
+fn unusable_path_errno(_: i32) -> bool {
+    false
+}
+
+impl Classify for ScenarioError {
+    fn class(&self) -> ErrorClass {
+        match self {
+            ScenarioError::Io { cause, .. } => cause.class(),
+            ScenarioError::InFile { inner, .. } => inner.class(),
+            _ => ErrorClass::Input,
+        }
+    }
+
+    fn io_error(&self) -> Option<&std::io::Error> {
+        match self {
+            ScenarioError::Io { cause, .. } => Some(cause),
+            ScenarioError::InFile { inner, .. } => inner.io_error(),
+            _ => None,
+        }
+    }
+}
 
 /// What can be wrong with a scenario. Stepping a validated scenario cannot fail.
 #[derive(Debug, thiserror::Error)]

@@ -1,35 +1,38 @@
 //! roost-core: the foot-bot aggregation simulator of docs/MODEL.md.
 //!
-//! The pipeline of a tick, one module per stage:
-//! [`scenario`] (what is simulated) → [`world`] (robot columns) →
-//! [`sensors`] (proximity, ground, range-and-bearing) → [`controller`]
-//! (the probabilistic finite-state machine) → [`physics`] (drive and
-//! contacts) → [`metrics`] (aggregates, Φ per kind, Phi_b, Phi_w) → [`run`] (one run
-//! from start to end). [`params`] holds every constant and the two
-//! profiles; [`rng`] the version-stable random streams; [`spatial`] the
-//! neighbour grid; [`stamps`] the change stamps for reusing message
-//! counts; [`calendar`] the wake ticks of robots waiting for a draw. This crate parses no command line and prints nothing.
+//! The pipeline of a tick, one module per stage: [`scenario`] (what is
+//! simulated) → [`world`] (robot columns) → `sensors` (proximity, ground,
+//! range-and-bearing) → [`controller`] (the probabilistic finite-state
+//! machine) → `physics` (drive and contacts) → [`metrics`] (aggregates, Φ
+//! per kind, Phi_b, Phi_w) → [`run()`] (one run from start to end).
+//! [`params`] holds every constant and the two profiles; [`rng`] the
+//! version-stable random streams. The hot loop's own structures are
+//! private to the crate: `spatial` (the neighbour grid), `stamps` (the
+//! change stamps for reusing message counts), `calendar` (the wake ticks of
+//! robots waiting for a draw) and `poses` (the pose columns). This crate
+//! parses no command line and prints nothing.
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
-pub mod calendar;
+pub(crate) mod calendar;
 pub mod controller;
 pub mod error;
 pub mod metrics;
 pub mod params;
-pub mod physics;
-pub mod poses;
+pub(crate) mod physics;
+pub(crate) mod poses;
 pub mod rng;
 pub mod run;
 pub mod scenario;
-pub mod sensors;
-pub mod spatial;
-pub mod stamps;
+pub(crate) mod sensors;
+pub(crate) mod spatial;
+pub(crate) mod stamps;
 pub mod state;
 pub mod world;
 
-pub use error::ScenarioError;
+pub use error::{Classify, ErrorClass, ScenarioError};
 pub use params::{Params, Profile};
+pub use physics::{max_overlap, OVERLAP_TOLERANCE};
 pub use run::{run, run_observed, run_until, RunResult, Stepping};
 pub use scenario::{Colour, Experiment, Group, Kind, KindId, KindMask, Scenario, Site};
 pub use state::{Motion, State};

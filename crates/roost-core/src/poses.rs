@@ -42,16 +42,6 @@ pub struct PoseMut<'a> {
 }
 
 impl Poses {
-    /// Room for `n` robots.
-    pub fn with_capacity(n: usize) -> Poses {
-        Poses {
-            x: Vec::with_capacity(n),
-            y: Vec::with_capacity(n),
-            hx: Vec::with_capacity(n),
-            hy: Vec::with_capacity(n),
-        }
-    }
-
     /// Number of robots.
     pub fn len(&self) -> usize {
         self.x.len()

@@ -675,6 +675,65 @@ mod tests {
     use crate::params::Params;
     use crate::scenario::Colour;
 
+    #[test]
+    fn a_worlds_stay_counts_of_a_layout_are_the_brute_force_counts() {
+        // A packed aggregate of 60 robots around a site, most resting: the
+        // line of sight matters, and the grid's cells are crowded.
+        let s = crate::Scenario::preset(crate::Experiment::I, 20, 0.0, crate::Profile::Argos2018)
+            .unwrap();
+        let world = crate::World::new(&s, 3).unwrap();
+        let mut rng = crate::rng::Pcg32::for_robot(7, 0);
+        let (mut x, mut y) = (Vec::new(), Vec::new());
+        while x.len() < 60 {
+            let (px, py) = (
+                -1.5 + 1.6 * (rng.uniform() - 0.5),
+                1.6 * (rng.uniform() - 0.5),
+            );
+            if x.iter()
+                .zip(&y)
+                .all(|(a, b): (&f64, &f64)| (a - px).hypot(b - py) > 0.17)
+            {
+                x.push(px);
+                y.push(py);
+            }
+        }
+        let states: Vec<State> = (0..60)
+            .map(|i| {
+                if i % 5 == 0 {
+                    State::RandomWalk
+                } else {
+                    State::Stay
+                }
+            })
+            .collect();
+        let which: Vec<usize> = (0..60).collect();
+        let counts = world.stay_counts(&x, &y, &states, &which);
+        let hx = vec![1.0; 60];
+        let hy = vec![0.0; 60];
+        let ids: Vec<u32> = (0..60).collect();
+        let mut grid = Grid::new(s.arena.radius, 60);
+        grid.rebuild(&x, &y);
+        let view = View {
+            x: &x,
+            y: &y,
+            hx: &hx,
+            hy: &hy,
+            broadcast: &states,
+            ids: &ids,
+            grid: &grid,
+            reference: true,
+            stamps: None,
+            separated: false,
+            ..world.view()
+        };
+        let brute: Vec<u32> = which
+            .iter()
+            .map(|&i| view.stay_messages_reference(i))
+            .collect();
+        assert_eq!(counts, brute);
+        assert!(brute.iter().any(|&n| n >= 8), "a crowded layout: {brute:?}");
+    }
+
     struct Fixture {
         cfg: SensorConfig,
         x: Vec<f64>,

@@ -150,7 +150,7 @@ impl Stamps {
         self.stamp(self.cell_of[i], tick);
     }
 
-    /// [`Stamps::newest_around`] through `memo`, during control tick `tick`.
+    /// `Stamps::newest_around` through `memo`, during control tick `tick`.
     #[inline(always)]
     pub fn newest_around_memo(&self, i: usize, tick: u64, memo: &mut AroundMemo) -> u64 {
         let c = self.cell_of[i];

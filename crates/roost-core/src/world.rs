@@ -288,6 +288,42 @@ impl World {
         }
     }
 
+    /// The Stay messages each robot of `which` would hear, among robots at
+    /// (`x`, `y`) that broadcast `states`, in this world's arena and with
+    /// its RAB settings (range, line of sight, noise at the current tick):
+    /// the plain stepping's count, every message counted (found through the
+    /// neighbour grid, which gives the same count: tested). For analyses of
+    /// constructed layouts (the ODE crate's FSM model); nothing of this
+    /// world's robots enters it.
+    pub fn stay_counts(&self, x: &[f64], y: &[f64], states: &[State], which: &[usize]) -> Vec<u32> {
+        let m = x.len().min(y.len()).min(states.len());
+        let (x, y, states) = (&x[..m], &y[..m], &states[..m]);
+        let hx = vec![1.0; m];
+        let hy = vec![0.0; m];
+        let ids: Vec<u32> = (0..m as u32).collect();
+        let mut grid = Grid::new(self.scenario.arena.radius, m);
+        grid.rebuild(x, y);
+        let view = View {
+            x,
+            y,
+            hx: &hx,
+            hy: &hy,
+            broadcast: states,
+            ids: &ids,
+            grid: &grid,
+            reference: false,
+            stamps: None,
+            separated: false,
+            ..self.view()
+        };
+        let mut near = Near::new();
+        which
+            .iter()
+            .filter(|&&i| i < m)
+            .map(|&i| view.stay_messages(i, u32::MAX, &mut near))
+            .collect()
+    }
+
     /// Switches to (or from) the reference stepping: every query by brute
     /// force, no skipped robots, draws decided by counting every message.
     /// Orders of magnitude slower; the fast stepping is tested to give the

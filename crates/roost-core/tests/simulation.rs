@@ -2,8 +2,8 @@
 //! bitwise determinism, and the behaviour docs/MODEL.md §3 promises.
 
 use proptest::prelude::*;
-use roost_core::physics::{max_overlap, OVERLAP_TOLERANCE};
 use roost_core::scenario::ALL_KINDS;
+use roost_core::{max_overlap, OVERLAP_TOLERANCE};
 use roost_core::{Colour, Experiment, Profile, Scenario, State, World};
 
 fn preset(exp: Experiment, n: u32, rho: f64, profile: Profile, ticks: u64) -> Scenario {

@@ -64,3 +64,107 @@ fn preset_hashes_are_pinned() {
 const GOLDEN_PAPER: &str = "7230fc8bab4956b0";
 const GOLDEN_QUICK: &str = "5a53af7e794f0d13";
 const GOLDEN_QUICK_ARGOS: &str = "dc66f2616790072a";
+
+/// A scenario a user might write, with comments and their own layout.
+const SCENARIO: &str = r#"
+version = 1
+# a two-site arena of my own
+robots = 30
+informed = 0.1
+
+[arena]
+radius = 4.0
+sites = [
+  { x = -1.5, y = 0.0, radius = 0.9, colour = "black" },
+  { x = 1.5, y = 0.0, radius = 0.9, colour = "white" },
+]
+"#;
+
+/// The same scenario, other comments, other spacing and key order.
+const SCENARIO_RESTYLED: &str = r#"version=1
+informed=0.1   # ten per cent
+robots=30
+[arena]
+sites=[{colour="black",x=-1.5,y=0.0,radius=0.9},{x=1.5,y=0.0,radius=0.9,colour="white"}]
+radius=4.0
+"#;
+
+fn inline_plan(scenario: &str, comment: &str) -> Plan {
+    let text = format!(
+        "{comment}\nversion = 1\nname = \"inline\"\nreplicates = 3\n\n[base]\nticks = 2000\nscenario_toml = '''{scenario}'''\n\n[axes]\ninformed = [0.0, 0.2]\n"
+    );
+    Plan::from_toml_str(&text).unwrap()
+}
+
+#[test]
+fn plan_hashes_digest_values_not_text() {
+    // An inline scenario with a comment: the hash is pinned, and neither
+    // the plan's comments nor the scenario's layout change it.
+    let plan = inline_plan(SCENARIO, "");
+    assert_eq!(plan.hash(), GOLDEN_INLINE);
+    assert_eq!(
+        inline_plan(SCENARIO, "# a comment on the plan").hash(),
+        GOLDEN_INLINE
+    );
+    assert_eq!(inline_plan(SCENARIO_RESTYLED, "").hash(), GOLDEN_INLINE);
+    // ... while a changed value does.
+    let changed = SCENARIO.replace("radius = 4.0", "radius = 4.5");
+    assert_ne!(inline_plan(&changed, "").hash(), GOLDEN_INLINE);
+
+    // A scenario file: the same values as the inline one give the same
+    // hash, whatever the file's comments.
+    let dir = std::env::temp_dir().join(format!("roost-identity-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let plan_file = |scenario: &str| {
+        std::fs::write(dir.join("arena.toml"), scenario).unwrap();
+        std::fs::write(
+            dir.join("plan.toml"),
+            "version = 1\nname = \"inline\"\nreplicates = 3\n[base]\nticks = 2000\nscenario = \"arena.toml\"\n[axes]\ninformed = [0.0, 0.2]\n",
+        )
+        .unwrap();
+        Plan::from_file(&dir.join("plan.toml")).unwrap()
+    };
+    assert_eq!(plan_file(SCENARIO).hash(), GOLDEN_INLINE);
+    assert_eq!(plan_file(SCENARIO_RESTYLED).hash(), GOLDEN_INLINE);
+    std::fs::remove_dir_all(&dir).unwrap();
+
+    // A parameter axis on a preset arena, with comments.
+    let axis = |comment: &str| {
+        Plan::from_toml_str(&format!(
+            "version = 1 {comment}\nname = \"axis\"\nreplicates = 2\n[base]\narena = \"I\" {comment}\nrobots = 20\n[axes]\n\"controller.a\" = [1.0, 2.6] {comment}\ninformed = [0.0, 0.5]\n"
+        ))
+        .unwrap()
+    };
+    assert_eq!(axis("").hash(), GOLDEN_AXIS);
+    assert_eq!(axis("# note").hash(), GOLDEN_AXIS);
+}
+
+#[test]
+fn the_stored_plan_text_reads_back_to_the_same_hash() {
+    for plan in [
+        inline_plan(SCENARIO, "# c"),
+        Plan::preset("quick", Profile::Argos2018).unwrap(),
+    ] {
+        let back = Plan::from_toml_str(&plan.to_toml()).unwrap();
+        assert_eq!(back.hash(), plan.hash());
+    }
+}
+
+#[test]
+fn stores_of_the_hash_before_it_was_canonical_are_recognised() {
+    // The digest roost 0.1 gave this plan (of the scenario text as
+    // written), which its stores carry: recognised, never equal to today's.
+    let plan = inline_plan(SCENARIO, "");
+    assert_eq!(plan.legacy_hash().as_deref(), Some(GOLDEN_INLINE_LEGACY));
+    // Presets never had a scenario text: their hash did not change.
+    assert_eq!(
+        Plan::preset("quick", Profile::Paper).unwrap().legacy_hash(),
+        None
+    );
+}
+
+const GOLDEN_INLINE: &str = "435f6a74530464b8";
+// Computed by roost at 58651bb, before the hash became canonical.
+const GOLDEN_INLINE_LEGACY: &str = "bf0906fde2ebd1d9";
+// The same as roost at 58651bb gave: a plan without scenario text kept its hash.
+const GOLDEN_AXIS: &str = "52d0dd80b6d1fcdd";

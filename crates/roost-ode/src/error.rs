@@ -67,3 +67,23 @@ impl OdeError {
         }
     }
 }
+
+impl roost_core::Classify for OdeError {
+    fn class(&self) -> roost_core::ErrorClass {
+        use roost_core::ErrorClass;
+        match self {
+            OdeError::Invalid { .. } | OdeError::NoData { .. } => ErrorClass::Input,
+            OdeError::Io { cause, .. } => roost_core::Classify::class(cause),
+            OdeError::StepSize { .. } | OdeError::NoConvergence { .. } | OdeError::Plot { .. } => {
+                ErrorClass::Runtime
+            }
+        }
+    }
+
+    fn io_error(&self) -> Option<&std::io::Error> {
+        match self {
+            OdeError::Io { cause, .. } => roost_core::Classify::io_error(cause),
+            _ => None,
+        }
+    }
+}

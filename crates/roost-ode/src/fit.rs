@@ -220,6 +220,11 @@ impl Default for Settings {
     }
 }
 
+/// The most bootstrap replicates a fit makes: each holds a fitted parameter
+/// set, and even this many take hours; a larger request is refused before
+/// anything is allocated.
+pub const MAX_BOOTSTRAP: usize = 100_000;
+
 /// The result of one route on one condition.
 #[derive(Clone, Debug, Serialize)]
 pub struct Fit {

@@ -23,7 +23,8 @@
 //!   reaction, computed with roost-core's sensors.
 //! - p_J(k): over a visit (a chord of the site walked at the walk's mean
 //!   speed) the robot draws P_stay(n) at entry and every `stay_period`
-//!   ticks, n counted with roost-core's View from a calibrated aggregate.
+//!   ticks, n counted by roost-core (`World::stay_counts`) in a calibrated
+//!   aggregate.
 //! - ℓ(k): each resting robot draws P_leave(n_i) every `leave_period`
 //!   ticks after a walk-in of T_w; its mean residence T_w + T_L / P_leave
 //!   is replaced by an exponential of the same mean.
@@ -31,14 +32,12 @@
 //!   along a random chord and stops where it meets the aggregate, or at
 //!   its chord's middle on an empty path), or (`Packing::Hex`) a packed
 //!   hexagonal disc at the site's centre; n_i is counted by
-//!   [`roost_core::sensors::View::stay_messages_reference`].
+//!   [`World::stay_counts`] (the plain stepping's count).
 
 use serde::Serialize;
 
 use roost_core::params::{ObstacleReaction, OverSiteWalk, Perception, TurnEnd, TurnExecution};
 use roost_core::rng::wrapped_cauchy_quantile;
-use roost_core::sensors::View;
-use roost_core::spatial::Grid;
 use roost_core::{Scenario, State as RobotState, World};
 
 use crate::error::OdeError;
@@ -625,7 +624,6 @@ pub fn derive(scenario: &Scenario, opts: &Options) -> Result<FsmModel, OdeError>
     one.robots = 1;
     one.informed = 0.0;
     let world = World::new(&one, 0).map_err(|e| geometry_error(e.to_string()))?;
-    let base = world.view();
     let body = p.robot.body_radius;
     let stay_draw_gap = f64::from(c.stay_period) * TICK * site_speed;
     let (mut join, mut leave, mut n_mean, mut n_min) =
@@ -659,16 +657,7 @@ pub fn derive(scenario: &Scenario, opts: &Options) -> Result<FsmModel, OdeError>
                 .collect(),
             Packing::Turnover => {
                 let reach = p.rab.range + body;
-                turnover_layouts(
-                    &dep,
-                    &ks,
-                    &base,
-                    scenario.arena.radius,
-                    rate,
-                    cap,
-                    reach,
-                    &mut rng,
-                )
+                turnover_layouts(&dep, &ks, &world, rate, cap, reach, &mut rng)
             }
         };
         for (i, l) in per_k.into_iter().enumerate() {
@@ -689,27 +678,16 @@ pub fn derive(scenario: &Scenario, opts: &Options) -> Result<FsmModel, OdeError>
             let mut ys: Vec<f64> = pos.iter().map(|q| q[1]).collect();
             xs.push(0.0);
             ys.push(0.0);
-            let hx = vec![1.0; m + 1];
-            let hy = vec![0.0; m + 1];
             let mut states = vec![RobotState::Stay; m + 1];
             states[m] = RobotState::RandomWalk;
-            let ids: Vec<u32> = (0..=m as u32).collect();
             // The walker is parked far away while the resting robots count.
             xs[m] = sx + 1e3;
             ys[m] = sy + 1e3;
             let (mut sum_rate, mut sum_n, mut min_n) = (0.0, 0.0, u32::MAX);
             {
-                let view = View {
-                    x: &xs,
-                    y: &ys,
-                    hx: &hx,
-                    hy: &hy,
-                    broadcast: &states,
-                    ids: &ids,
-                    ..base
-                };
-                for i in 0..m {
-                    let ni = cap(view.stay_messages_reference(i));
+                let all: Vec<usize> = (0..m).collect();
+                for ni in world.stay_counts(&xs, &ys, &states, &all) {
+                    let ni = cap(ni);
                     sum_n += f64::from(ni);
                     min_n = min_n.min(ni);
                     sum_rate += rate(ni);
@@ -763,16 +741,7 @@ pub fn derive(scenario: &Scenario, opts: &Options) -> Result<FsmModel, OdeError>
                         _ => {
                             xs[m] = here.0;
                             ys[m] = here.1;
-                            let view = View {
-                                x: &xs,
-                                y: &ys,
-                                hx: &hx,
-                                hy: &hy,
-                                broadcast: &states,
-                                ids: &ids,
-                                ..base
-                            };
-                            cap(view.stay_messages_reference(m))
+                            cap(world.stay_counts(&xs, &ys, &states, &[m])[0])
                         }
                     };
                     if !last_n.is_some_and(|(_, at)| near(at)) {
@@ -793,16 +762,7 @@ pub fn derive(scenario: &Scenario, opts: &Options) -> Result<FsmModel, OdeError>
             } else {
                 xs[m] = sx + r_eff;
                 ys[m] = sy;
-                let view = View {
-                    x: &xs,
-                    y: &ys,
-                    hx: &hx,
-                    hy: &hy,
-                    broadcast: &states,
-                    ids: &ids,
-                    ..base
-                };
-                cap(view.stay_messages_reference(m))
+                cap(world.stay_counts(&xs, &ys, &states, &[m])[0])
             };
             let w_turn = turning_entries / nu;
             pj += (1.0 - w_turn) * driving_join + w_turn * c.p_stay(edge_n);
@@ -992,49 +952,27 @@ impl Deposit<'_> {
     }
 }
 
-/// Stay messages received by each robot of a layout, all standing
-/// (roost-core's View over our slices, with its spatial grid).
-fn messages(
-    base: &View,
-    arena_radius: f64,
-    pts: &[[f64; 2]],
-    cap: impl Fn(u32) -> u32,
-) -> Vec<u32> {
+/// Stay messages received by each robot of a layout, all standing, as
+/// the world counts them ([`World::stay_counts`]).
+fn messages(world: &World, pts: &[[f64; 2]], cap: impl Fn(u32) -> u32) -> Vec<u32> {
     let all: Vec<usize> = (0..pts.len()).collect();
-    messages_of(base, arena_radius, pts, &all, cap)
+    messages_of(world, pts, &all, cap)
 }
 
 /// [`messages`] for the robots `which` only.
 fn messages_of(
-    base: &View,
-    arena_radius: f64,
+    world: &World,
     pts: &[[f64; 2]],
     which: &[usize],
     cap: impl Fn(u32) -> u32,
 ) -> Vec<u32> {
-    let m = pts.len();
     let xs: Vec<f64> = pts.iter().map(|q| q[0]).collect();
     let ys: Vec<f64> = pts.iter().map(|q| q[1]).collect();
-    let hx = vec![1.0; m];
-    let hy = vec![0.0; m];
-    let states = vec![RobotState::Stay; m];
-    let ids: Vec<u32> = (0..m as u32).collect();
-    let mut grid = Grid::new(arena_radius, m);
-    grid.rebuild(&xs, &ys);
-    let view = View {
-        x: &xs,
-        y: &ys,
-        hx: &hx,
-        hy: &hy,
-        broadcast: &states,
-        ids: &ids,
-        grid: &grid,
-        ..*base
-    };
-    let mut near = roost_core::sensors::Near::new();
-    which
-        .iter()
-        .map(|&i| cap(view.stay_messages(i, u32::MAX, &mut near)))
+    let states = vec![RobotState::Stay; pts.len()];
+    world
+        .stay_counts(&xs, &ys, &states, which)
+        .into_iter()
+        .map(cap)
         .collect()
 }
 
@@ -1048,8 +986,7 @@ fn messages_of(
 fn turnover_layouts(
     dep: &Deposit,
     ks: &[u32],
-    base: &View,
-    arena_radius: f64,
+    world: &World,
     rate: impl Fn(u32) -> f64,
     cap: impl Fn(u32) -> u32 + Copy,
     reach: f64,
@@ -1065,7 +1002,7 @@ fn turnover_layouts(
         let Some(slot) = ks.iter().position(|&q| q as usize == k) else {
             continue;
         };
-        let mut n = messages(base, arena_radius, &pts, cap);
+        let mut n = messages(world, &pts, cap);
         for _ in 0..k {
             let r: Vec<f64> = n.iter().map(|&v| rate(v)).collect();
             let total: f64 = r.iter().sum();
@@ -1087,7 +1024,7 @@ fn turnover_layouts(
             let touched: Vec<usize> = (0..pts.len())
                 .filter(|&i| near(&pts[i], &gone) || near(&pts[i], &came))
                 .collect();
-            let fresh = messages_of(base, arena_radius, &pts, &touched, cap);
+            let fresh = messages_of(world, &pts, &touched, cap);
             for (i, v) in touched.into_iter().zip(fresh) {
                 n[i] = v;
             }

@@ -69,6 +69,7 @@ fn write_store(path: &Path, replicates: u32) {
                 kinds: r.kinds,
                 winner: r.winner,
                 wall_seconds: 0.0,
+                metrics: Vec::new(),
             };
             store
                 .insert_run(&row, &format!("{};rep={rep}", c.key), &series)

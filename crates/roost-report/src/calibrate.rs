@@ -220,47 +220,73 @@ pub fn overrides(factors: &[Factor], levels: &Levels) -> Vec<(&'static str, &'st
 /// A cell of the paper's grid.
 pub type GridCell = (Experiment, u32, f64);
 
-/// A plan (TOML text) running every configuration on every grid cell:
-/// one zipped axis per parameter, configurations outermost, so that the
-/// store's variants come in configuration order.
-pub fn plan_text(
+/// A factor level's TOML value (`"20"`, `"{ kind = \"random-turn\" }"`).
+/// The levels are constants of [`factors`], each checked by a test.
+pub fn level_value(text: &str) -> toml::Value {
+    toml::from_str::<toml::Table>(&format!("v = {text}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(text.to_string()))
+}
+
+/// A plan, as a value in the layout of a plan file, running every
+/// configuration on every grid cell for `ticks` ticks: one zipped axis per
+/// parameter, configurations outermost, so that the store's variants come
+/// in configuration order. Built as a value (never as text to edit), for
+/// [`roost_input::plan::Plan::from_table`].
+pub fn plan_table(
     name: &str,
     factors: &[Factor],
     configs: &[Levels],
     cells: &[GridCell],
     replicates: u32,
-) -> String {
-    let mut columns: Vec<(&str, Vec<String>)> =
-        vec![("arena", vec![]), ("robots", vec![]), ("informed", vec![])];
+    ticks: u64,
+) -> toml::Table {
+    use toml::Value;
     let paths: Vec<&str> = factors
         .iter()
         .flat_map(|f| f.paper.iter().map(|(p, _)| *p))
         .collect();
-    for p in &paths {
-        columns.push((p, vec![]));
-    }
+    let mut columns: Vec<(String, Vec<Value>)> = ["arena", "robots", "informed"]
+        .iter()
+        .chain(&paths)
+        .map(|k| (k.to_string(), Vec::new()))
+        .collect();
     for levels in configs {
         let set = overrides(factors, levels);
         for &(arena, robots, informed) in cells {
-            columns[0].1.push(format!("\"{}\"", arena.roman()));
-            columns[1].1.push(robots.to_string());
-            columns[2]
-                .1
-                .push(crate::study::fmt_rho(crate::study::rho_milli(informed)));
+            columns[0].1.push(Value::String(arena.roman().to_string()));
+            columns[1].1.push(Value::Integer(i64::from(robots)));
+            columns[2].1.push(Value::Float(
+                f64::from(crate::study::rho_milli(informed)) / 1000.0,
+            ));
             for (k, p) in paths.iter().enumerate() {
-                let v = set.iter().find(|(q, _)| q == p).map_or("", |(_, v)| v);
-                columns[3 + k].1.push(v.to_string());
+                // Every factor sets the same paths at both levels.
+                let v = set.iter().find(|(q, _)| q == p).map_or("\"\"", |(_, v)| v);
+                columns[3 + k].1.push(level_value(v));
             }
         }
     }
-    let mut t = format!(
-        "version = 1\nname = \"{name}\"\nmaster_seed = 1\nreplicates = {replicates}\ncombine = \"zip\"\n\
-         [base]\nprofile = \"paper\"\nticks = 100000\nsample_every = 100\n[axes]\n"
+    let mut base = toml::Table::new();
+    base.insert("profile".into(), Value::String("paper".into()));
+    base.insert(
+        "ticks".into(),
+        Value::Integer(ticks.min(i64::MAX as u64) as i64),
     );
-    for (key, values) in columns {
-        t.push_str(&format!("\"{key}\" = [{}]\n", values.join(", ")));
-    }
-    t
+    base.insert("sample_every".into(), Value::Integer(100));
+    let axes: toml::Table = columns
+        .into_iter()
+        .map(|(k, v)| (k, Value::Array(v)))
+        .collect();
+    let mut plan = toml::Table::new();
+    plan.insert("version".into(), Value::Integer(1));
+    plan.insert("name".into(), Value::String(name.to_string()));
+    plan.insert("master_seed".into(), Value::Integer(1));
+    plan.insert("replicates".into(), Value::Integer(i64::from(replicates)));
+    plan.insert("combine".into(), Value::String("zip".into()));
+    plan.insert("base".into(), Value::Table(base));
+    plan.insert("axes".into(), Value::Table(axes));
+    plan
 }
 
 /// The built-in target: the counts and claims of the paper.
@@ -600,6 +626,13 @@ pub fn main_effects(design: &[Levels], values: &[f64], variances: &[f64]) -> Vec
         .collect()
 }
 
+/// A target file is the user's input.
+impl roost_core::Classify for TargetError {
+    fn class(&self) -> roost_core::ErrorClass {
+        roost_core::ErrorClass::Input
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -688,14 +721,15 @@ mod tests {
         let f = factors();
         let paper: Levels = vec![false; 15];
         let code: Levels = (0..15).map(|i| i != 14).collect();
-        let text = plan_text(
+        let table = plan_table(
             "t",
             &f,
             &[paper, code],
             &[(Experiment::I, 20, 0.0), (Experiment::II, 50, 0.2)],
             3,
+            100_000,
         );
-        let plan = roost_input::plan::Plan::from_toml_str(&text).unwrap();
+        let plan = roost_input::plan::Plan::from_table(table).unwrap();
         let cells = plan.cell_specs();
         assert_eq!(cells.len(), 4);
         let p = Scenario::preset(Experiment::I, 20, 0.0, Profile::Paper).unwrap();
@@ -715,6 +749,21 @@ mod tests {
             crate::study::variant_of(&cells[1].key),
             crate::study::variant_of(&cells[2].key)
         );
+    }
+
+    #[test]
+    fn every_factor_level_is_a_toml_value() {
+        for f in factors() {
+            for (path, text) in f.paper.iter().chain(&f.code) {
+                let v = level_value(text);
+                let back = toml::from_str::<toml::Table>(&format!("v = {v}")).unwrap();
+                assert_eq!(back["v"], v, "{} {path} = {text}", f.name);
+                assert!(
+                    !matches!(v, toml::Value::String(ref s) if s == text),
+                    "{path} = {text}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -289,7 +289,7 @@ pub fn compare(store: &Path, references: &[PathBuf]) -> Result<Vec<Comparison>, 
     let store_err = |e: roost_store::StoreError| {
         CompareError::Report(ReportError::Store {
             path: store.to_path_buf(),
-            msg: e.to_string(),
+            cause: Box::new(e),
         })
     };
     let cells = read_cells(store).map_err(store_err)?;
@@ -502,6 +502,26 @@ pub fn write_comparison(
         )?);
     }
     Ok(files)
+}
+
+impl roost_core::Classify for CompareError {
+    fn class(&self) -> roost_core::ErrorClass {
+        match self {
+            CompareError::Reference(e) => roost_core::Classify::class(e),
+            CompareError::Report(e) => roost_core::Classify::class(e),
+            CompareError::NoMatch { .. } | CompareError::NoRuns { .. } => {
+                roost_core::ErrorClass::Input
+            }
+        }
+    }
+
+    fn io_error(&self) -> Option<&std::io::Error> {
+        match self {
+            CompareError::Reference(e) => roost_core::Classify::io_error(e),
+            CompareError::Report(e) => roost_core::Classify::io_error(e),
+            _ => None,
+        }
+    }
 }
 
 #[cfg(test)]

@@ -73,7 +73,7 @@ fn no_data(path: &Path, why: impl Into<String>) -> ReportError {
 pub fn load_conditions(path: &Path, courses: bool) -> Result<Vec<Condition>, ReportError> {
     let store_err = |e: roost_store::StoreError| ReportError::Store {
         path: path.to_path_buf(),
-        msg: e.to_string(),
+        cause: Box::new(e),
     };
     let cells = read_cells(path).map_err(store_err)?;
     let rows = read_runs(path).map_err(store_err)?;

@@ -2,7 +2,7 @@
 //! tables, CSV and one HTML page, plus the validation of the published
 //! claims (docs/MODEL.md §6).
 //!
-//! Data flow: [`load`] reads a store into a [`Study`] (runs, provenance,
+//! Data flow: [`load()`] reads a store into a [`Study`] (runs, provenance,
 //! planned cells, the time courses figure 3 needs) → [`analysis`] and
 //! [`tables`] compute what each figure and table shows, with [`stats`] →
 //! [`figures`] draws SVG and PNG → [`validate`] decides each claim →
@@ -74,14 +74,37 @@ pub enum ReportError {
         /// The library's error.
         cause: roost_ode::OdeError,
     },
-    /// The results store could not be read.
-    #[error("reading the store {}: {msg}", path.display())]
+    /// The results store could not be read. The store's own message names
+    /// the file.
+    #[error("reading {cause}")]
     Store {
         /// The store.
         path: PathBuf,
-        /// What went wrong.
-        msg: String,
+        /// The store's error.
+        cause: Box<roost_store::StoreError>,
     },
+}
+
+impl roost_core::Classify for ReportError {
+    fn class(&self) -> roost_core::ErrorClass {
+        use roost_core::ErrorClass;
+        match self {
+            ReportError::Io { cause, .. } => roost_core::Classify::class(cause),
+            ReportError::Plot { .. } => ErrorClass::Runtime,
+            ReportError::NoData { .. } => ErrorClass::Input,
+            ReportError::Ode { cause, .. } => roost_core::Classify::class(cause),
+            ReportError::Store { cause, .. } => roost_core::Classify::class(&**cause),
+        }
+    }
+
+    fn io_error(&self) -> Option<&std::io::Error> {
+        match self {
+            ReportError::Io { cause, .. } => roost_core::Classify::io_error(cause),
+            ReportError::Ode { cause, .. } => roost_core::Classify::io_error(cause),
+            ReportError::Store { cause, .. } => roost_core::Classify::io_error(&**cause),
+            _ => None,
+        }
+    }
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ReportError + '_ {

@@ -54,7 +54,7 @@ pub fn load(
 ) -> Result<Study, ReportError> {
     let store_err = |e: roost_store::StoreError| ReportError::Store {
         path: path.to_path_buf(),
-        msg: e.to_string(),
+        cause: Box::new(e),
     };
     let info = read_sweep_info(path).map_err(store_err)?;
     let cells = read_cells(path).map_err(store_err)?;

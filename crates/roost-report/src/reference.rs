@@ -263,6 +263,13 @@ fn check_run(r: &ReferenceRun, s: &ReferenceSetup) -> Result<(), String> {
     Ok(())
 }
 
+/// A reference file is the user's input.
+impl roost_core::Classify for ReferenceError {
+    fn class(&self) -> roost_core::ErrorClass {
+        roost_core::ErrorClass::Input
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -2,7 +2,7 @@
 //! the report reads), the sweep's provenance, the cells the plan asked for,
 //! and the sampled time courses of the runs the time-course figure needs.
 //! Decoupled from the store so that statistics and figures can be tested on
-//! synthetic studies; [`crate::load`] fills it from a store.
+//! synthetic studies; [`crate::load()`] fills it from a store.
 
 use std::collections::{BTreeMap, HashMap};
 

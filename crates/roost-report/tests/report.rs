@@ -123,6 +123,7 @@ fn write_plan_store(path: &Path, plan_text: &str, counts: &[Vec<Vec<u32>>]) {
                 kinds,
                 winner,
                 wall_seconds: 0.0,
+                metrics: Vec::new(),
             };
             store
                 .insert_run(&row, &format!("{};rep={rep}", c.key), &series)

@@ -51,6 +51,7 @@ use std::time::Duration;
 
 pub mod lock;
 pub mod merge;
+pub mod record;
 
 use roost_core::metrics::Series;
 use roost_core::Colour;
@@ -272,6 +273,10 @@ pub struct RunRow {
     pub winner: Option<String>,
     /// Wall time of the stepping, s (timing only, not part of the result).
     pub wall_seconds: f64,
+    /// The per-run metrics beyond these fields ([`record::Source::Metric`]),
+    /// by column name, in the record's order (NULL where a store made
+    /// before a metric existed lacks it).
+    pub metrics: Vec<(&'static str, record::Datum)>,
 }
 
 /// The `sweep` table: what made this store.
@@ -307,15 +312,6 @@ CREATE TABLE cells(
   robots INTEGER NOT NULL, informed REAL NOT NULL, informed_count INTEGER NOT NULL,
   profile TEXT NOT NULL, replicates INTEGER NOT NULL, params_json TEXT NOT NULL,
   scenario_toml TEXT NOT NULL);
-CREATE TABLE runs(
-  run_id INTEGER PRIMARY KEY, run_key TEXT NOT NULL UNIQUE, cell TEXT NOT NULL,
-  arena TEXT, robots INTEGER NOT NULL, informed REAL NOT NULL,
-  informed_count INTEGER NOT NULL, profile TEXT NOT NULL, replicate INTEGER NOT NULL,
-  seed INTEGER NOT NULL, ticks INTEGER NOT NULL, sample_every INTEGER NOT NULL,
-  params_json TEXT NOT NULL, phi_b REAL NOT NULL, phi_w REAL NOT NULL,
-  first_tick_over_90 INTEGER, final_counts TEXT NOT NULL, site_kinds TEXT NOT NULL,
-  wall_seconds REAL NOT NULL, finished_at TEXT NOT NULL, winner TEXT, kinds_json TEXT);
-CREATE INDEX runs_cell ON runs(cell);
 CREATE TABLE series(
   run_id INTEGER PRIMARY KEY REFERENCES runs(run_id), sites INTEGER NOT NULL,
   samples INTEGER NOT NULL, count_bytes INTEGER NOT NULL, counts BLOB NOT NULL);
@@ -330,12 +326,10 @@ CREATE VIEW results AS
   FROM runs;
 ";
 
-/// The columns of `runs` in version 2, in table order.
-pub(crate) const RUN_COLUMNS: &str = "run_id, run_key, cell, arena, robots, informed, informed_count, profile, replicate, seed, ticks, sample_every, params_json, phi_b, phi_w, first_tick_over_90, final_counts, site_kinds, wall_seconds, finished_at, winner, kinds_json";
-
-/// Upgrades a version-1 store to version 2 in one transaction: renames
-/// `site_colours`, adds `winner` and `kinds_json` (derived from the final
-/// counts), replaces the `results` view.
+/// Upgrades a store to what this build writes, in one transaction: a
+/// version-1 store gets `site_colours` renamed, `winner` and `kinds_json`
+/// (derived from the final counts) and the new `results` view; any store
+/// gets the record's columns it lacks ([`add_missing_columns`]).
 fn upgrade(conn: &mut Connection, path: &Path) -> Result<(), StoreError> {
     let e = sql_err(path);
     let tx = conn.transaction().map_err(&e)?;
@@ -343,7 +337,8 @@ fn upgrade(conn: &mut Connection, path: &Path) -> Result<(), StoreError> {
         .query_row("PRAGMA user_version", [], |r| r.get(0))
         .map_err(&e)?;
     if version != 1 {
-        return Ok(());
+        add_missing_columns(&tx, path)?;
+        return tx.commit().map_err(&e);
     }
     tx.execute_batch(
         "DROP VIEW IF EXISTS results;
@@ -352,6 +347,7 @@ fn upgrade(conn: &mut Connection, path: &Path) -> Result<(), StoreError> {
          ALTER TABLE runs ADD COLUMN kinds_json TEXT;",
     )
     .map_err(&e)?;
+    add_missing_columns(&tx, path)?;
     tx.execute_batch(RESULTS_VIEW).map_err(&e)?;
     backfill(&tx, path)?;
     tx.execute(
@@ -551,13 +547,27 @@ impl Store {
         info: &SweepInfo,
         cells: &[CellRow],
     ) -> Result<Store, StoreError> {
+        Store::open_or_create_migrating(path, info, cells, None)
+    }
+
+    /// As [`Store::open_or_create`], also accepting a store that carries
+    /// `legacy_hash`, the same plan's hash as an older roost computed it:
+    /// its sweep row is then rewritten to `info.plan_hash`, so that later
+    /// resumes and merges compare current hashes.
+    pub fn open_or_create_migrating(
+        path: &Path,
+        info: &SweepInfo,
+        cells: &[CellRow],
+        legacy_hash: Option<&str>,
+    ) -> Result<Store, StoreError> {
         remove_leftovers(path);
         if probe(path)? {
             Store::create_atomically(path, info, cells)?;
         }
         let mut store = Store::open_writable(path)?;
         let found = store.sweep_info()?;
-        if found.plan_hash != info.plan_hash {
+        let legacy = legacy_hash.is_some_and(|h| h == found.plan_hash);
+        if found.plan_hash != info.plan_hash && !legacy {
             return Err(StoreError::OtherPlan {
                 path: path.display().to_string(),
                 found: found.plan_hash,
@@ -567,6 +577,15 @@ impl Store {
         store._lock = Some(lock::WriterLock::take(path)?);
         // Only the lock's holder upgrades a version-1 store.
         upgrade(&mut store.conn, path)?;
+        if legacy {
+            store
+                .conn
+                .execute(
+                    "UPDATE sweep SET plan_hash = ?1 WHERE id = 1",
+                    [&info.plan_hash],
+                )
+                .map_err(sql_err(path))?;
+        }
         Ok(store)
     }
 
@@ -702,6 +721,9 @@ impl Store {
         let e = sql_err(&self.path);
         let tx = self.conn.transaction().map_err(&e)?;
         tx.execute_batch(SCHEMA).map_err(&e)?;
+        tx.execute_batch(&record::create_runs_sql()).map_err(&e)?;
+        tx.execute_batch("CREATE INDEX runs_cell ON runs(cell);")
+            .map_err(&e)?;
         tx.execute_batch(RESULTS_VIEW).map_err(&e)?;
         tx.execute_batch(&format!(
             "PRAGMA application_id = {APPLICATION_ID}; PRAGMA user_version = {SCHEMA_VERSION};"
@@ -752,7 +774,7 @@ impl Store {
         while let Some(r) = raw.next().map_err(&e)? {
             let c = Cols {
                 row: r,
-                names: RUN_READ_COLUMNS,
+                names: &["run_id"],
             };
             let id = c
                 .int(0, 0, i64::MAX)
@@ -772,34 +794,19 @@ impl Store {
         let e = sql_err(&self.path);
         let blob = encode_counts(series, row.robots);
         let tx = self.conn.transaction().map_err(&e)?;
+        let now = now_rfc3339();
+        let values: Vec<rusqlite::types::Value> = record::RUN_COLUMNS
+            .iter()
+            .map(|c| sql_value(record::value_of(c, row, run_key, &now)))
+            .collect();
+        let marks: Vec<String> = (1..=values.len()).map(|k| format!("?{k}")).collect();
         tx.prepare_cached(&format!(
-            "INSERT INTO runs({RUN_COLUMNS}) VALUES (?1,?2,?3,?4,?5,?6,?7,?8,?9,?10,?11,?12,?13,?14,?15,?16,?17,?18,?19,?20,?21,?22)"
+            "INSERT INTO runs({}) VALUES ({})",
+            record::column_list(),
+            marks.join(",")
         ))
         .map_err(&e)?
-        .execute(params![
-            row.run_id as i64,
-            run_key,
-            row.cell,
-            row.arena,
-            row.robots,
-            row.informed,
-            row.informed_count,
-            row.profile,
-            row.replicate,
-            row.seed as i64,
-            row.ticks as i64,
-            row.sample_every as i64,
-            row.params.to_string(),
-            row.phi_b,
-            row.phi_w,
-            row.first_tick_over_90.map(|t| t as i64),
-            serde_json::to_string(&row.final_counts).expect("counts serialise"),
-            serde_json::to_string(&row.site_kinds).expect("kinds serialise"),
-            row.wall_seconds,
-            now_rfc3339(),
-            row.winner,
-            serde_json::to_string(&row.kinds).expect("kind stats serialise"),
-        ])
+        .execute(rusqlite::params_from_iter(values))
         .map_err(&e)?;
         tx.prepare_cached("INSERT INTO series(run_id, sites, samples, count_bytes, counts) VALUES (?1,?2,?3,?4,?5)")
             .map_err(&e)?
@@ -818,6 +825,83 @@ impl Store {
     pub fn path(&self) -> &Path {
         &self.path
     }
+}
+
+/// A record value as SQLite stores it (an unsigned integer as the i64 of
+/// its bit pattern).
+fn sql_value(d: record::Datum) -> rusqlite::types::Value {
+    use record::Datum;
+    use rusqlite::types::Value;
+    match d {
+        Datum::Null => Value::Null,
+        Datum::Int(i) => Value::Integer(i),
+        Datum::UInt(u) => Value::Integer(u as i64),
+        Datum::Real(x) => Value::Real(x),
+        Datum::Text(t) => Value::Text(t),
+    }
+}
+
+/// A value of column `name` read from SQLite as a record value; a blob or
+/// text that is not UTF-8 is refused with the column's message.
+fn datum(v: ValueRef<'_>, name: &str, domain: record::Domain) -> Result<record::Datum, String> {
+    use record::Datum;
+    Ok(match v {
+        ValueRef::Null => Datum::Null,
+        ValueRef::Integer(i) => Datum::Int(i),
+        ValueRef::Real(x) => Datum::Real(x),
+        ValueRef::Text(t) => Datum::Text(
+            std::str::from_utf8(t)
+                .map_err(|_| format!("column {name} = text: expected UTF-8 text"))?
+                .to_string(),
+        ),
+        ValueRef::Blob(_) => {
+            return Err(format!(
+                "column {name} = a blob: expected {}",
+                record::expected(domain)
+            ))
+        }
+    })
+}
+
+/// The columns of a store's `runs` table.
+fn runs_columns_of(conn: &Connection, path: &Path) -> Result<Vec<String>, StoreError> {
+    runs_columns_in(conn, "main", path)
+}
+
+/// The columns of the `runs` table of the attached database `schema`.
+pub(crate) fn runs_columns_in(
+    conn: &Connection,
+    schema: &str,
+    path: &Path,
+) -> Result<Vec<String>, StoreError> {
+    let mut st = conn
+        .prepare(&format!(
+            "SELECT name FROM pragma_table_info('runs', '{schema}')"
+        ))
+        .map_err(sql_err(path))?;
+    let names = st
+        .query_map([], |r| r.get::<_, String>(0))
+        .map_err(sql_err(path))?
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(sql_err(path))?;
+    Ok(names)
+}
+
+/// Adds the record's columns that a store made by an older roost lacks
+/// (per-run metrics added since; nullable, so its runs hold NULL).
+fn add_missing_columns(conn: &Connection, path: &Path) -> Result<(), StoreError> {
+    let have = runs_columns_of(conn, path)?;
+    for c in record::RUN_COLUMNS {
+        if !have.iter().any(|h| h == c.name) && c.nullable {
+            conn.execute_batch(&format!(
+                "ALTER TABLE runs ADD COLUMN {} {}",
+                c.name,
+                c.domain.sql_type()
+            ))
+            .map_err(sql_err(path))?;
+        }
+    }
+    Ok(())
 }
 
 fn insert_sweep(conn: &Connection, info: &SweepInfo) -> rusqlite::Result<usize> {
@@ -969,12 +1053,6 @@ fn corrupt(path: &Path, message: String) -> StoreError {
     }
 }
 
-/// The schema version of an open store.
-fn version_of(conn: &Connection, path: &Path) -> Result<i64, StoreError> {
-    conn.query_row("PRAGMA user_version", [], |r| r.get(0))
-        .map_err(sql_err(path))
-}
-
 /// The runs of an open store, ordered by run id; `extra_sql` (a `WHERE`
 /// clause of this crate's, never user input) narrows them. Every value is
 /// checked (see [`run_row`]): a row outside the schema's domain is
@@ -982,21 +1060,51 @@ fn version_of(conn: &Connection, path: &Path) -> Result<i64, StoreError> {
 /// version-1 store's runs get their kinds and winner derived.
 fn query_runs(conn: &Connection, path: &Path, extra_sql: &str) -> Result<Vec<RunRow>, StoreError> {
     let e = sql_err(path);
-    let v1 = version_of(conn, path)? < 2;
-    let (site_kinds, kinds) = if v1 {
-        ("site_colours", "NULL, NULL")
-    } else {
-        ("site_kinds", "winner, kinds_json")
-    };
+    // By name, so that any column order reads, and a column the store
+    // lacks (a version-1 name, a metric added since) is found or NULL.
+    let have = runs_columns_of(conn, path)?;
+    let read: Vec<&record::Column> = record::RUN_COLUMNS
+        .iter()
+        .filter(|c| !matches!(c.source, record::Source::Store))
+        .collect();
+    let mut names = Vec::with_capacity(read.len());
+    let mut select = Vec::with_capacity(read.len());
+    for c in &read {
+        let found = [Some(c.name), c.v1_name]
+            .into_iter()
+            .flatten()
+            .find(|n| have.iter().any(|h| h == n));
+        match found {
+            Some(n) => {
+                select.push(n.to_string());
+                names.push(n);
+            }
+            None if c.nullable => {
+                select.push("NULL".into());
+                names.push(c.name);
+            }
+            None => {
+                return Err(corrupt(
+                    path,
+                    format!(
+                        "runs table: no column {}: not a table this roost wrote",
+                        c.name
+                    ),
+                ))
+            }
+        }
+    }
     let mut st = conn
         .prepare(&format!(
-            "SELECT run_id, cell, arena, robots, informed, informed_count, profile, replicate, seed, ticks, sample_every, params_json, phi_b, phi_w, first_tick_over_90, final_counts, {site_kinds}, wall_seconds, {kinds} FROM runs {extra_sql} ORDER BY run_id"
+            "SELECT {} FROM runs {extra_sql} ORDER BY run_id",
+            select.join(", ")
         ))
         .map_err(&e)?;
     let mut raw = st.query([]).map_err(&e)?;
     let mut rows = Vec::new();
     while let Some(r) = raw.next().map_err(&e)? {
-        let row = run_row(r, v1).map_err(|m| corrupt(path, format!("runs table, {m}")))?;
+        let row =
+            run_row(r, &read, &names).map_err(|m| corrupt(path, format!("runs table, {m}")))?;
         rows.push(row);
     }
     Ok(rows)
@@ -1082,116 +1190,77 @@ impl Cols<'_, '_> {
     fn text(&self, i: usize) -> Result<String, String> {
         self.text_opt(i)?.ok_or_else(|| self.bad(i, "NULL", "text"))
     }
-
-    fn json<T: serde::de::DeserializeOwned>(&self, i: usize) -> Result<T, String> {
-        let t = self.text(i)?;
-        serde_json::from_str(&t).map_err(|x| format!("column {}: {x}", self.names[i]))
-    }
 }
 
-/// The columns [`query_runs`] reads, by index (version 2 names).
-const RUN_READ_COLUMNS: &[&str] = &[
-    "run_id",
-    "cell",
-    "arena",
-    "robots",
-    "informed",
-    "informed_count",
-    "profile",
-    "replicate",
-    "seed",
-    "ticks",
-    "sample_every",
-    "params_json",
-    "phi_b",
-    "phi_w",
-    "first_tick_over_90",
-    "final_counts",
-    "site_kinds",
-    "wall_seconds",
-    "winner",
-    "kinds_json",
-];
-
-/// [`RUN_READ_COLUMNS`] of a version-1 store (`site_colours`; its `winner`
-/// and `kinds_json` are read as NULL and derived).
-const RUN_READ_COLUMNS_V1: &[&str] = &[
-    "run_id",
-    "cell",
-    "arena",
-    "robots",
-    "informed",
-    "informed_count",
-    "profile",
-    "replicate",
-    "seed",
-    "ticks",
-    "sample_every",
-    "params_json",
-    "phi_b",
-    "phi_w",
-    "first_tick_over_90",
-    "final_counts",
-    "site_colours",
-    "wall_seconds",
-    "winner",
-    "kinds_json",
-];
-
-/// The most robots a stored run may have (the simulator's own bound).
-const MAX_ROBOTS: i64 = roost_core::scenario::MAX_ROBOTS as i64;
-
-/// One `runs` row, checked against the schema's domains: run_id ≥ 0,
-/// 1 ≤ robots ≤ the simulator's bound, informed and Phi in [0, 1],
-/// informed_count ≤ robots, replicate ≥ 0, ticks and sample_every ≥ 1,
-/// first_tick_over_90 in 1..=ticks, final_counts and site_kinds (version
-/// 1: site_colours, black or white) of the same length with counts summing
-/// to at most robots, wall_seconds ≥ 0; version 2: every site's kind and
+/// One `runs` row: every column checked against its domain in the record
+/// ([`record::RUN_COLUMNS`]), then across columns: informed_count ≤
+/// robots, first_tick_over_90 ≤ ticks, final_counts and site_kinds of the
+/// same length with counts summing to at most robots; every site's kind and
 /// the winner among the kinds of kinds_json, each kind's largest aggregate
-/// at most robots and its Phi in [0, 1]. A version-1 row's kinds and
-/// winner are derived from its final counts.
-fn run_row(r: &rusqlite::Row<'_>, v1: bool) -> Result<RunRow, String> {
-    let c = Cols {
-        row: r,
-        names: if v1 {
-            RUN_READ_COLUMNS_V1
-        } else {
-            RUN_READ_COLUMNS
-        },
-    };
-    let run_id = c.int(0, 0, i64::MAX).map_err(|m| format!("a row: {m}"))?;
-    let at = |m: String| format!("run {run_id}: {m}");
-    let robots = c.int(3, 1, MAX_ROBOTS).map_err(at)?;
-    let ticks = c.int(9, 1, i64::MAX).map_err(at)?;
-    let site_kinds: Vec<String> = if v1 {
-        let colours: Vec<Colour> = c.json(16).map_err(at)?;
-        colours.iter().map(|k| k.name().to_string()).collect()
-    } else {
-        c.json(16).map_err(at)?
-    };
-    let site_name = c.names[16];
+/// at most robots and its Phi in [0, 1]. A version-1 row's kinds and winner
+/// are derived from its final counts.
+fn run_row(
+    r: &rusqlite::Row<'_>,
+    columns: &[&record::Column],
+    names: &[&str],
+) -> Result<RunRow, String> {
     let mut row = RunRow {
-        run_id: run_id as u64,
-        cell: c.text(1).map_err(at)?,
-        arena: c.text_opt(2).map_err(at)?,
-        robots: robots as u32,
-        informed: c.real(4, 0.0, 1.0).map_err(at)?,
-        informed_count: c.int(5, 0, robots).map_err(at)? as u32,
-        profile: c.text(6).map_err(at)?,
-        replicate: c.int(7, 0, i64::from(u32::MAX)).map_err(at)? as u32,
-        seed: c.int(8, i64::MIN, i64::MAX).map_err(at)? as u64,
-        ticks: ticks as u64,
-        sample_every: c.int(10, 1, i64::MAX).map_err(at)? as u64,
-        params: c.json(11).map_err(at)?,
-        phi_b: c.real(12, 0.0, 1.0).map_err(at)?,
-        phi_w: c.real(13, 0.0, 1.0).map_err(at)?,
-        first_tick_over_90: c.int_opt(14, 1, ticks).map_err(at)?.map(|t| t as u64),
-        final_counts: c.json(15).map_err(at)?,
-        site_kinds,
+        run_id: 0,
+        cell: String::new(),
+        arena: None,
+        robots: 0,
+        informed: 0.0,
+        informed_count: 0,
+        profile: String::new(),
+        replicate: 0,
+        seed: 0,
+        ticks: 0,
+        sample_every: 0,
+        params: serde_json::Value::Null,
+        phi_b: 0.0,
+        phi_w: 0.0,
+        first_tick_over_90: None,
+        final_counts: Vec::new(),
+        site_kinds: Vec::new(),
         kinds: Vec::new(),
-        winner: c.text_opt(18).map_err(at)?,
-        wall_seconds: c.real(17, 0.0, f64::INFINITY).map_err(at)?,
+        winner: None,
+        wall_seconds: 0.0,
+        metrics: Vec::new(),
     };
+    let mut run_id: Option<u64> = None;
+    for (k, c) in columns.iter().enumerate() {
+        let at = |m: String| match run_id {
+            Some(id) => format!("run {id}: {m}"),
+            None => format!("a row: {m}"),
+        };
+        let raw = r
+            .get_ref(k)
+            .map_err(|x| at(format!("column {}: {x}", c.name)))?;
+        let v = datum(raw, names[k], c.domain).map_err(at)?;
+        let v = record::check(c, v).map_err(|m| at(m.replacen(c.name, names[k], 1)))?;
+        record::set(c, &mut row, v).map_err(|m| at(m.replacen(c.name, names[k], 1)))?;
+        if c.name == "run_id" {
+            run_id = Some(row.run_id);
+        }
+    }
+    let at = |m: String| format!("run {}: {m}", row.run_id);
+    let robots = u64::from(row.robots);
+    if u64::from(row.informed_count) > robots {
+        return Err(at(format!(
+            "column informed_count = {}: expected an integer in 0..={robots}",
+            row.informed_count
+        )));
+    }
+    if let Some(t) = row.first_tick_over_90.filter(|&t| t > row.ticks) {
+        return Err(at(format!(
+            "column first_tick_over_90 = {t}: expected an integer in 1..={}",
+            row.ticks
+        )));
+    }
+    let site_name = names[columns
+        .iter()
+        .position(|c| c.name == "site_kinds")
+        .unwrap_or(0)];
     if row.final_counts.len() != row.site_kinds.len() {
         return Err(at(format!(
             "column final_counts has {} sites and {site_name} {}: expected the same number",
@@ -1200,26 +1269,19 @@ fn run_row(r: &rusqlite::Row<'_>, v1: bool) -> Result<RunRow, String> {
         )));
     }
     let sum: u64 = row.final_counts.iter().map(|&n| u64::from(n)).sum();
-    if sum > robots as u64 {
+    if sum > robots {
         return Err(at(format!(
             "column final_counts sums to {sum}: expected at most robots ({robots})"
         )));
     }
-    match c.text_opt(19).map_err(at)? {
-        Some(k) => {
-            row.kinds =
-                serde_json::from_str(&k).map_err(|x| at(format!("column kinds_json: {x}")))?
-        }
+    if row.kinds.is_empty() {
         // Version 1, or a version-1 run merged in before its backfill.
-        None => {
-            let (kinds, winner) =
-                default_kind_stats(&row.final_counts, &row.site_kinds, row.robots);
-            row.kinds = kinds;
-            row.winner = winner;
-        }
+        let (kinds, winner) = default_kind_stats(&row.final_counts, &row.site_kinds, row.robots);
+        row.kinds = kinds;
+        row.winner = winner;
     }
     for k in &row.kinds {
-        if i64::from(k.largest) > robots || !(0.0..=1.0).contains(&k.phi) {
+        if u64::from(k.largest) > robots || !(0.0..=1.0).contains(&k.phi) {
             return Err(at(format!(
                 "column kinds_json: kind {} has largest = {} and phi = {}: expected at most robots ({robots}) and a number in [0, 1]",
                 k.name, k.largest, k.phi
@@ -1297,7 +1359,9 @@ pub fn read_cells(path: &Path) -> Result<Vec<StoredCell>, StoreError> {
             Ok::<_, String>(StoredCell {
                 index: c.int(1, 0, i64::MAX).map_err(at)? as u64,
                 arena: c.text_opt(2).map_err(at)?,
-                robots: c.int(3, 1, MAX_ROBOTS).map_err(at)? as u32,
+                robots: c
+                    .int(3, 1, roost_core::scenario::MAX_ROBOTS as i64)
+                    .map_err(at)? as u32,
                 informed: c.real(4, 0.0, 1.0).map_err(at)?,
                 profile: c.text(5).map_err(at)?,
                 replicates: c.int(6, 0, i64::from(u32::MAX)).map_err(at)? as u32,
@@ -1436,6 +1500,29 @@ pub fn now_rfc3339() -> String {
         rem % 3600 / 60,
         rem % 60
     )
+}
+
+/// SQLite failures and I/O on an existing store are run-time failures;
+/// a store that cannot be used as given (missing, another plan's, not a
+/// store, corrupt, locked by another writer) is bad input.
+impl roost_core::Classify for StoreError {
+    fn class(&self) -> roost_core::ErrorClass {
+        use roost_core::ErrorClass;
+        match self {
+            StoreError::Sqlite { .. } | StoreError::Io { .. } => ErrorClass::Runtime,
+            StoreError::CreateDir { cause, .. } => roost_core::Classify::class(cause),
+            _ => ErrorClass::Input,
+        }
+    }
+
+    fn io_error(&self) -> Option<&std::io::Error> {
+        match self {
+            StoreError::CreateDir { cause, .. }
+            | StoreError::Io { cause, .. }
+            | StoreError::Unusable { cause, .. } => Some(cause),
+            _ => None,
+        }
+    }
 }
 
 #[cfg(test)]
@@ -1605,6 +1692,7 @@ mod tests {
                 kinds: default_kind_stats(&[i as u32, 0], &["black".into(), "white".into()], 20).0,
                 winner: None,
                 wall_seconds: 0.5,
+                metrics: Vec::new(),
             };
             let mut series = Series::new(2);
             for t in [100, 200, 250] {

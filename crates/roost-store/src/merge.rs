@@ -7,7 +7,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::{Store, StoreError};
+use crate::{Store, StoreError, SweepInfo};
 
 /// What a merge found.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -62,10 +62,23 @@ fn sql(path: &Path) -> impl Fn(rusqlite::Error) -> StoreError + '_ {
     }
 }
 
-/// Merges `inputs` into `out` (created if absent).
+/// Merges `inputs` into `out` (created if absent), comparing the plan
+/// hashes the stores carry.
 pub fn merge(out: &Path, inputs: &[PathBuf]) -> Result<MergeReport, MergeError> {
+    merge_with(out, inputs, &|info: &SweepInfo| info.plan_hash.clone())
+}
+
+/// As [`merge`], with `plan_hash` giving the hash each store's plan has
+/// today (from its `plan_toml`), so that shards written before and after a
+/// change of the hash's definition merge; the output carries today's hash.
+pub fn merge_with(
+    out: &Path,
+    inputs: &[PathBuf],
+    plan_hash: &dyn Fn(&SweepInfo) -> String,
+) -> Result<MergeReport, MergeError> {
     let first = inputs.first().ok_or(MergeError::NoInputs)?;
-    let info = crate::read_sweep_info(first)?;
+    let mut info = crate::read_sweep_info(first)?;
+    info.plan_hash = plan_hash(&info);
     // The rows are copied by SQL: check every input's values first, so
     // that a corrupt shard is refused by name instead of copied.
     for p in inputs {
@@ -73,17 +86,23 @@ pub fn merge(out: &Path, inputs: &[PathBuf]) -> Result<MergeReport, MergeError> 
         crate::read_cells(p)?;
     }
     for p in &inputs[1..] {
-        let other = crate::read_sweep_info(p)?;
-        if other.plan_hash != info.plan_hash {
+        let other = plan_hash(&crate::read_sweep_info(p)?);
+        if other != info.plan_hash {
             return Err(MergeError::OtherPlan {
                 file: p.display().to_string(),
                 first: first.display().to_string(),
-                found: other.plan_hash,
+                found: other,
                 expected: info.plan_hash,
             });
         }
     }
-    let mut db = Store::open_or_create(out, &info, &[])?;
+    // An existing output of the same plan, with the hash of an older roost,
+    // is migrated to today's.
+    let legacy = crate::read_sweep_info(out)
+        .ok()
+        .filter(|o| plan_hash(o) == info.plan_hash)
+        .map(|o| o.plan_hash);
+    let mut db = Store::open_or_create_migrating(out, &info, &[], legacy.as_deref())?;
     let e = sql(out);
     let mut added = 0u64;
     let mut duplicated = 0u64;
@@ -105,18 +124,29 @@ pub fn merge(out: &Path, inputs: &[PathBuf]) -> Result<MergeReport, MergeError> 
                     |r| r.get(0),
                 )
                 .map_err(&e)?;
-            // Identical except for timing (wall_seconds, finished_at).
+            // Identical but for timing: every column of the record that is
+            // not timing and that both stores have, and the series.
+            let main_columns = crate::runs_columns_in(&tx, "main", out)?;
+            let src_columns = crate::runs_columns_in(&tx, "src", out)?;
+            let differs: Vec<String> = crate::record::RUN_COLUMNS
+                .iter()
+                .filter(|c| {
+                    !c.timing
+                        && main_columns.iter().any(|m| m == c.name)
+                        && src_columns.iter().any(|m| m == c.name)
+                })
+                .map(|c| format!("s.{0} IS NOT m.{0}", c.name))
+                .chain(std::iter::once("ss.counts IS NOT ms.counts".to_string()))
+                .collect();
             let conflict: Option<i64> = tx
                 .query_row(
-                    "SELECT s.run_id FROM src.runs s JOIN main.runs m USING (run_id)
-                     LEFT JOIN src.series ss ON ss.run_id = s.run_id
-                     LEFT JOIN main.series ms ON ms.run_id = s.run_id
-                     WHERE s.run_key IS NOT m.run_key OR s.seed IS NOT m.seed
-                        OR s.phi_b IS NOT m.phi_b OR s.phi_w IS NOT m.phi_w
-                        OR s.first_tick_over_90 IS NOT m.first_tick_over_90
-                        OR s.final_counts IS NOT m.final_counts OR s.params_json IS NOT m.params_json
-                        OR ss.counts IS NOT ms.counts
-                     LIMIT 1",
+                    &format!(
+                        "SELECT s.run_id FROM src.runs s JOIN main.runs m USING (run_id)
+                         LEFT JOIN src.series ss ON ss.run_id = s.run_id
+                         LEFT JOIN main.series ms ON ms.run_id = s.run_id
+                         WHERE {} LIMIT 1",
+                        differs.join(" OR ")
+                    ),
                     [],
                     |r| r.get(0),
                 )
@@ -132,23 +162,29 @@ pub fn merge(out: &Path, inputs: &[PathBuf]) -> Result<MergeReport, MergeError> 
                     file: p.display().to_string(),
                 });
             }
-            // A version-1 input has `site_colours` for `site_kinds` and no
-            // winner nor kinds: copied with them NULL, then filled in.
-            let v1 = tx
-                .query_row("PRAGMA src.user_version", [], |r| r.get::<_, i64>(0))
-                .map_err(&e)?
-                < 2;
-            let columns = crate::RUN_COLUMNS;
-            let select = if v1 {
-                columns
-                    .replace("site_kinds", "site_colours")
-                    .replace("winner, kinds_json", "NULL, NULL")
-            } else {
-                columns.to_string()
-            };
+            // By name, from the record: a version-1 input has
+            // `site_colours` for `site_kinds` and no winner nor kinds (copied
+            // NULL, then filled in); an input made before a metric existed
+            // gives NULL for it.
+            let src_columns = crate::runs_columns_in(&tx, "src", out)?;
+            let v1 = src_columns.iter().any(|c| c == "site_colours");
+            let select: Vec<String> = crate::record::RUN_COLUMNS
+                .iter()
+                .map(|c| {
+                    [Some(c.name), c.v1_name]
+                        .into_iter()
+                        .flatten()
+                        .find(|n| src_columns.iter().any(|s| s == n))
+                        .map_or_else(|| "NULL".to_string(), str::to_string)
+                })
+                .collect();
             let n = tx
                 .execute(
-                    &format!("INSERT INTO main.runs({columns}) SELECT {select} FROM src.runs WHERE run_id NOT IN (SELECT run_id FROM main.runs)"),
+                    &format!(
+                        "INSERT INTO main.runs({}) SELECT {} FROM src.runs WHERE run_id NOT IN (SELECT run_id FROM main.runs)",
+                        crate::record::column_list(),
+                        select.join(", ")
+                    ),
                     [],
                 )
                 .map_err(&e)?;
@@ -179,6 +215,24 @@ pub fn merge(out: &Path, inputs: &[PathBuf]) -> Result<MergeReport, MergeError> 
         duplicated,
         missing,
     })
+}
+
+impl roost_core::Classify for MergeError {
+    fn class(&self) -> roost_core::ErrorClass {
+        match self {
+            MergeError::Store(e) => roost_core::Classify::class(e),
+            MergeError::NoInputs | MergeError::OtherPlan { .. } | MergeError::Conflict { .. } => {
+                roost_core::ErrorClass::Input
+            }
+        }
+    }
+
+    fn io_error(&self) -> Option<&std::io::Error> {
+        match self {
+            MergeError::Store(e) => roost_core::Classify::io_error(e),
+            _ => None,
+        }
+    }
 }
 
 #[cfg(test)]
@@ -230,6 +284,7 @@ mod tests {
             kinds: crate::default_kind_stats(&[black, 0], &["black".into(), "white".into()], 20).0,
             winner: crate::default_kind_stats(&[black, 0], &["black".into(), "white".into()], 20).1,
             wall_seconds: run_id as f64,
+            metrics: Vec::new(),
         }
     }
 

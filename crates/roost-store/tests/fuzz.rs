@@ -136,6 +136,7 @@ fn store_bytes() -> &'static [u8] {
                 .0,
                 winner: None,
                 wall_seconds: 0.25,
+                metrics: Vec::new(),
             };
             s.insert_run(&row, &format!("informed=0.5;rep={id}"), &series)
                 .unwrap();

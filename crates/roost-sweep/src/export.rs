@@ -8,11 +8,11 @@
 //! per further axis (named by its key), phi_b, phi_w, first_tick_over_90
 //! (empty if never), winner (the kind of a > 90 % aggregate at the end,
 //! empty for none), then per kind met in the store (in order of first
-//! appearance) phi_<kind> and largest_<kind> (empty where a run's arena
+//! appearance) `phi_<kind>` and `largest_<kind>` (empty where a run's arena
 //! lacks the kind), site_0.. (final counts; empty where an arena has fewer
 //! sites), site_colours (the kind of each site, `black;white;...`; the name kept from before kinds), wall_seconds (last, so that
 //! timing is easy to drop when comparing exports).
-//! Series columns: run_id, tick, phi_b, phi_w, phi_<kind>..., site_0...
+//! Series columns: run_id, tick, phi_b, phi_w, `phi_<kind>`..., site_0...
 //!
 //! Safety of the outputs: both paths are resolved first (symbolic links
 //! followed; for an output that does not exist yet, its folder), and the
@@ -25,12 +25,17 @@
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
+#[cfg(feature = "parquet")]
 use std::sync::Arc;
 
-use arrow_array::builder::{Float64Builder, StringBuilder, UInt32Builder, UInt64Builder};
+#[cfg(feature = "parquet")]
+use arrow_array::builder::{Float64Builder, UInt32Builder, UInt64Builder};
+#[cfg(feature = "parquet")]
 use arrow_array::{ArrayRef, RecordBatch};
+#[cfg(feature = "parquet")]
 use arrow_schema::{DataType, Field, Schema};
 
+use roost_store::record::{kind_names, tidy_runs, TidyColumn, TidyData};
 use roost_store::{RunRow, StoreError};
 
 /// Output formats.
@@ -38,7 +43,8 @@ use roost_store::{RunRow, StoreError};
 pub enum Format {
     /// Comma-separated values with a header row.
     Csv,
-    /// Apache Parquet (Snappy-compressed).
+    /// Apache Parquet (Snappy-compressed; the `parquet` feature).
+    #[cfg(feature = "parquet")]
     Parquet,
 }
 
@@ -101,44 +107,6 @@ pub fn series_path(out: &Path) -> PathBuf {
     out.with_file_name(name)
 }
 
-const FIXED: [&str; 4] = ["arena", "robots", "informed", "profile"];
-
-/// The axis keys beyond the fixed columns, in order of first appearance.
-fn param_keys(rows: &[RunRow]) -> Vec<String> {
-    let mut keys: Vec<String> = Vec::new();
-    for r in rows {
-        if let serde_json::Value::Object(m) = &r.params {
-            for k in m.keys() {
-                if !FIXED.contains(&k.as_str()) && !keys.contains(k) {
-                    keys.push(k.clone());
-                }
-            }
-        }
-    }
-    keys
-}
-
-fn param_text(r: &RunRow, key: &str) -> Option<String> {
-    match r.params.get(key)? {
-        serde_json::Value::String(s) => Some(s.clone()),
-        serde_json::Value::Null => None,
-        v => Some(v.to_string()),
-    }
-}
-
-/// The kinds met in the runs, by name, in order of first appearance.
-fn kind_names(rows: &[RunRow]) -> Vec<String> {
-    let mut names: Vec<String> = Vec::new();
-    for r in rows {
-        for k in &r.kinds {
-            if !names.contains(&k.name) {
-                names.push(k.name.clone());
-            }
-        }
-    }
-    names
-}
-
 /// The largest count over the sites of kind `name` (`None`: no such site).
 fn largest_of(counts: &[u32], site_kinds: &[String], name: &str) -> Option<u32> {
     counts
@@ -168,18 +136,19 @@ pub fn export(store: &Path, format: Format, out: &Path) -> Result<ExportSummary,
     let series_out = series_path(out);
     let (runs_dest, series_dest) = check_outputs(store, out, &series_out)?;
     let rows = reader.runs()?;
-    let keys = param_keys(&rows);
+    let table = tidy_runs(&rows);
     let kinds = kind_names(&rows);
     let max_sites = rows.iter().map(|r| r.final_counts.len()).max().unwrap_or(0);
     let (runs_tmp, runs_file) = Staged::new(&runs_dest, out)?;
     let (series_tmp, series_file) = Staged::new(&series_dest, &series_out)?;
     let samples = match format {
         Format::Csv => {
-            write_runs_csv(&rows, &keys, &kinds, max_sites, runs_file, out)?;
+            write_runs_csv(&table, rows.len(), runs_file, out)?;
             write_series_csv(&reader, &rows, &kinds, max_sites, series_file, &series_out)?
         }
+        #[cfg(feature = "parquet")]
         Format::Parquet => {
-            write_runs_parquet(&rows, &keys, &kinds, max_sites, runs_file, out)?;
+            write_runs_parquet(&table, runs_file, out)?;
             write_series_parquet(&reader, &rows, &kinds, max_sites, series_file, &series_out)?
         }
     };
@@ -367,104 +336,20 @@ fn io_err(path: &Path) -> impl Fn(std::io::Error) -> ExportError + '_ {
     }
 }
 
+/// The tidy runs table (roost_store::record::tidy_runs) as CSV.
 fn write_runs_csv(
-    rows: &[RunRow],
-    keys: &[String],
-    kinds: &[String],
-    max_sites: usize,
+    table: &[TidyColumn],
+    rows: usize,
     file: std::fs::File,
     out: &Path,
 ) -> Result<(), ExportError> {
     let mut w = std::io::BufWriter::new(file);
     let e = io_err(out);
-    let mut header: Vec<String> = [
-        "run_id",
-        "run_key",
-        "cell",
-        "arena",
-        "robots",
-        "informed",
-        "informed_count",
-        "profile",
-        "replicate",
-        "seed",
-        "ticks",
-        "sample_every",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    header.extend(keys.iter().cloned());
-    header.extend(
-        ["phi_b", "phi_w", "first_tick_over_90", "winner"]
-            .iter()
-            .map(|s| s.to_string()),
-    );
-    for k in kinds {
-        header.push(format!("phi_{k}"));
-        header.push(format!("largest_{k}"));
-    }
-    header.extend((0..max_sites).map(|k| format!("site_{k}")));
-    header.extend(
-        ["site_colours", "wall_seconds"]
-            .iter()
-            .map(|s| s.to_string()),
-    );
-    writeln!(
-        w,
-        "{}",
-        header
-            .iter()
-            .map(|h| csv_field(h))
-            .collect::<Vec<_>>()
-            .join(",")
-    )
-    .map_err(&e)?;
-    for r in rows {
-        let mut f: Vec<String> = vec![
-            r.run_id.to_string(),
-            format!("{};rep={}", r.cell, r.replicate),
-            r.cell.clone(),
-            r.arena.clone().unwrap_or_default(),
-            r.robots.to_string(),
-            format!("{:?}", r.informed),
-            r.informed_count.to_string(),
-            r.profile.clone(),
-            r.replicate.to_string(),
-            r.seed.to_string(),
-            r.ticks.to_string(),
-            r.sample_every.to_string(),
-        ];
-        f.extend(keys.iter().map(|k| param_text(r, k).unwrap_or_default()));
-        f.push(format!("{:?}", r.phi_b));
-        f.push(format!("{:?}", r.phi_w));
-        f.push(
-            r.first_tick_over_90
-                .map_or(String::new(), |t| t.to_string()),
-        );
-        f.push(r.winner.clone().unwrap_or_default());
-        for k in kinds {
-            match r.kinds.iter().find(|s| s.name == *k) {
-                Some(s) => {
-                    f.push(format!("{:?}", s.phi));
-                    f.push(s.largest.to_string());
-                }
-                None => f.extend([String::new(), String::new()]),
-            }
-        }
-        f.extend((0..max_sites).map(|k| {
-            r.final_counts
-                .get(k)
-                .map_or(String::new(), |c| c.to_string())
-        }));
-        f.push(r.site_kinds.join(";"));
-        f.push(format!("{:?}", r.wall_seconds));
-        writeln!(
-            w,
-            "{}",
-            f.iter().map(|x| csv_field(x)).collect::<Vec<_>>().join(",")
-        )
-        .map_err(&e)?;
+    let header: Vec<String> = table.iter().map(|c| csv_field(&c.name)).collect();
+    writeln!(w, "{}", header.join(",")).map_err(&e)?;
+    for i in 0..rows {
+        let f: Vec<String> = table.iter().map(|c| csv_field(&c.data.csv(i))).collect();
+        writeln!(w, "{}", f.join(",")).map_err(&e)?;
     }
     w.flush().map_err(&e)
 }
@@ -517,6 +402,7 @@ fn write_series_csv(
     Ok(n)
 }
 
+#[cfg(feature = "parquet")]
 fn pq_err(path: &Path) -> impl Fn(parquet::errors::ParquetError) -> ExportError + '_ {
     move |err| ExportError::Parquet {
         path: path.display().to_string(),
@@ -524,6 +410,7 @@ fn pq_err(path: &Path) -> impl Fn(parquet::errors::ParquetError) -> ExportError 
     }
 }
 
+#[cfg(feature = "parquet")]
 fn arrow_err(path: &Path) -> impl Fn(arrow_schema::ArrowError) -> ExportError + '_ {
     move |err| ExportError::Parquet {
         path: path.display().to_string(),
@@ -531,6 +418,7 @@ fn arrow_err(path: &Path) -> impl Fn(arrow_schema::ArrowError) -> ExportError + 
     }
 }
 
+#[cfg(feature = "parquet")]
 fn parquet_writer(
     file: std::fs::File,
     out: &Path,
@@ -542,132 +430,47 @@ fn parquet_writer(
     parquet::arrow::ArrowWriter::try_new(file, schema, Some(props)).map_err(pq_err(out))
 }
 
+/// The tidy runs table (roost_store::record::tidy_runs) as Parquet: each
+/// column typed by its data, nullable where any run lacks a value.
+#[cfg(feature = "parquet")]
 fn write_runs_parquet(
-    rows: &[RunRow],
-    keys: &[String],
-    kinds: &[String],
-    max_sites: usize,
+    table: &[TidyColumn],
     file: std::fs::File,
     out: &Path,
 ) -> Result<(), ExportError> {
-    let mut fields = vec![
-        Field::new("run_id", DataType::UInt64, false),
-        Field::new("run_key", DataType::Utf8, false),
-        Field::new("cell", DataType::Utf8, false),
-        Field::new("arena", DataType::Utf8, true),
-        Field::new("robots", DataType::UInt32, false),
-        Field::new("informed", DataType::Float64, false),
-        Field::new("informed_count", DataType::UInt32, false),
-        Field::new("profile", DataType::Utf8, false),
-        Field::new("replicate", DataType::UInt32, false),
-        Field::new("seed", DataType::UInt64, false),
-        Field::new("ticks", DataType::UInt64, false),
-        Field::new("sample_every", DataType::UInt64, false),
-    ];
-    // An axis whose values are all numbers becomes a Float64 column.
-    let numeric: Vec<bool> = keys
-        .iter()
-        .map(|k| {
-            rows.iter()
-                .all(|r| r.params.get(k).is_none_or(|v| v.is_number()))
-        })
-        .collect();
-    for (k, &num) in keys.iter().zip(&numeric) {
-        fields.push(Field::new(
-            k,
-            if num {
-                DataType::Float64
-            } else {
-                DataType::Utf8
-            },
-            true,
-        ));
+    let mut fields = Vec::with_capacity(table.len());
+    let mut cols: Vec<ArrayRef> = Vec::with_capacity(table.len());
+    for c in table {
+        let (kind, array): (DataType, ArrayRef) = match &c.data {
+            TidyData::U32(v) => (
+                DataType::UInt32,
+                Arc::new(arrow_array::UInt32Array::from(v.clone())),
+            ),
+            TidyData::U64(v) => (
+                DataType::UInt64,
+                Arc::new(arrow_array::UInt64Array::from(v.clone())),
+            ),
+            TidyData::F64(v) => (
+                DataType::Float64,
+                Arc::new(arrow_array::Float64Array::from(v.clone())),
+            ),
+            TidyData::Num(v) => (
+                DataType::Float64,
+                Arc::new(arrow_array::Float64Array::from(
+                    v.iter()
+                        .map(|x| x.as_ref().and_then(serde_json::Number::as_f64))
+                        .collect::<Vec<_>>(),
+                )),
+            ),
+            TidyData::Text(v) => (
+                DataType::Utf8,
+                Arc::new(arrow_array::StringArray::from(v.clone())),
+            ),
+        };
+        fields.push(Field::new(&c.name, kind, c.data.has_gaps()));
+        cols.push(array);
     }
-    fields.push(Field::new("phi_b", DataType::Float64, false));
-    fields.push(Field::new("phi_w", DataType::Float64, false));
-    fields.push(Field::new("first_tick_over_90", DataType::UInt64, true));
-    fields.push(Field::new("winner", DataType::Utf8, true));
-    for k in kinds {
-        fields.push(Field::new(format!("phi_{k}"), DataType::Float64, true));
-        fields.push(Field::new(format!("largest_{k}"), DataType::UInt32, true));
-    }
-    for k in 0..max_sites {
-        fields.push(Field::new(format!("site_{k}"), DataType::UInt32, true));
-    }
-    fields.push(Field::new("site_colours", DataType::Utf8, false));
-    fields.push(Field::new("wall_seconds", DataType::Float64, false));
     let schema = Arc::new(Schema::new(fields));
-
-    let u64col = |f: &dyn Fn(&RunRow) -> u64| -> ArrayRef {
-        let mut b = UInt64Builder::new();
-        rows.iter().for_each(|r| b.append_value(f(r)));
-        Arc::new(b.finish())
-    };
-    let u32col = |f: &dyn Fn(&RunRow) -> u32| -> ArrayRef {
-        let mut b = UInt32Builder::new();
-        rows.iter().for_each(|r| b.append_value(f(r)));
-        Arc::new(b.finish())
-    };
-    let f64col = |f: &dyn Fn(&RunRow) -> f64| -> ArrayRef {
-        let mut b = Float64Builder::new();
-        rows.iter().for_each(|r| b.append_value(f(r)));
-        Arc::new(b.finish())
-    };
-    let strcol = |f: &dyn Fn(&RunRow) -> Option<String>| -> ArrayRef {
-        let mut b = StringBuilder::new();
-        rows.iter().for_each(|r| b.append_option(f(r)));
-        Arc::new(b.finish())
-    };
-    let mut cols: Vec<ArrayRef> = vec![
-        u64col(&|r| r.run_id),
-        strcol(&|r| Some(format!("{};rep={}", r.cell, r.replicate))),
-        strcol(&|r| Some(r.cell.clone())),
-        strcol(&|r| r.arena.clone()),
-        u32col(&|r| r.robots),
-        f64col(&|r| r.informed),
-        u32col(&|r| r.informed_count),
-        strcol(&|r| Some(r.profile.clone())),
-        u32col(&|r| r.replicate),
-        u64col(&|r| r.seed),
-        u64col(&|r| r.ticks),
-        u64col(&|r| r.sample_every),
-    ];
-    for (k, &num) in keys.iter().zip(&numeric) {
-        if num {
-            let mut b = Float64Builder::new();
-            rows.iter()
-                .for_each(|r| b.append_option(r.params.get(k).and_then(|v| v.as_f64())));
-            cols.push(Arc::new(b.finish()));
-        } else {
-            cols.push(strcol(&|r| param_text(r, k)));
-        }
-    }
-    cols.push(f64col(&|r| r.phi_b));
-    cols.push(f64col(&|r| r.phi_w));
-    let mut b = UInt64Builder::new();
-    rows.iter()
-        .for_each(|r| b.append_option(r.first_tick_over_90));
-    cols.push(Arc::new(b.finish()));
-    cols.push(strcol(&|r| r.winner.clone()));
-    for k in kinds {
-        let stat = |r: &RunRow| r.kinds.iter().find(|s| s.name == *k).cloned();
-        let mut b = Float64Builder::new();
-        rows.iter()
-            .for_each(|r| b.append_option(stat(r).map(|s| s.phi)));
-        cols.push(Arc::new(b.finish()));
-        let mut b = UInt32Builder::new();
-        rows.iter()
-            .for_each(|r| b.append_option(stat(r).map(|s| s.largest)));
-        cols.push(Arc::new(b.finish()));
-    }
-    for k in 0..max_sites {
-        let mut b = UInt32Builder::new();
-        rows.iter()
-            .for_each(|r| b.append_option(r.final_counts.get(k).copied()));
-        cols.push(Arc::new(b.finish()));
-    }
-    cols.push(strcol(&|r| Some(r.site_kinds.join(";"))));
-    cols.push(f64col(&|r| r.wall_seconds));
     let batch = RecordBatch::try_new(Arc::clone(&schema), cols).map_err(arrow_err(out))?;
     let mut w = parquet_writer(file, out, schema)?;
     w.write(&batch).map_err(pq_err(out))?;
@@ -675,6 +478,7 @@ fn write_runs_parquet(
     Ok(())
 }
 
+#[cfg(feature = "parquet")]
 fn write_series_parquet(
     reader: &roost_store::Reader,
     rows: &[RunRow],
@@ -743,6 +547,26 @@ fn write_series_parquet(
     }
     w.close().map_err(pq_err(out))?;
     Ok(n)
+}
+
+impl roost_core::Classify for ExportError {
+    fn class(&self) -> roost_core::ErrorClass {
+        use roost_core::ErrorClass;
+        match self {
+            ExportError::Store(e) => roost_core::Classify::class(e),
+            ExportError::Io { cause, .. } => roost_core::Classify::class(cause),
+            ExportError::Parquet { .. } => ErrorClass::Runtime,
+            ExportError::Refused { .. } => ErrorClass::Input,
+        }
+    }
+
+    fn io_error(&self) -> Option<&std::io::Error> {
+        match self {
+            ExportError::Store(e) => roost_core::Classify::io_error(e),
+            ExportError::Io { cause, .. } => roost_core::Classify::io_error(cause),
+            _ => None,
+        }
+    }
 }
 
 #[cfg(test)]

@@ -1,6 +1,7 @@
-//! `roost-sweep`: sweeps of many runs. A [`plan::Plan`] expands into runs
-//! with stable identities and seeds; [`run_sweep`] runs the missing ones in
-//! parallel and writes each finished run to the SQLite [`store`] in its own
+//! `roost-sweep`: sweeps of many runs. A [`roost_input::plan::Plan`] expands
+//! into runs with stable identities and seeds; [`run_sweep`] runs the
+//! missing ones in parallel and writes each finished run to the SQLite
+//! store ([`roost_store::Store`]) in its own
 //! transaction, so that a sweep can be interrupted (Ctrl-C, `kill -9`,
 //! power cut) and resumed with bit-identical results. Shards, merge, Slurm
 //! job arrays and CSV/Parquet export build on the same store.
@@ -12,8 +13,8 @@ pub mod slurm;
 mod sweep;
 
 pub use sweep::{
-    cell_row, open_store, row_for, run_sweep, sweep_info, Progress, ProgressFn, StopToken,
-    SweepError, SweepOptions, SweepSummary,
+    cell_row, merge, open_store, plan_hash_today, row_for, run_sweep, sweep_info, Progress,
+    ProgressFn, StopToken, SweepError, SweepOptions, SweepSummary,
 };
 
 /// The roost version stored in the `sweep` table.

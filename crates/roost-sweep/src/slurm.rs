@@ -378,6 +378,24 @@ pub fn submit(script: &Path, wait: bool) -> Result<String, SlurmError> {
     Ok(id)
 }
 
+impl roost_core::Classify for SlurmError {
+    fn class(&self) -> roost_core::ErrorClass {
+        use roost_core::ErrorClass;
+        match self {
+            SlurmError::Io { cause, .. } => roost_core::Classify::class(cause),
+            SlurmError::Submit { .. } => ErrorClass::Runtime,
+            _ => ErrorClass::Input,
+        }
+    }
+
+    fn io_error(&self) -> Option<&std::io::Error> {
+        match self {
+            SlurmError::Io { cause, .. } => roost_core::Classify::io_error(cause),
+            _ => None,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

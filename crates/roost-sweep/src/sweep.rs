@@ -55,26 +55,50 @@ pub struct Progress {
     pub finished: bool,
 }
 
-/// A progress callback (a terminal bar in the CLI, tqdm in Python).
-pub type ProgressFn = Arc<dyn Fn(&Progress) + Send + Sync>;
+/// A progress callback (a terminal bar in the CLI, tqdm in Python). It is
+/// called from the sweep's writer thread.
+pub type ProgressFn<'a> = &'a (dyn Fn(&Progress) + Sync);
 
 /// How to run a sweep.
 #[derive(Clone, Default)]
-pub struct SweepOptions {
+pub struct SweepOptions<'a> {
     /// Worker threads; 0 = all cores.
     pub jobs: usize,
     /// `Some((i, k))`: only the runs with id ≡ i (mod k).
     pub shard: Option<(u32, u32)>,
     /// Called when the sweep starts, after each stored run, and at the end.
-    pub progress: Option<ProgressFn>,
+    pub progress: Option<ProgressFn<'a>>,
     /// The command line, stored in the sweep table.
     pub command: String,
     /// Stops the sweep after its runs in flight when triggered.
     pub stop: StopToken,
-    /// Sleep before each run (tests interrupt sweeps of tiny runs with it).
-    pub run_delay: Option<Duration>,
-    /// Cap the store at this many pages, as a full disk would (tests).
-    pub max_store_pages: Option<u64>,
+}
+
+/// What the test suite may ask of a sweep, from the environment, in builds
+/// with the `test-hooks` feature only (the command line's and the Python
+/// package's test builds; never a release): `ROOST_TEST_RUN_DELAY_MS`
+/// sleeps before each run, so that a test can interrupt a sweep of tiny
+/// runs; `ROOST_TEST_MAX_STORE_PAGES` caps the store as a full disk would.
+#[derive(Clone, Copy, Debug, Default)]
+struct TestHooks {
+    run_delay: Option<Duration>,
+    max_store_pages: Option<u64>,
+}
+
+impl TestHooks {
+    #[cfg(feature = "test-hooks")]
+    fn from_env() -> TestHooks {
+        let var = |name: &str| std::env::var(name).ok().and_then(|v| v.parse::<u64>().ok());
+        TestHooks {
+            run_delay: var("ROOST_TEST_RUN_DELAY_MS").map(Duration::from_millis),
+            max_store_pages: var("ROOST_TEST_MAX_STORE_PAGES"),
+        }
+    }
+
+    #[cfg(not(feature = "test-hooks"))]
+    fn from_env() -> TestHooks {
+        TestHooks::default()
+    }
 }
 
 /// What a sweep did.
@@ -168,6 +192,7 @@ pub fn row_for(plan: &Plan, spec: &RunSpec, r: &RunResult) -> RunRow {
             .collect(),
         winner: r.winner.map(|k| arena.kinds[usize::from(k)].name.clone()),
         wall_seconds: r.wall_seconds,
+        metrics: roost_store::record::metrics_of(r),
     }
 }
 
@@ -201,10 +226,33 @@ pub fn cell_row(c: &CellSpec) -> CellRow<'_> {
     }
 }
 
+/// The hash a store's plan has today: [`Plan::hash`] of its stored
+/// `plan_toml`, which differs from the stored hash only for stores made
+/// before the hash became canonical (or the stored hash, should the plan
+/// no longer load).
+pub fn plan_hash_today(info: &SweepInfo) -> String {
+    Plan::from_toml_str(&info.plan_toml).map_or_else(|_| info.plan_hash.clone(), |p| p.hash())
+}
+
+/// Merges shard stores of one plan into `out`, comparing today's plan
+/// hashes ([`plan_hash_today`]), so that shards written by older and newer
+/// roosts merge.
+pub fn merge(
+    out: &Path,
+    inputs: &[std::path::PathBuf],
+) -> Result<roost_store::merge::MergeReport, roost_store::merge::MergeError> {
+    roost_store::merge::merge_with(out, inputs, &plan_hash_today)
+}
+
 /// Opens (or creates) the store of `plan` at `path` for writing.
 pub fn open_store(plan: &Plan, path: &Path, command: &str) -> Result<Store, StoreError> {
     let cells: Vec<CellRow> = plan.cell_specs().iter().map(cell_row).collect();
-    Store::open_or_create(path, &sweep_info(plan, command), &cells)
+    Store::open_or_create_migrating(
+        path,
+        &sweep_info(plan, command),
+        &cells,
+        plan.legacy_hash().as_deref(),
+    )
 }
 
 /// Runs the runs of `plan` (or of one shard) that `store` lacks. Resumable:
@@ -214,6 +262,15 @@ pub fn run_sweep(
     store: &Path,
     opts: &SweepOptions,
 ) -> Result<SweepSummary, SweepError> {
+    run_sweep_with(plan, store, opts, TestHooks::from_env())
+}
+
+fn run_sweep_with(
+    plan: &Plan,
+    store: &Path,
+    opts: &SweepOptions,
+    hooks: TestHooks,
+) -> Result<SweepSummary, SweepError> {
     let started = Instant::now();
     if let Some((index, count)) = opts.shard {
         if count == 0 || index >= count {
@@ -221,7 +278,7 @@ pub fn run_sweep(
         }
     }
     let mut db = open_store(plan, store, &opts.command)?;
-    if let Some(pages) = opts.max_store_pages {
+    if let Some(pages) = hooks.max_store_pages {
         db.limit_pages(pages)?;
     }
     let present = db.run_ids()?;
@@ -261,7 +318,7 @@ pub fn run_sweep(
             jobs,
             message: e.to_string(),
         })?;
-    let delay = opts.run_delay;
+    let delay = hooks.run_delay;
 
     // Set when the writer fails: workers stop taking new runs.
     let abort = Arc::new(AtomicBool::new(false));
@@ -349,6 +406,26 @@ pub fn run_sweep(
     Ok(summary)
 }
 
+impl roost_core::Classify for SweepError {
+    fn class(&self) -> roost_core::ErrorClass {
+        use roost_core::ErrorClass;
+        match self {
+            SweepError::Store(e) => roost_core::Classify::class(e),
+            SweepError::Shard { .. } => ErrorClass::Input,
+            SweepError::Threads { .. } => ErrorClass::Runtime,
+            SweepError::Run { cause, .. } => roost_core::Classify::class(cause),
+        }
+    }
+
+    fn io_error(&self) -> Option<&std::io::Error> {
+        match self {
+            SweepError::Store(e) => roost_core::Classify::io_error(e),
+            SweepError::Run { cause, .. } => roost_core::Classify::io_error(cause),
+            _ => None,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use std::sync::Mutex;
@@ -431,22 +508,25 @@ mod tests {
         let plan = Plan::from_toml_str(PLAN).unwrap();
         let path = scratch("stop");
         let stop = StopToken::new();
-        let seen = Arc::new(Mutex::new(Vec::new()));
-        let log = seen.clone();
+        let seen = Mutex::new(Vec::new());
         let token = stop.clone();
+        let record = |p: &Progress| {
+            seen.lock().unwrap().push(*p);
+            if p.done_now == 2 {
+                token.stop();
+            }
+        };
         let opts = SweepOptions {
             jobs: 1,
             stop: stop.clone(),
-            run_delay: Some(Duration::from_millis(20)),
-            progress: Some(Arc::new(move |p: &Progress| {
-                log.lock().unwrap().push(*p);
-                if p.done_now == 2 {
-                    token.stop();
-                }
-            })),
+            progress: Some(&record),
             ..SweepOptions::default()
         };
-        let s = run_sweep(&plan, &path, &opts).unwrap();
+        let slow = TestHooks {
+            run_delay: Some(Duration::from_millis(20)),
+            ..TestHooks::default()
+        };
+        let s = run_sweep_with(&plan, &path, &opts, slow).unwrap();
         assert!(s.interrupted);
         assert!((2..6).contains(&s.done_now), "{}", s.done_now);
         assert_eq!(stored(&path).len() as u64, s.done_now);
@@ -474,10 +554,13 @@ mod tests {
         let path = scratch("full");
         let opts = SweepOptions {
             jobs: 1,
-            max_store_pages: Some(30),
             ..SweepOptions::default()
         };
-        let e = run_sweep(&plan, &path, &opts).unwrap_err();
+        let full = TestHooks {
+            max_store_pages: Some(30),
+            ..TestHooks::default()
+        };
+        let e = run_sweep_with(&plan, &path, &opts, full).unwrap_err();
         assert!(
             matches!(e, SweepError::Store(StoreError::Sqlite { .. })),
             "{e}"

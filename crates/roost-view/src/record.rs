@@ -322,6 +322,24 @@ impl Replay {
     }
 }
 
+impl roost_core::Classify for RecordError {
+    fn class(&self) -> roost_core::ErrorClass {
+        match self {
+            RecordError::Io { cause, .. } => roost_core::Classify::class(cause),
+            RecordError::Scenario(e) => roost_core::Classify::class(e),
+            _ => roost_core::ErrorClass::Input,
+        }
+    }
+
+    fn io_error(&self) -> Option<&std::io::Error> {
+        match self {
+            RecordError::Io { cause, .. } => roost_core::Classify::io_error(cause),
+            RecordError::Scenario(e) => roost_core::Classify::io_error(e),
+            _ => None,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -371,6 +371,26 @@ pub fn inspect_gif(bytes: &[u8]) -> Result<(u16, u16, usize), gif::DecodingError
     Ok((w, h, n))
 }
 
+impl roost_core::Classify for RenderError {
+    fn class(&self) -> roost_core::ErrorClass {
+        use roost_core::ErrorClass;
+        match self {
+            RenderError::Options(_) => ErrorClass::Input,
+            RenderError::Scenario(e) => roost_core::Classify::class(e),
+            RenderError::Gif(gif::EncodingError::Io(e)) => roost_core::Classify::class(e),
+            RenderError::Gif(_) | RenderError::Png { .. } => ErrorClass::Runtime,
+        }
+    }
+
+    fn io_error(&self) -> Option<&std::io::Error> {
+        match self {
+            RenderError::Scenario(e) => roost_core::Classify::io_error(e),
+            RenderError::Gif(gif::EncodingError::Io(e)) => roost_core::Classify::io_error(e),
+            _ => None,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

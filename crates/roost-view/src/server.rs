@@ -13,7 +13,7 @@
 //! every response carries [`SECURITY_HEADERS`] and a Content-Security-Policy
 //! that lets the page load only its own files and open a WebSocket only to
 //! the host it was loaded from. Connections are accepted by
-//! [`conn`](crate::conn) (header-read timeout, connection limit).
+//! `conn` (header-read timeout, connection limit).
 
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicUsize, Ordering};

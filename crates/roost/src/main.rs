@@ -1,12 +1,26 @@
 //! `roost`: the command-line front end. Thin by design: every subcommand parses
 //! its flags into a validated settings value and hands it to a library crate.
-//! Errors are printed once, as a chain (`{:#}`), and end the process with the
-//! code of ARCHITECTURE.md's error policy (see [`exit_code`]); nothing here
-//! panics on bad input.
+//! Errors are printed once, as a chain, and end the process with the code
+//! of ARCHITECTURE.md's error policy, which each error's class decides
+//! ([`error::Error::code`]); nothing here panics on bad input or on a
+//! failed stderr.
 #![forbid(unsafe_code)]
+// The doc comments of the flag structs are clap's `--help` text, written
+// for a terminal (`[::1]`, `<vary>`), not rustdoc's Markdown.
+#![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
+
+/// `eprintln!` that never panics: a failed stderr (`2>/dev/full`, a full
+/// log file system under Slurm) must not stop a command or lose its
+/// results, so messages to it are best effort.
+macro_rules! note {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr().lock(), $($arg)*);
+    }};
+}
 
 mod cmd;
-mod limits;
+mod error;
 mod progress;
 mod signal;
 
@@ -76,99 +90,11 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
-            let code = exit_code(&err);
+            let code = err.code();
             if code != 0 {
-                eprintln!("error: {err:#}");
+                note!("error: {err}");
             }
             ExitCode::from(code)
         }
-    }
-}
-
-/// A command stopped by Ctrl-C after storing its runs in flight.
-#[derive(Debug)]
-pub struct Interrupted(pub String);
-
-impl std::fmt::Display for Interrupted {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for Interrupted {}
-
-/// The error policy: 0 for a closed pipe (`roost ode … | head` ends
-/// quietly, as in ripgrep), 130 for an interrupt, 1 for a failure at run
-/// time (disk, SQLite, drawing, a fit that does not converge), 2 for bad usage or bad input (everything
-/// else: every library error that names a field, a value or a file the
-/// user gave). clap exits with 2 on bad flags by itself.
-fn exit_code(err: &anyhow::Error) -> u8 {
-    use roost_store::StoreError;
-    let mut runtime = false;
-    for cause in err.chain() {
-        // A path the user gave that cannot be used is bad input (2); only
-        // the library errors below are failures at run time.
-        if let Some(e) = cause.downcast_ref::<std::io::Error>() {
-            if e.kind() == std::io::ErrorKind::BrokenPipe {
-                return 0;
-            }
-        }
-        if cause.is::<Interrupted>() {
-            return 130;
-        }
-        // A store error wrapped transparently (sweep, export, merge) is not
-        // a cause of its own in the chain: look inside.
-        let store = cause
-            .downcast_ref::<StoreError>()
-            .or_else(|| match cause.downcast_ref::<roost_sweep::SweepError>() {
-                Some(roost_sweep::SweepError::Store(e)) => Some(e),
-                _ => None,
-            })
-            .or_else(
-                || match cause.downcast_ref::<roost_sweep::export::ExportError>() {
-                    Some(roost_sweep::export::ExportError::Store(e)) => Some(e),
-                    _ => None,
-                },
-            )
-            .or_else(
-                || match cause.downcast_ref::<roost_store::merge::MergeError>() {
-                    Some(roost_store::merge::MergeError::Store(e)) => Some(e),
-                    _ => None,
-                },
-            );
-        runtime |= matches!(
-            store,
-            Some(StoreError::Sqlite { .. } | StoreError::Io { .. })
-        ) || matches!(
-            cause.downcast_ref::<roost_report::ReportError>(),
-            Some(
-                roost_report::ReportError::Io { .. }
-                    | roost_report::ReportError::Plot { .. }
-                    | roost_report::ReportError::Ode {
-                        cause: roost_ode::OdeError::NoConvergence { .. }
-                            | roost_ode::OdeError::Io { .. }
-                            | roost_ode::OdeError::Plot { .. },
-                        ..
-                    }
-            )
-        ) || matches!(
-            cause.downcast_ref::<roost_sweep::export::ExportError>(),
-            Some(
-                roost_sweep::export::ExportError::Io { .. }
-                    | roost_sweep::export::ExportError::Parquet { .. }
-            )
-        ) || matches!(
-            cause.downcast_ref::<roost_ode::OdeError>(),
-            Some(
-                roost_ode::OdeError::Io { .. }
-                    | roost_ode::OdeError::Plot { .. }
-                    | roost_ode::OdeError::NoConvergence { .. }
-            )
-        );
-    }
-    if runtime {
-        1
-    } else {
-        2
     }
 }

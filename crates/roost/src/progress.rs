@@ -1,15 +1,18 @@
-//! Progress of a sweep on stderr: an indicatif bar on a terminal (runs
-//! done/total, runs/s, robot-ticks/s, ETA), plain log lines every
+//! What a pipeline tells the user, on stderr: its lines and warnings, and
+//! the progress of a sweep as an indicatif bar on a terminal (runs
+//! done/total, runs/s, robot-ticks/s, ETA), or plain log lines every
 //! `ROOST_PROGRESS_SECONDS` (default 10) seconds otherwise, so that batch
-//! logs stay readable. The sweep library only calls a callback; this is
-//! the command line's.
+//! logs stay readable. The libraries only send events; this is the command
+//! line's rendering of them. A failed stderr loses the message, never the
+//! command's work.
 
 use std::io::IsTerminal;
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use roost_sweep::{Progress, ProgressFn};
+use roost_pipeline::Event;
+use roost_sweep::Progress;
 
 struct Terminal {
     bar: Option<ProgressBar>,
@@ -17,19 +20,29 @@ struct Terminal {
     every: Duration,
 }
 
-/// The sweep callback of the command line.
-pub fn on_stderr() -> ProgressFn {
+/// The command line's observer of a pipeline: lines and the sweep's
+/// progress on stderr unless `quiet`; warnings always.
+pub fn on_stderr(quiet: bool) -> impl Fn(&Event<'_>) + Sync {
     let every = std::env::var("ROOST_PROGRESS_SECONDS")
         .ok()
         .and_then(|v| v.parse::<f64>().ok())
         .filter(|s| s.is_finite() && *s >= 0.0)
         .map_or(Duration::from_secs(10), Duration::from_secs_f64);
+    // One bar per sweep: a stage of `roost calibrate` starts a new one.
     let state = Mutex::new(None::<Terminal>);
-    Arc::new(move |p: &Progress| {
-        let mut state = state.lock().unwrap_or_else(|e| e.into_inner());
-        let t = state.get_or_insert_with(|| start(p, every));
-        update(t, p);
-    })
+    move |e: &Event<'_>| match e {
+        Event::Line(line) if !quiet => note!("{line}"),
+        Event::Warning(w) => note!("warning: {w}"),
+        Event::Sweep(p) if !quiet => {
+            let mut state = state.lock().unwrap_or_else(|e| e.into_inner());
+            let t = state.get_or_insert_with(|| start(p, every));
+            update(t, p);
+            if p.finished {
+                *state = None;
+            }
+        }
+        _ => {}
+    }
 }
 
 fn start(p: &Progress, every: Duration) -> Terminal {
@@ -47,7 +60,7 @@ fn start(p: &Progress, every: Duration) -> Terminal {
         bar
     });
     if bar.is_none() {
-        eprintln!(
+        note!(
             "sweep: {}/{} runs already in the store; running {}",
             p.done_before,
             p.total,
@@ -80,7 +93,7 @@ fn update(t: &mut Terminal, p: &Progress) {
             bar.finish();
         }
         if p.done_now > 0 || p.done_before < p.total {
-            eprintln!(
+            note!(
                 "sweep: {}/{} runs in the store; {} run now in {} ({rps:.2} runs/s, {rtps:.3e} robot-ticks/s)",
                 p.done_before + p.done_now,
                 p.total,
@@ -96,7 +109,7 @@ fn update(t: &mut Terminal, p: &Progress) {
     } else if p.done_now > 0 && t.last_log.elapsed() >= t.every {
         t.last_log = Instant::now();
         let done = p.done_before + p.done_now;
-        eprintln!(
+        note!(
             "sweep: {done}/{} runs ({:.1} %), {rps:.2} runs/s, {rtps:.3e} robot-ticks/s, ETA {}",
             p.total,
             100.0 * done as f64 / p.total.max(1) as f64,

@@ -21,10 +21,10 @@ pub fn interrupt_token() -> StopToken {
             // action: the process ends, and committed runs are still safe.
             let _ = ctrlc::set_handler(move || {
                 if PRESSES.fetch_add(1, Ordering::SeqCst) >= 1 {
-                    eprintln!("interrupted again; stopping now (runs in flight are lost)");
+                    note!("interrupted again; stopping now (runs in flight are lost)");
                     std::process::exit(130);
                 }
-                eprintln!("interrupted; finishing the runs in flight (Ctrl-C again to stop now)");
+                note!("interrupted; finishing the runs in flight (Ctrl-C again to stop now)");
                 handler_token.stop();
             });
             token

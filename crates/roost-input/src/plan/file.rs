@@ -69,7 +69,27 @@ pub(super) struct Parsed {
 pub(super) fn parse(text: &str, dir: &Path) -> Result<Parsed, PlanError> {
     let file: PlanFile =
         toml::from_str(text).map_err(|e| PlanError::Parse(e.to_string().trim_end().into()))?;
-    let at = |key: &str, e: PlanError| e.at(locate(text, key));
+    check(file, dir, &|key| locate(text, key))
+}
+
+/// Reads a plan given as a TOML value, in the layout of a plan file: how a
+/// program builds a plan (calibration, the Python package's dicts) without
+/// writing text.
+pub(super) fn parse_table(table: toml::Table, dir: &Path) -> Result<Parsed, PlanError> {
+    let file: PlanFile = toml::Value::Table(table)
+        .try_into()
+        .map_err(|e: toml::de::Error| PlanError::Parse(e.to_string().trim_end().into()))?;
+    check(file, dir, &|_| None)
+}
+
+/// Checks a plan file's settings; `locate` gives a key's line and column
+/// in the text, where there is one.
+fn check(
+    file: PlanFile,
+    dir: &Path,
+    locate: &dyn Fn(&str) -> Option<(usize, usize)>,
+) -> Result<Parsed, PlanError> {
+    let at = |key: &str, e: PlanError| e.at(locate(key));
     match file.version {
         Some(PLAN_VERSION) => {}
         Some(v) => {

@@ -229,6 +229,15 @@ pub struct Axis {
     pub values: Vec<toml::Value>,
 }
 
+/// How [`Plan::identity_text`] writes a custom base scenario.
+#[derive(Clone, Copy)]
+enum BaseText {
+    /// Its resolved values, one canonical line per parameter.
+    Resolved,
+    /// Its TOML text as given (stores made before the canonical hash).
+    Verbatim,
+}
+
 /// The base scenario every cell starts from.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Base {
@@ -364,6 +373,15 @@ impl Plan {
         Plan::parse(text, Path::new(""))
     }
 
+    /// A plan given as a TOML value in the layout of a plan file, checked
+    /// as a file is: how a program builds a plan as a value (calibration's
+    /// stages) instead of writing and editing text. `base.scenario` is
+    /// relative to the current directory.
+    pub fn from_table(table: toml::Table) -> Result<Plan, PlanError> {
+        let p = file::parse_table(table, Path::new(""))?;
+        Plan::expanded(p, |e| e)
+    }
+
     /// The same plan with another base profile (`--profile`); refused when
     /// the plan has a profile axis or a custom scenario.
     pub fn with_profile(mut self, profile: Profile) -> Result<Plan, PlanError> {
@@ -382,6 +400,29 @@ impl Plan {
             ));
         }
         self.base.profile = profile;
+        self.cells = expand::expand(&self.base, &self.axes, self.combine, self.replicates)?;
+        Ok(self)
+    }
+
+    /// A trial of this plan: `replicates` runs per cell (the first
+    /// replicates, with the seeds of the full plan) and runs of `ticks`
+    /// ticks, where given; `-trial` is appended to its name. How a user
+    /// checks a long study's whole pipeline in seconds (`roost paper --runs 2
+    /// --ticks 2000`).
+    pub fn trial(mut self, replicates: Option<u32>, ticks: Option<u64>) -> Result<Plan, PlanError> {
+        if let Some(r) = replicates {
+            if r == 0 {
+                return Err(invalid("runs", 0, "at least 1 run per cell"));
+            }
+            self.replicates = r;
+        }
+        if let Some(t) = ticks {
+            if t == 0 {
+                return Err(invalid("ticks", 0, "at least 1 tick"));
+            }
+            self.base.ticks = t;
+        }
+        self.name = Some(format!("{}-trial", self.name.as_deref().unwrap_or("plan")));
         self.cells = expand::expand(&self.base, &self.axes, self.combine, self.replicates)?;
         Ok(self)
     }
@@ -464,8 +505,22 @@ impl Plan {
     }
 
     /// The plan's identity as canonical text (see [`crate::canonical`]):
-    /// its settings, then every cell's key and fully resolved scenario.
+    /// its settings, the resolved base scenario, then every cell's key and
+    /// fully resolved scenario. Only values enter it, never the text a user
+    /// wrote: a comment, another layout or another TOML serialiser gives
+    /// the same text.
     pub fn canonical_text(&self) -> String {
+        self.identity_text(BaseText::Resolved)
+    }
+
+    /// The canonical text as roost 0.1 wrote it before the plan hash became
+    /// canonical: the base scenario entered as its TOML text. Only stores
+    /// made then carry digests of it ([`Plan::legacy_hash`]).
+    fn legacy_canonical_text(&self) -> String {
+        self.identity_text(BaseText::Verbatim)
+    }
+
+    fn identity_text(&self, base_text: BaseText) -> String {
         use crate::canonical::{quoted, scenario, value};
         let mut t = format!(
             "version = {PLAN_VERSION}\nname = {}\nmaster_seed = {}\nreplicates = {}\ncombine = {}\n",
@@ -476,7 +531,15 @@ impl Plan {
         );
         let b = &self.base;
         match &b.scenario_toml {
-            Some(s) => t.push_str(&format!("base.scenario_toml = {}\n", quoted(s))),
+            Some(s) => match (base_text, crate::scenario::parse_scenario(s)) {
+                (BaseText::Resolved, Ok(resolved)) => {
+                    t.push_str("#base scenario\n");
+                    t.push_str(&scenario(&resolved));
+                }
+                // A loaded plan's base scenario always parses (it was
+                // validated when the plan was read).
+                _ => t.push_str(&format!("base.scenario_toml = {}\n", quoted(s))),
+            },
             None => t.push_str(&format!(
                 "base.arena = {}\nbase.profile = {}\n",
                 quoted(&b.arena.name()),
@@ -512,6 +575,16 @@ impl Plan {
     /// the plan or any cell's resolved scenario changed.
     pub fn hash(&self) -> String {
         seed::digest(&self.canonical_text())
+    }
+
+    /// The hash a store made before the hash became canonical carries for
+    /// this plan, when it differs from [`Plan::hash`] (only plans with a
+    /// scenario file or inline scenario): such a store is still this
+    /// plan's, and is migrated to [`Plan::hash`] when a sweep opens it.
+    pub fn legacy_hash(&self) -> Option<String> {
+        self.base.scenario_toml.as_ref()?;
+        let old = seed::digest(&self.legacy_canonical_text());
+        (old != self.hash()).then_some(old)
     }
 
     /// The cells, in plan order.
@@ -555,8 +628,16 @@ impl Plan {
 
     fn parse(text: &str, dir: &Path) -> Result<Plan, PlanError> {
         let p = file::parse(text, dir)?;
-        let cells = expand::expand(&p.base, &p.axes, p.combine, p.replicates)
-            .map_err(|e| locate_cell_error(text, e))?;
+        Plan::expanded(p, |e| locate_cell_error(text, e))
+    }
+
+    /// The plan of checked settings, its cells expanded; `locate` places a
+    /// cell's error in the text it came from.
+    fn expanded(
+        p: file::Parsed,
+        locate: impl Fn(PlanError) -> PlanError,
+    ) -> Result<Plan, PlanError> {
+        let cells = expand::expand(&p.base, &p.axes, p.combine, p.replicates).map_err(locate)?;
         file::check_distinct(&cells)?;
         Ok(Plan {
             name: p.name,
@@ -577,6 +658,26 @@ impl Plan {
             .step_by(count.max(1) as usize)
             .filter_map(|i| self.run(i))
             .collect()
+    }
+}
+
+impl roost_core::Classify for PlanError {
+    fn class(&self) -> roost_core::ErrorClass {
+        match self {
+            PlanError::Io { cause, .. } => roost_core::Classify::class(cause),
+            PlanError::Cell { cause, .. } => roost_core::Classify::class(cause),
+            PlanError::InFile { inner, .. } => roost_core::Classify::class(&**inner),
+            _ => roost_core::ErrorClass::Input,
+        }
+    }
+
+    fn io_error(&self) -> Option<&std::io::Error> {
+        match self {
+            PlanError::Io { cause, .. } => roost_core::Classify::io_error(cause),
+            PlanError::Cell { cause, .. } => roost_core::Classify::io_error(cause),
+            PlanError::InFile { inner, .. } => roost_core::Classify::io_error(&**inner),
+            _ => None,
+        }
     }
 }
 

@@ -3,7 +3,8 @@
 
 use std::time::Instant;
 
-use anyhow::{bail, Context, Result};
+use crate::bail;
+use crate::error::{Context, Result};
 use clap::Args;
 use roost_core::{Experiment, Profile, Scenario, World};
 use serde::Serialize;
@@ -209,7 +210,8 @@ fn check(args: &BenchArgs, profile: Profile) -> Result<()> {
         }
         let scenario = Scenario::preset(Experiment::I, robots, 0.1, profile)
             .with_context(|| format!("--large {robots}"))?;
-        crate::limits::check_memory(&scenario).with_context(|| format!("--large {robots}"))?;
+        roost_pipeline::limits::check_memory(&scenario)
+            .with_context(|| format!("--large {robots}"))?;
     }
     Ok(())
 }
@@ -232,7 +234,7 @@ pub fn main(args: BenchArgs) -> Result<()> {
         for threads in [1usize, 2] {
             let row = bench_large(robots, threads, args.seconds, profile)?;
             if !args.json {
-                eprintln!(
+                note!(
                     "first ticks, N = {:8}, {} thread(s): {:8.1} ticks/s, {:.3e} robot-ticks/s, set-up {:.2} s, {:.0} B/robot (heap), {}",
                     row.robots,
                     row.threads,
@@ -250,7 +252,7 @@ pub fn main(args: BenchArgs) -> Result<()> {
     let mut kinds_rows: Vec<KindsRow> = Vec::new();
     let mut cases: Vec<(usize, GroupsAccept)> = vec![(2, GroupsAccept::NoGroups)];
     for &k in &args.kinds {
-        anyhow::ensure!(
+        crate::ensure!(
             (1..=BENCH_READINGS.len()).contains(&k),
             "--kinds = {k}: expected 1 to {} kinds",
             BENCH_READINGS.len()
@@ -302,7 +304,7 @@ pub fn main(args: BenchArgs) -> Result<()> {
             relative_to_two_kinds: rate / base,
         };
         if !args.json {
-            eprintln!(
+            note!(
                 "ring of 8 sites, {} kinds, {} groups ({}), N = {}: {:.3e} robot-ticks/s on one core ({:.2} × two kinds), {:.0} % aggregated",
                 row.kinds,
                 row.groups,
@@ -325,10 +327,13 @@ pub fn main(args: BenchArgs) -> Result<()> {
         projected_study_seconds: projected,
     };
     if args.json {
-        out!("{}", serde_json::to_string(&report)?);
+        out!(
+            "{}",
+            serde_json::to_string(&report).map_err(crate::error::Error::json)?
+        );
     } else {
         for (name, seconds) in &report.projected_study_seconds {
-            eprintln!(
+            note!(
                 "projected wall time of `roost paper --profile {name}` (19,800 runs) on {cores} cores: {:.1} min",
                 seconds / 60.0
             );
@@ -363,9 +368,12 @@ fn bench_grid(args: &BenchArgs, profile: Profile, rows: &mut Vec<GridRow>) -> Re
                 robot_ticks_per_second: rate,
             };
             if !args.json {
-                eprintln!(
+                note!(
                     "{:10} arena {:3} N = {:3}: {:.3e} robot-ticks/s on one core",
-                    row.profile, row.arena, row.robots, row.robot_ticks_per_second
+                    row.profile,
+                    row.arena,
+                    row.robots,
+                    row.robot_ticks_per_second
                 );
             }
             rows.push(row);
@@ -379,7 +387,7 @@ fn bench_large(robots: u32, threads: usize, seconds: f64, profile: Profile) -> R
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .context("cannot start worker threads")?;
+        .map_err(|e| crate::error::Error::runtime(format!("cannot start worker threads: {e}")))?;
     let rss_before = resident_bytes();
     let start = Instant::now();
     let mut world = World::new(&scenario, 1)?;

@@ -1,13 +1,14 @@
 //! `roost compare`: a store's runs against reference runs of another
 //! simulator (ARGoS running the authors' code), condition by condition,
-//! with Fisher and Kolmogorov–Smirnov tests and ECDF figures. The
-//! statistics live in `roost-report::compare`.
+//! with Fisher and Kolmogorov–Smirnov tests and ECDF figures. The work is
+//! `roost_pipeline::compare`.
 
 use std::path::PathBuf;
 
-use anyhow::Result;
 use clap::Args;
-use roost_report::compare::{compare, comparison_table, write_comparison};
+use roost_pipeline::CompareOptions;
+
+use crate::error::Result;
 
 /// Flags of `roost compare`.
 #[derive(Args)]
@@ -26,14 +27,17 @@ pub struct CompareArgs {
 
 /// Runs `roost compare`.
 pub fn main(args: CompareArgs) -> Result<()> {
-    let comparisons = compare(&args.store, &args.references)?;
-    super::out_raw(&comparison_table(&comparisons).to_text())?;
-    if let Some(out) = &args.out {
-        super::report::check_writable(out)?;
-        let files = write_comparison(&comparisons, out)?;
-        eprintln!(
+    let opts = CompareOptions {
+        store: args.store,
+        references: args.references,
+        out: args.out,
+    };
+    let c = roost_pipeline::compare(&opts, &crate::progress::on_stderr(false))?;
+    super::out_raw(&c.table.to_text())?;
+    if let Some(out) = &opts.out {
+        note!(
             "roost compare: wrote {} files to {}",
-            files.len(),
+            c.files.len(),
             out.display()
         );
     }

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use crate::error::{Context, Result};
 use clap::{Args, ValueEnum};
 use roost_sweep::export::{export, Format};
 
@@ -38,7 +38,7 @@ pub fn main(args: ExportArgs) -> Result<()> {
     };
     let s = export(&args.store, format, &args.out)
         .with_context(|| format!("exporting {}", args.store.display()))?;
-    eprintln!(
+    note!(
         "export: {} runs to {}, {} samples to {}",
         s.runs,
         s.runs_path.display(),

@@ -2,7 +2,8 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Result};
+use crate::bail;
+use crate::error::Result;
 use clap::Args;
 
 /// `roost merge` options.
@@ -21,9 +22,9 @@ pub struct MergeArgs {
 }
 
 pub fn main(args: MergeArgs) -> Result<()> {
-    let r = roost_store::merge::merge(&args.out, &args.inputs)?;
+    let r = roost_sweep::merge(&args.out, &args.inputs)?;
     let have = r.total_runs - r.missing.len() as u64;
-    eprintln!(
+    note!(
         "merge: {} stores into {}: {have}/{} runs ({} added now, {} duplicated and identical, {} missing)",
         r.inputs,
         args.out.display(),
@@ -35,7 +36,7 @@ pub fn main(args: MergeArgs) -> Result<()> {
     if !r.missing.is_empty() {
         let shown: Vec<String> = r.missing.iter().take(20).map(u64::to_string).collect();
         let more = if r.missing.len() > 20 { ", ..." } else { "" };
-        eprintln!("merge: missing run ids: {}{more}", shown.join(", "));
+        note!("merge: missing run ids: {}{more}", shown.join(", "));
         if args.complete {
             bail!(
                 "{} runs of the plan are missing from {}",

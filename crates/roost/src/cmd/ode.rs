@@ -4,7 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{anyhow, bail, Context, Result};
+use crate::bail;
+use crate::error::{Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
 use roost_ode::bifurcation::{panel, paper_params, Panel};
 use roost_ode::equilibria::{check_resolution, equilibria, Equilibrium, Stability};
@@ -357,10 +358,10 @@ pub struct FitArgs {
 }
 
 /// Turns a library error into one that names the command-line flag.
-fn flag(e: OdeError) -> anyhow::Error {
+fn flag(e: OdeError) -> crate::error::Error {
     match &e {
-        OdeError::Invalid { name, .. } => anyhow!("--{name}: {e}"),
-        _ => anyhow::Error::new(e),
+        OdeError::Invalid { name, .. } => crate::error::Error::input(format!("--{name}: {e}")),
+        _ => e.into(),
     }
 }
 
@@ -394,7 +395,10 @@ fn bifurcation(a: BifurcationArgs) -> Result<()> {
     plot::bifurcation_figure(&panels, &svg, &png).context("drawing the bifurcation figure")?;
     if a.json {
         let v = json!({ "model": kind.name(), "panels": panels });
-        out!("{}", serde_json::to_string(&v)?);
+        out!(
+            "{}",
+            serde_json::to_string(&v).map_err(crate::error::Error::json)?
+        );
         return Ok(());
     }
     out!(
@@ -450,7 +454,10 @@ fn equilibria_cmd(a: EquilibriaArgs) -> Result<()> {
             "gamma": m.params.gamma, "sigma": m.params.sigma, "rho": a.rho,
             "equilibria": eq.iter().map(equilibrium_json).collect::<Vec<_>>(),
         });
-        out!("{}", serde_json::to_string(&v)?);
+        out!(
+            "{}",
+            serde_json::to_string(&v).map_err(crate::error::Error::json)?
+        );
         return Ok(());
     }
     out!(
@@ -496,9 +503,9 @@ fn equilibria_cmd(a: EquilibriaArgs) -> Result<()> {
 /// Parses `PHI_B,PHI_W`.
 fn parse_from(s: &str) -> Result<(f64, f64)> {
     let bad = || {
-        anyhow!(
+        crate::error::Error::input(format!(
             "--from {s:?}: expected PHI_B,PHI_W, two numbers separated by a comma (e.g. 0.1,0.8)"
-        )
+        ))
     };
     let (b, w) = s.split_once(',').ok_or_else(bad)?;
     let b: f64 = b.trim().parse().map_err(|_| bad())?;
@@ -584,7 +591,8 @@ fn fold_curve_cmd(a: FoldCurveArgs) -> Result<()> {
                 ..a.model.params()
             };
             if v.is_finite() && v > 0.0 {
-                check_resolution(&p).map_err(|e| anyhow!("--{name}: {e}"))?;
+                check_resolution(&p)
+                    .map_err(|e| crate::error::Error::input(format!("--{name}: {e}")))?;
             }
         }
     } else {
@@ -606,7 +614,10 @@ fn fold_curve_cmd(a: FoldCurveArgs) -> Result<()> {
     );
     plot::fold_curve_figure(&fc, &svg, &png).context("drawing the fold curve")?;
     if a.json {
-        out!("{}", serde_json::to_string(&fc)?);
+        out!(
+            "{}",
+            serde_json::to_string(&fc).map_err(crate::error::Error::json)?
+        );
         return Ok(());
     }
     out!(
@@ -650,7 +661,7 @@ fn fit_cmd(a: FitArgs) -> Result<()> {
         _ => ModelKind::Paper,
     };
     let set = a.fit.settings(kind)?;
-    super::report::check_writable(&a.out)?;
+    roost_pipeline::check_writable(&a.out)?;
     let routes = match a.route {
         RouteArg::Both => Routes::Both,
         RouteArg::TimeCourses => Routes::TimeCourses,
@@ -668,7 +679,7 @@ fn fit_cmd(a: FitArgs) -> Result<()> {
         let mut with: Vec<(usize, roost_ode::fsm::FsmModel, String)> = Vec::new();
         for (i, (c, m)) in conds.iter().zip(&models).enumerate() {
             let Some(m) = m else {
-                eprintln!(
+                note!(
                     "warning: {}: the store has no scenario for this condition; no FSM model",
                     c.label()
                 );
@@ -686,7 +697,8 @@ fn fit_cmd(a: FitArgs) -> Result<()> {
         files.extend([f.svg, f.png]);
         let json_text = serde_json::to_string_pretty(
             &json!({ "model": "fsm", "conditions": derivations, "panels": panels }),
-        )?;
+        )
+        .map_err(crate::error::Error::json)?;
         let path = a.out.join("fsm.json");
         std::fs::write(&path, &json_text).with_context(|| format!("writing {}", path.display()))?;
         files.push(path);
@@ -757,7 +769,8 @@ fn fit_cmd(a: FitArgs) -> Result<()> {
         let f = confront::diagrams_figure(&a.out, "fit-bifurcation", &panels)?;
         files.extend([f.svg, f.png]);
         let json_text =
-            serde_json::to_string_pretty(&json!({ "model": kind.name(), "fits": records }))?;
+            serde_json::to_string_pretty(&json!({ "model": kind.name(), "fits": records }))
+                .map_err(crate::error::Error::json)?;
         let path = a.out.join("fits.json");
         std::fs::write(&path, &json_text).with_context(|| format!("writing {}", path.display()))?;
         files.push(path);
@@ -767,7 +780,7 @@ fn fit_cmd(a: FitArgs) -> Result<()> {
             out!("{}", table.to_text());
         }
     }
-    eprintln!(
+    note!(
         "roost ode fit: {} conditions in {:.1} s; wrote {} files in {}",
         conds.len(),
         t0.elapsed().as_secs_f64(),
@@ -780,7 +793,7 @@ fn fit_cmd(a: FitArgs) -> Result<()> {
 fn compare_cmd(a: CompareArgs) -> Result<()> {
     use roost_report::confront::{self, Routes};
     let set = a.fit.settings(ModelKind::Paper)?;
-    super::report::check_writable(&a.out)?;
+    roost_pipeline::check_writable(&a.out)?;
     let t0 = std::time::Instant::now();
     let conds = confront::load_conditions(&a.fit.store, true)
         .with_context(|| format!("--store {}", a.fit.store.display()))?;
@@ -820,14 +833,15 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
             .collect();
         out!(
             "{}",
-            serde_json::to_string(&json!({ "comparisons": rows }))?
+            serde_json::to_string(&json!({ "comparisons": rows }))
+                .map_err(crate::error::Error::json)?
         );
     } else {
         for t in &sec.tables[..3] {
             out!("{}", t.to_text());
         }
     }
-    eprintln!(
+    note!(
         "roost ode compare: {} conditions in {:.1} s; {} figures and {} tables in {}",
         conds.len(),
         t0.elapsed().as_secs_f64(),

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use crate::error::{Context, Result};
 use clap::Args;
 use roost_view::render::{self, RenderOptions};
 
@@ -35,7 +35,7 @@ pub struct RenderArgs {
 
 pub fn main(args: RenderArgs) -> Result<()> {
     let scenario = args.scenario.scenario()?;
-    crate::limits::check_memory(&scenario)?;
+    roost_pipeline::limits::check_memory(&scenario)?;
     let opts = RenderOptions {
         size: args.size,
         every: args.every,

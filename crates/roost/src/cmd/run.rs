@@ -3,7 +3,8 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use anyhow::{bail, Context, Result};
+use crate::bail;
+use crate::error::{Context, Result};
 use clap::{Args, ValueEnum};
 use roost_core::metrics;
 use roost_core::run::{run_observed, RunResult, Stepping};
@@ -121,9 +122,9 @@ pub struct RunArgs {
 }
 
 pub fn main(args: RunArgs) -> Result<()> {
-    crate::limits::check_threads("--threads", args.threads)?;
+    roost_pipeline::limits::check_threads("threads", args.threads)?;
     let scenario = args.scenario.scenario()?;
-    crate::limits::check_memory(&scenario)?;
+    roost_pipeline::limits::check_memory(&scenario)?;
     if args.record.is_some() {
         // Refused before any file is created (the recorder would refuse
         // these too, but only after creating the file).
@@ -138,7 +139,7 @@ pub fn main(args: RunArgs) -> Result<()> {
             );
         }
         if scenario.robots > roost_view::MAX_ROBOTS {
-            eprintln!(
+            note!(
                 "warning: --record with {} robots: `roost view --replay` shows at most {} robots",
                 scenario.robots,
                 roost_view::MAX_ROBOTS
@@ -157,7 +158,7 @@ pub fn main(args: RunArgs) -> Result<()> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads)
         .build()
-        .context("cannot start worker threads")?;
+        .map_err(|e| crate::error::Error::runtime(format!("cannot start worker threads: {e}")))?;
     let mut recorder = match &args.record {
         Some(path) => {
             let file = std::fs::File::create(path)
@@ -205,7 +206,8 @@ pub fn main(args: RunArgs) -> Result<()> {
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     if args.json {
-        serde_json::to_writer(&mut out, &result_json(&scenario, &result))?;
+        serde_json::to_writer(&mut out, &result_json(&scenario, &result))
+            .map_err(crate::error::Error::json)?;
         writeln!(out)?;
     } else {
         write_summary(&mut out, &scenario, &result)?;

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use crate::error::{Context, Result};
 use clap::Args;
 use roost_sweep::slurm::{job_name, submit, write_job, SlurmJob};
 
@@ -43,7 +43,7 @@ pub struct SlurmArgs {
 
 pub fn main(args: SlurmArgs) -> Result<()> {
     if args.shards == 0 {
-        anyhow::bail!("--shards 0: expected at least 1");
+        crate::bail!("--shards 0: expected at least 1");
     }
     let plan = args.plan.plan()?;
     let cwd = std::env::current_dir().context("cannot read the current folder")?;
@@ -64,19 +64,19 @@ pub fn main(args: SlurmArgs) -> Result<()> {
             .map_or("roost-sweep".into(), |n| job_name(&format!("roost-{n}"))),
     };
     let files = write_job(&plan, &job)?;
-    eprintln!(
+    note!(
         "slurm: {} runs in {} shards: {} (logs in {}/logs)",
         plan.total_runs(),
         args.shards,
         files.script.display(),
         files.dir.display()
     );
-    eprintln!("slurm: after the job, merge with: {}", files.merge_command);
+    note!("slurm: after the job, merge with: {}", files.merge_command);
     if args.submit {
         let id = submit(&files.script, args.wait)?;
         out!("{id}");
     } else {
-        eprintln!("slurm: submit with: sbatch {}", files.script.display());
+        note!("slurm: submit with: sbatch {}", files.script.display());
     }
     Ok(())
 }

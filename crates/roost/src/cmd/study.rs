@@ -2,18 +2,17 @@
 //! (resumable: rerunning continues where it stopped) and the report, whose
 //! study page draws what the plan varies, under one folder. The example
 //! studies of plans/ (best-of-n, conflict, perception-leave) run this way,
-//! `--quick` with their `[quick]` sections.
+//! `--quick` with their `[quick]` sections. The work is
+//! `roost_pipeline::study`.
 
 use std::path::PathBuf;
-use std::time::Instant;
 
-use anyhow::{Context, Result};
 use clap::Args;
 use roost_input::plan::Plan;
-use roost_report::ReportOptions;
-use roost_sweep::run_sweep;
+use roost_pipeline::StudyOptions;
 
-use super::report::{build_and_print, check_writable, command_line};
+use super::report::{command_line, print_summary};
+use crate::error::{Error, Result};
 
 /// Flags of `roost study`.
 #[derive(Args)]
@@ -28,8 +27,14 @@ pub struct StudyArgs {
     /// Output folder: roost.sqlite and report/.
     #[arg(long, value_name = "DIR", default_value = "roost-out/study")]
     pub out: PathBuf,
-    /// Worker threads for the sweep; 0 = all cores.
-    #[arg(long, value_name = "J", default_value_t = 0)]
+    /// Worker threads for the sweep; 0 = all cores; at most 4 per core
+    /// (and 1024).
+    #[arg(
+        long,
+        value_name = "J",
+        default_value_t = 0,
+        allow_negative_numbers = true
+    )]
     pub jobs: usize,
     /// Skip the sweep and only rebuild the report from what the store holds.
     #[arg(long)]
@@ -37,8 +42,6 @@ pub struct StudyArgs {
     /// No progress bar or log lines.
     #[arg(long)]
     pub quiet: bool,
-    #[command(flatten)]
-    pub test: super::sweep::TestHooks,
 }
 
 /// Runs `roost study`.
@@ -47,50 +50,26 @@ pub fn main(a: StudyArgs) -> Result<()> {
     if a.quick {
         plan = plan.quick()?;
     }
-    check_writable(&a.out)?;
-    let command = command_line();
-    let store = a.out.join("roost.sqlite");
-    let started = Instant::now();
     let name = plan.name.clone().unwrap_or_else(|| "plan".into());
-    if !a.report_only {
-        if !a.quiet {
-            eprintln!(
-                "sweep: {} runs ({name}, {} cells) into {}",
-                plan.total_runs(),
-                plan.cells().len(),
-                store.display()
-            );
-        }
-        let s = run_sweep(&plan, &store, &a.test.options(a.jobs, None, a.quiet))
-            .with_context(|| format!("running the sweep into {}", store.display()))?;
-        if !a.quiet {
-            eprintln!(
-                "sweep: {} runs done now, {} already present, {:.1} s",
-                s.done_now, s.already_present, s.wall_seconds,
-            );
-        }
-        if s.interrupted {
-            return Err(crate::Interrupted(
-                "study interrupted; rerun the same command to continue".into(),
-            )
-            .into());
-        }
-    }
-    let opts = ReportOptions {
-        command,
-        ..ReportOptions::default()
+    let opts = StudyOptions {
+        plan,
+        out: a.out,
+        jobs: a.jobs,
+        report_only: a.report_only,
+        command: command_line(),
     };
-    let study = roost_report::load(
-        &store,
-        opts.time_course_arena,
-        opts.time_course_robots,
-        &opts.time_course_rhos,
-    )
-    .with_context(|| format!("reading {}", store.display()))?;
-    build_and_print(&study, &a.out.join("report"), &opts)?;
-    eprintln!(
-        "roost study {name}: {:.1} s in all",
-        started.elapsed().as_secs_f64()
-    );
+    let observe = crate::progress::on_stderr(a.quiet);
+    let outcome = roost_pipeline::study(&opts, &observe, &crate::signal::interrupt_token())?;
+    if outcome.interrupted() {
+        return Err(Error::interrupted(
+            "study interrupted; rerun the same command to continue",
+        ));
+    }
+    if let Some(summary) = &outcome.report {
+        print_summary(summary)?;
+    }
+    if !a.quiet {
+        note!("roost study {name}: {:.1} s in all", outcome.seconds);
+    }
     Ok(())
 }

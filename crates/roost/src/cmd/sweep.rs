@@ -3,13 +3,14 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Context, Result};
 use clap::Args;
 use roost_input::plan::{Plan, PlanSource};
-use roost_store::StoreError;
-use roost_sweep::{run_sweep, SweepError, SweepOptions};
+use roost_pipeline::SweepRequest;
 
+use super::report::command_line;
+use crate::bail;
 use crate::cmd::run::ProfileArg;
+use crate::error::{Error, Result};
 
 /// Where a sweep's runs come from: a named preset or a plan file.
 #[derive(Args, Clone, Debug)]
@@ -79,115 +80,43 @@ pub struct SweepArgs {
     /// No progress bar or log lines.
     #[arg(long)]
     pub quiet: bool,
-    #[command(flatten)]
-    pub test: TestHooks,
 }
 
-/// Hooks for the test suite, hidden from `--help`.
-#[derive(Args, Debug, Clone, Copy, Default)]
-pub struct TestHooks {
-    /// Sleep this long before each run (tests interrupt sweeps of tiny runs).
-    #[arg(long, hide = true, value_name = "MS")]
-    pub run_delay_ms: Option<u64>,
-    /// Cap the store at this many pages, as a full disk would.
-    #[arg(long, hide = true, value_name = "PAGES")]
-    pub max_store_pages: Option<u64>,
-}
-
-impl TestHooks {
-    /// The sweep options of a command line: progress on stderr unless
-    /// `quiet`, Ctrl-C as the stop token, and these hooks.
-    pub fn options(self, jobs: usize, shard: Option<(u32, u32)>, quiet: bool) -> SweepOptions {
-        SweepOptions {
-            jobs,
-            shard,
-            progress: (!quiet).then(crate::progress::on_stderr),
-            command: command_line(),
-            stop: crate::signal::interrupt_token(),
-            run_delay: self.run_delay_ms.map(std::time::Duration::from_millis),
-            max_store_pages: self.max_store_pages,
-        }
-    }
-}
-
-/// The command line as one shell-readable string (stored in the store).
-pub fn command_line() -> String {
-    std::env::args()
-        .map(|a| {
-            if !a.is_empty()
-                && a.bytes()
-                    .all(|b| b.is_ascii_alphanumeric() || b"/._-+=:,".contains(&b))
-            {
-                a
-            } else {
-                format!("'{}'", a.replace('\'', "'\\''"))
-            }
-        })
-        .collect::<Vec<_>>()
-        .join(" ")
-}
-
-/// Refuses, before the store is touched, a plan whose largest world, once
-/// per worker that can hold one at the same time, needs more memory than
-/// the machine has (each worker steps its own run).
-fn check_sweep_memory(plan: &Plan, jobs: usize) -> Result<()> {
-    let Some(largest) = plan
-        .cell_specs()
-        .iter()
-        .map(|c| &c.scenario)
-        .max_by_key(|s| s.memory_bytes())
-    else {
-        return Ok(());
-    };
-    let workers = if jobs == 0 {
-        crate::limits::cores()
-    } else {
-        jobs
-    };
-    let at_once = (workers as u64).min(plan.total_runs());
-    crate::limits::check_memory_of(largest, at_once)
-}
-
+/// Runs `roost sweep`.
 pub fn main(args: SweepArgs) -> Result<()> {
-    crate::limits::check_threads("--jobs", args.jobs)?;
     let plan = args.plan.plan()?;
-    check_sweep_memory(&plan, args.jobs)?;
-    let opts = args.test.options(args.jobs, args.shard, args.quiet);
-    let s = match run_sweep(&plan, &args.store, &opts) {
-        Ok(s) => s,
-        // Failing while writing (disk full, I/O) after the store was made:
-        // say that nothing is lost, but only where a store is there to keep
-        // them (not when the store could not be created or opened at all).
-        Err(e @ (SweepError::Store(StoreError::Sqlite { .. }) | SweepError::Run { .. }))
-            if roost_store::Reader::open(&args.store).is_ok() =>
-        {
-            return Err(e).with_context(|| {
-                format!(
-                    "sweep into {} stopped (finished runs are kept: fix the cause and rerun to resume)",
-                    args.store.display()
-                )
-            })
-        }
-        Err(e) => return Err(e).with_context(|| format!("sweep into {}", args.store.display())),
+    let req = SweepRequest {
+        jobs: args.jobs,
+        shard: args.shard,
+        command: command_line(),
     };
-    let shard = args
-        .shard
-        .map_or(String::new(), |(i, k)| format!(" of shard {i}/{k}"));
-    eprintln!(
-        "sweep: {}/{} runs{shard} in {} ({} now, {} already there) in {:.1} s",
-        s.already_present + s.done_now,
-        s.total,
-        args.store.display(),
-        s.done_now,
-        s.already_present,
-        s.wall_seconds
-    );
+    let observe = crate::progress::on_stderr(args.quiet);
+    let s = roost_pipeline::sweep(
+        &plan,
+        &args.store,
+        &req,
+        &observe,
+        &crate::signal::interrupt_token(),
+    )?;
+    if !args.quiet {
+        let shard = args
+            .shard
+            .map_or(String::new(), |(i, k)| format!(" of shard {i}/{k}"));
+        note!(
+            "sweep: {}/{} runs{shard} in {} ({} now, {} already there) in {:.1} s",
+            s.already_present + s.done_now,
+            s.total,
+            args.store.display(),
+            s.done_now,
+            s.already_present,
+            s.wall_seconds
+        );
+    }
     if s.interrupted {
-        return Err(crate::Interrupted(format!(
+        return Err(Error::interrupted(format!(
             "sweep interrupted; rerun the same command to run the {} missing runs",
             s.total - s.already_present - s.done_now
-        ))
-        .into());
+        )));
     }
     Ok(())
 }

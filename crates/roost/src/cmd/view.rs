@@ -4,7 +4,8 @@ use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use anyhow::{bail, Context, Result};
+use crate::bail;
+use crate::error::{Context, Result};
 use clap::Args;
 use roost_view::record::Replay;
 use roost_view::server::{self, AllowedHost, Options, Source};
@@ -55,7 +56,7 @@ pub fn main(args: ViewArgs) -> Result<()> {
                     scenario.robots
                 );
             }
-            crate::limits::check_memory(&scenario)?;
+            roost_pipeline::limits::check_memory(&scenario)?;
             Source::Live {
                 scenario: Box::new(scenario),
                 seed: args.seed,
@@ -63,7 +64,7 @@ pub fn main(args: ViewArgs) -> Result<()> {
         }
     };
     if !args.bind.is_loopback() {
-        eprintln!(
+        note!(
             "warning: --bind {}: the viewer is reachable from the network; it has no authentication",
             args.bind
         );
@@ -73,7 +74,7 @@ pub fn main(args: ViewArgs) -> Result<()> {
             } else {
                 host_of(args.bind)
             };
-            eprintln!(
+            note!(
                 "warning: --bind {}: only requests whose Host is {names} (with the served port) are answered; \
                  add the names clients use with --allow-host NAME[:PORT]",
                 args.bind
@@ -99,9 +100,9 @@ pub fn main(args: ViewArgs) -> Result<()> {
         );
         let _ = stdout.flush();
         if !args.bind.is_loopback() || !args.allow_host.is_empty() {
-            eprintln!("answering to Host {}", running.accepted_hosts.join(", "));
+            note!("answering to Host {}", running.accepted_hosts.join(", "));
         }
-        eprintln!("(Ctrl-C stops the server)");
+        note!("(Ctrl-C stops the server)");
     })
     .with_context(|| format!("cannot serve on {bind}"))
 }

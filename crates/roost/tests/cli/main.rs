@@ -56,16 +56,9 @@ pub fn start_slow_sweep(
     let text = |p: &std::path::Path| p.to_str().unwrap().to_string();
     let (plan_s, store_s) = (text(plan), text(store));
     let mut child = roost_cmd(&[
-        "sweep",
-        "--plan",
-        &plan_s,
-        "--store",
-        &store_s,
-        "--jobs",
-        jobs,
-        "--run-delay-ms",
-        delay_ms,
+        "sweep", "--plan", &plan_s, "--store", &store_s, "--jobs", jobs,
     ])
+    .env("ROOST_TEST_RUN_DELAY_MS", delay_ms)
     .stdout(std::process::Stdio::null())
     .stderr(std::process::Stdio::piped())
     .spawn()

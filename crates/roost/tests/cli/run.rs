@@ -414,11 +414,11 @@ fn sizes_beyond_the_bounds_are_refused_before_allocating() {
     for (args, flag) in [
         (
             &["run", "--threads", "100000", "--ticks", "10"][..],
-            "--threads 100000",
+            "threads = 100000",
         ),
         (
             &["run", "--threads", "1025", "--ticks", "10"][..],
-            "--threads 1025",
+            "threads = 1025",
         ),
         (
             &[
@@ -430,7 +430,7 @@ fn sizes_beyond_the_bounds_are_refused_before_allocating() {
                 "--store",
                 "/nonexistent-dir/s.sqlite",
             ][..],
-            "--jobs 100000",
+            "jobs = 100000",
         ),
         (
             &[
@@ -442,7 +442,7 @@ fn sizes_beyond_the_bounds_are_refused_before_allocating() {
                 "--out",
                 "/nonexistent-dir/out",
             ][..],
-            "--jobs 5000",
+            "jobs = 5000",
         ),
         (
             &[
@@ -453,7 +453,7 @@ fn sizes_beyond_the_bounds_are_refused_before_allocating() {
                 "--out",
                 "/nonexistent-dir/out",
             ][..],
-            "--jobs 5000",
+            "jobs = 5000",
         ),
     ] {
         let e = run_bad(args);
@@ -509,7 +509,7 @@ fn a_sweep_whose_workers_together_need_more_memory_than_the_machine_is_refused()
     assert!(
         e.contains("robots = 49000000")
             && e.contains(&format!("{jobs} at once"))
-            && e.contains("GiB this machine has available"),
+            && e.contains("GiB available (MemAvailable"),
         "{e}"
     );
     assert!(!store.exists(), "the store was created before the refusal");

@@ -392,9 +392,8 @@ fn disk_full_stops_with_exit_1_and_keeps_finished_runs() {
         p(&store),
         "--jobs",
         "2",
-        "--max-store-pages",
-        "30",
     ])
+    .env("ROOST_TEST_MAX_STORE_PAGES", "30")
     .output()
     .unwrap();
     // A failure at run time: exit 1 (the policy in the README), not 2 as

@@ -1,12 +1,15 @@
 //! Checks of sizes against this machine, made before anything is
 //! allocated: the memory a world needs against the memory the machine has,
-//! and thread counts against its cores. (The fixed bounds that do not
-//! depend on the machine, such as at most 50 million robots, are in
-//! roost-core's `Scenario::validate`.)
+//! and thread counts against its cores. The command line and the Python
+//! package make the same checks through these functions. (The fixed bounds
+//! that do not depend on the machine, such as at most 50 million robots,
+//! are in roost-core's `Scenario::validate`.)
 
-use anyhow::{bail, Result};
 use roost_core::scenario::BYTES_PER_ROBOT;
 use roost_core::Scenario;
+use roost_input::plan::Plan;
+
+use crate::{Error, Result};
 
 /// The most worker threads a command starts: 4 per available core, and
 /// never more than [`MAX_THREADS`].
@@ -43,18 +46,21 @@ fn check_memory_against(scenario: &Scenario, copies: u64, meminfo: Option<&str>)
     let needed = scenario.memory_bytes().saturating_mul(copies.max(1));
     if needed > available {
         let at_once = if copies > 1 {
-            format!(", {copies} at once (lower --jobs to run fewer at once)")
+            format!(", {copies} at once (lower jobs to run fewer at once)")
         } else {
             String::new()
         };
-        bail!(
-            "robots = {}: a world of {} robots needs about {:.1} GiB of memory ({BYTES_PER_ROBOT} bytes per robot){at_once}, \
-             more than the {:.1} GiB this machine has available ({field} in /proc/meminfo)",
+        return Err(Error::invalid(
+            "robots",
             scenario.robots,
-            scenario.robots,
-            needed as f64 / GIB,
-            available as f64 / GIB
-        );
+            format!(
+                "a swarm that fits this machine's memory: a world of {} robots needs about {:.1} GiB ({BYTES_PER_ROBOT} bytes per robot){at_once}, \
+                 more than the {:.1} GiB available ({field} in /proc/meminfo)",
+                scenario.robots,
+                needed as f64 / GIB,
+                available as f64 / GIB
+            ),
+        ));
     }
     Ok(())
 }
@@ -80,20 +86,41 @@ pub fn cores() -> usize {
 
 /// Refuses a thread count far above the cores: at most
 /// [`THREADS_PER_CORE`] × the available cores and at most [`MAX_THREADS`]
-/// (0, all cores, is always accepted). `flag` is the flag's name.
-pub fn check_threads(flag: &str, threads: usize) -> Result<()> {
-    check_threads_on(flag, threads, cores())
+/// (0, all cores, is always accepted). `field` is the option's name.
+pub fn check_threads(field: &str, threads: usize) -> Result<()> {
+    check_threads_on(field, threads, cores())
 }
 
-fn check_threads_on(flag: &str, threads: usize, cores: usize) -> Result<()> {
+fn check_threads_on(field: &str, threads: usize, cores: usize) -> Result<()> {
     let most = (THREADS_PER_CORE * cores).min(MAX_THREADS);
     if threads > most {
-        bail!(
-            "{flag} {threads}: expected at most {most} threads ({THREADS_PER_CORE} per core on the {cores} cores available, \
-             and never more than {MAX_THREADS}), or 0 for one per core"
-        );
+        return Err(Error::invalid(
+            field,
+            threads,
+            format!(
+                "at most {most} threads ({THREADS_PER_CORE} per core on the {cores} cores available, \
+                 and never more than {MAX_THREADS}), or 0 for one per core"
+            ),
+        ));
     }
     Ok(())
+}
+
+/// Refuses, before the store is touched, a plan whose largest world, once
+/// per worker that can hold one at the same time, needs more memory than
+/// the machine has (each worker steps its own run).
+pub fn check_sweep_memory(plan: &Plan, jobs: usize) -> Result<()> {
+    let Some(largest) = plan
+        .cell_specs()
+        .iter()
+        .map(|c| &c.scenario)
+        .max_by_key(|s| s.memory_bytes())
+    else {
+        return Ok(());
+    };
+    let workers = if jobs == 0 { cores() } else { jobs };
+    let at_once = (workers as u64).min(plan.total_runs());
+    check_memory_of(largest, at_once)
 }
 
 #[cfg(test)]
@@ -126,7 +153,7 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(
-            e.starts_with("robots = 40000000: ")
+            e.starts_with("robots = 40000000: expected a swarm that fits")
                 && e.contains("9.5 GiB")
                 && e.contains("7.8 GiB")
                 && e.contains("MemAvailable"),
@@ -143,18 +170,18 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("40 at once") && e.contains("--jobs") && e.contains("7.8 GiB"),
+            e.contains("40 at once") && e.contains("lower jobs") && e.contains("7.8 GiB"),
             "{e}"
         );
     }
 
     #[test]
     fn thread_counts_far_above_the_cores_are_refused() {
-        check_threads_on("--jobs", 0, 2).unwrap();
-        check_threads_on("--jobs", 8, 2).unwrap();
-        let e = check_threads_on("--jobs", 9, 2).unwrap_err().to_string();
-        assert!(e.starts_with("--jobs 9: expected at most 8 threads"), "{e}");
-        let e = check_threads_on("--threads", 2000, 1000)
+        check_threads_on("jobs", 0, 2).unwrap();
+        check_threads_on("jobs", 8, 2).unwrap();
+        let e = check_threads_on("jobs", 9, 2).unwrap_err().to_string();
+        assert!(e.starts_with("jobs = 9: expected at most 8 threads"), "{e}");
+        let e = check_threads_on("threads", 2000, 1000)
             .unwrap_err()
             .to_string();
         assert!(e.contains("at most 1024"), "{e}");
