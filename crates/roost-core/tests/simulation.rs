@@ -78,7 +78,7 @@ fn check_invariants(scenario: &Scenario, seed: u64, every: u64) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 3, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(roost_testkit::config(3))]
 
     #[test]
     fn invariants_hold_in_arena_one(seed in 1u64..u64::MAX, rho in 0.0f64..=1.0) {

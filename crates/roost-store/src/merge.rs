@@ -126,8 +126,8 @@ pub fn merge_with(
                 .map_err(&e)?;
             // Identical but for timing: every column of the record that is
             // not timing and that both stores have, and the series.
-            let main_columns = crate::runs_columns_in(&tx, "main", out)?;
-            let src_columns = crate::runs_columns_in(&tx, "src", out)?;
+            let main_columns = crate::schema::runs_columns_in(&tx, "main", out)?;
+            let src_columns = crate::schema::runs_columns_in(&tx, "src", out)?;
             let differs: Vec<String> = crate::record::RUN_COLUMNS
                 .iter()
                 .filter(|c| {
@@ -166,7 +166,7 @@ pub fn merge_with(
             // `site_colours` for `site_kinds` and no winner nor kinds (copied
             // NULL, then filled in); an input made before a metric existed
             // gives NULL for it.
-            let src_columns = crate::runs_columns_in(&tx, "src", out)?;
+            let src_columns = crate::schema::runs_columns_in(&tx, "src", out)?;
             let v1 = src_columns.iter().any(|c| c == "site_colours");
             let select: Vec<String> = crate::record::RUN_COLUMNS
                 .iter()
@@ -189,7 +189,7 @@ pub fn merge_with(
                 )
                 .map_err(&e)?;
             if v1 {
-                crate::backfill(&tx, out)?;
+                crate::schema::backfill(&tx, out)?;
             }
             tx.execute(
                 "INSERT INTO main.series SELECT * FROM src.series WHERE run_id NOT IN (SELECT run_id FROM main.series)",

@@ -1,7 +1,7 @@
 //! Test support shared by the fuzz suites of roost-input, roost-store and
 //! roost-view (a dev-dependency only; never part of a build of roost): a
 //! counting allocator that measures the peak bytes one call holds, and the
-//! proptest configuration with the long mode (`PROPTEST_CASES`).
+//! proptest configuration: fixed seeds in CI, a long mode, the seed printed.
 //!
 //! A test binary installs the allocator itself:
 //!
@@ -84,14 +84,44 @@ pub fn measured<T>(f: impl FnOnce() -> T) -> (T, usize, Duration) {
     (value, (peak - start).max(0) as usize, elapsed)
 }
 
-/// Cases per property: `default` unless PROPTEST_CASES asks for more.
+/// The seed every property test starts from unless `ROOST_PROPTEST_SEED`
+/// names another: CI draws the same cases on every run, so a failure there
+/// reproduces anywhere.
+pub const DEFAULT_SEED: u64 = 0x726f_6f73_7400_0001;
+
+/// The proptest configuration of roost's suites: `default` cases (times 25
+/// in the long mode, `ROOST_PROPTEST_LONG=1`; `PROPTEST_CASES` overrides
+/// both), a fixed seed (`DEFAULT_SEED`, or `ROOST_PROPTEST_SEED`; the long
+/// mode without one draws a fresh seed), and no failure files. The seed is
+/// printed, so that a failing test's output (cargo shows it only for
+/// failures) says how to reproduce it.
 pub fn config(default: u32) -> Config {
+    let long = std::env::var_os("ROOST_PROPTEST_LONG").is_some_and(|v| v != "0");
     let cases = std::env::var("PROPTEST_CASES")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(default);
+        .unwrap_or(if long {
+            default.saturating_mul(25)
+        } else {
+            default
+        });
+    let seed = std::env::var("ROOST_PROPTEST_SEED")
+        .ok()
+        .and_then(|v| v.parse::<u64>().ok())
+        .unwrap_or_else(|| {
+            if long {
+                // A fresh seed per long run: the clock is enough.
+                std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map_or(DEFAULT_SEED, |d| d.as_nanos() as u64)
+            } else {
+                DEFAULT_SEED
+            }
+        });
+    println!("proptest: {cases} cases from seed {seed} (reproduce: ROOST_PROPTEST_SEED={seed} PROPTEST_CASES={cases})");
     Config {
         cases,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(seed),
         failure_persistence: None,
         ..Config::default()
     }
