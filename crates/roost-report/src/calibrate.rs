@@ -741,14 +741,15 @@ mod tests {
             (&a.params, &a.arena, a.start, 50)
         );
         // Variants come in configuration order.
-        assert_eq!(
-            crate::study::variant_of(&cells[0].key),
-            crate::study::variant_of(&cells[1].key)
-        );
-        assert_ne!(
-            crate::study::variant_of(&cells[1].key),
-            crate::study::variant_of(&cells[2].key)
-        );
+        let variant = |c: &roost_input::plan::CellSpec| {
+            let mut p = c.params.clone();
+            for k in crate::study::GRID_AXES {
+                p.as_object_mut().unwrap().remove(k);
+            }
+            p
+        };
+        assert_eq!(variant(&cells[0]), variant(&cells[1]));
+        assert_ne!(variant(&cells[1]), variant(&cells[2]));
     }
 
     #[test]

@@ -15,9 +15,9 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::study::StudyCell;
 use roost_core::params::StartArea;
 use roost_core::scenario::Scenario;
-use roost_store::{read_cells, read_runs, StoredCell};
 
 use crate::figures::ecdf_figure;
 use crate::markup::Table;
@@ -286,21 +286,9 @@ pub fn setup_difference(s: &Scenario, r: &ReferenceSetup) -> Option<String> {
 /// set-up (one comparison per matching cell: a store may hold the set-up
 /// under several profiles or parameter values).
 pub fn compare(store: &Path, references: &[PathBuf]) -> Result<Vec<Comparison>, CompareError> {
-    let store_err = |e: roost_store::StoreError| {
-        CompareError::Report(ReportError::Store {
-            path: store.to_path_buf(),
-            cause: Box::new(e),
-        })
-    };
-    let cells = read_cells(store).map_err(store_err)?;
-    let runs = read_runs(store).map_err(store_err)?;
-    let scenarios: Vec<(StoredCell, Option<Scenario>)> = cells
-        .into_iter()
-        .map(|c| {
-            let s = roost_input::parse_scenario(&c.scenario_toml).ok();
-            (c, s)
-        })
-        .collect();
+    let study = crate::load::load_study(store, |_| false)?;
+    let scenarios: Vec<(&StudyCell, Option<Scenario>)> =
+        study.cells.iter().map(|c| (c, c.scenario())).collect();
     let mut out = Vec::new();
     for path in references {
         let reference = Reference::read(path)?;
@@ -318,7 +306,7 @@ pub fn compare(store: &Path, references: &[PathBuf]) -> Result<Vec<Comparison>, 
                         .position(|f| d.starts_with(f))
                         .unwrap_or(0);
                     if nearest.as_ref().is_none_or(|(r, _, _)| rank > *r) {
-                        nearest = Some((rank, cell.cell.clone(), d));
+                        nearest = Some((rank, cell.key.clone(), d));
                     }
                 }
             }
@@ -335,20 +323,21 @@ pub fn compare(store: &Path, references: &[PathBuf]) -> Result<Vec<Comparison>, 
             });
         }
         for (cell, scenario) in matched {
-            let roost: Vec<Outcome> = runs
+            let roost: Vec<Outcome> = study
+                .runs
                 .iter()
-                .filter(|r| r.cell == cell.cell)
+                .filter(|r| r.cell == cell.key)
                 .map(|r| Outcome::new(r.phi_b, r.phi_w, r.first_tick_over_90, r.robots))
                 .collect();
             if roost.is_empty() {
                 return Err(CompareError::NoRuns {
                     reference: path.display().to_string(),
-                    cell: cell.cell.clone(),
+                    cell: cell.key.clone(),
                 });
             }
             out.push(Comparison::new(
                 &reference,
-                &cell.cell,
+                &cell.key,
                 scenario.profile.name(),
                 roost,
             ));

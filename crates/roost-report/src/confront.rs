@@ -8,12 +8,11 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use roost_core::{Colour, Scenario};
+use roost_core::{Colour, Experiment, Scenario};
 use roost_ode::fit::{Data, Run};
-use roost_store::{read_cells, read_runs, read_series};
 
 use crate::stats::{quantile_sorted, sorted};
-use crate::study::{fmt_rho, rho_milli, variant_of};
+use crate::study::{fmt_rho, rho_milli, RunRecord};
 use crate::ReportError;
 
 /// The arena I runs of one variant and one swarm size.
@@ -71,32 +70,25 @@ fn no_data(path: &Path, why: impl Into<String>) -> ReportError {
 /// period is left out of the courses). Errors: the store has no arena I
 /// runs, or (with `courses`) none of them has a time course.
 pub fn load_conditions(path: &Path, courses: bool) -> Result<Vec<Condition>, ReportError> {
-    let store_err = |e: roost_store::StoreError| ReportError::Store {
-        path: path.to_path_buf(),
-        cause: Box::new(e),
-    };
-    let cells = read_cells(path).map_err(store_err)?;
-    let rows = read_runs(path).map_err(store_err)?;
-    let arena_i = |a: Option<&str>| matches!(a, Some("I" | "1"));
+    let arena_i = |a: Option<Experiment>| a == Some(Experiment::I);
+    let study = crate::load::load_study(path, |c| courses && arena_i(c.arena))?;
+    // Per (variant, N): the scenario of its cell of the lowest rho_I.
     let mut scenario_of: BTreeMap<(String, u32), (u32, Option<Scenario>)> = BTreeMap::new();
-    for c in cells.iter().filter(|c| arena_i(c.arena.as_deref())) {
-        let key = (variant_of(&c.cell), c.robots);
+    for c in study.cells.iter().filter(|c| arena_i(c.arena)) {
+        let key = (study.variants[usize::from(c.variant)].clone(), c.robots);
         let m = rho_milli(c.informed);
         let better = scenario_of.get(&key).is_none_or(|(have, _)| m < *have);
         if better {
-            scenario_of.insert(key, (m, roost_input::parse_scenario(&c.scenario_toml).ok()));
+            scenario_of.insert(key, (m, c.scenario()));
         }
     }
-    let variant_by_cell: BTreeMap<&str, String> = cells
-        .iter()
-        .map(|c| (c.cell.as_str(), variant_of(&c.cell)))
-        .collect();
-    let mut groups: BTreeMap<(String, u32), Vec<&roost_store::RunRow>> = BTreeMap::new();
-    for r in rows.iter().filter(|r| arena_i(r.arena.as_deref())) {
-        let v = variant_by_cell
-            .get(r.cell.as_str())
+    let mut groups: BTreeMap<(String, u32), Vec<&RunRecord>> = BTreeMap::new();
+    for r in study.runs.iter().filter(|r| arena_i(r.arena)) {
+        let v = study
+            .variants
+            .get(usize::from(r.variant))
             .cloned()
-            .unwrap_or_else(|| variant_of(&r.cell));
+            .unwrap_or_default();
         groups.entry((v, r.robots)).or_default().push(r);
     }
     if groups.is_empty() {
@@ -112,20 +104,14 @@ pub fn load_conditions(path: &Path, courses: bool) -> Result<Vec<Condition>, Rep
         let (Some(bs), Some(ws)) = (site(Colour::Black), site(Colour::White)) else {
             continue;
         };
-        let ids: Vec<u64> = runs.iter().map(|r| r.run_id).collect();
-        let series = if courses {
-            read_series(path, &ids).map_err(store_err)?
-        } else {
-            Vec::new()
-        };
         let dt = first.sample_every as f64 / 10.0;
         let mut data_runs = Vec::with_capacity(runs.len());
         let mut t90 = Vec::with_capacity(runs.len());
-        for (i, r) in runs.iter().enumerate() {
+        for r in &runs {
             let to16 = |c: u32| c.min(u32::from(u16::MAX)) as u16;
             let last = [to16(r.final_counts[bs]), to16(r.final_counts[ws])];
             let mut counts = Vec::new();
-            if let Some((_, s)) = series.get(i) {
+            if let Some(s) = study.series.get(&r.run_id) {
                 if r.sample_every == first.sample_every {
                     for k in 0..s.len() {
                         if s.ticks[k] % r.sample_every != 0 {
@@ -146,9 +132,14 @@ pub fn load_conditions(path: &Path, courses: bool) -> Result<Vec<Condition>, Rep
         let (_, scenario) = scenario_of
             .remove(&(variant.clone(), robots))
             .unwrap_or((0, None));
+        let profile = study
+            .cells
+            .iter()
+            .find(|c| c.key == first.cell)
+            .map_or_else(String::new, |c| c.profile.clone());
         out.push(Condition {
             variant,
-            profile: first.profile.clone(),
+            profile,
             robots,
             scenario,
             data: Data {

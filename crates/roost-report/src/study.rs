@@ -226,27 +226,83 @@ pub struct Study {
     pub expected: BTreeMap<CellKey, u32>,
     /// Time courses of (some) runs, by run id.
     pub series: HashMap<u64, Series>,
-    /// The variants of the plan's cells, in plan order: each is the cell
-    /// key without its arena, N and rho_I parts ("" when the plan varies
-    /// nothing else). Runs and cells refer to them by index.
+    /// The variants of the plan's cells, in plan order: each is what its
+    /// cells vary besides arena, N and rho_I, as `key=value` parts in the
+    /// plan's axis order ("" when the plan varies nothing else). Runs and
+    /// cells refer to them by index.
     pub variants: Vec<String>,
-    /// Every planned cell by its key, in plan order, with the runs it
-    /// should have (empty when the plan is unknown): what the study page
-    /// lays out, whatever the plan varies.
-    pub planned: Vec<(String, u32)>,
+    /// Every planned cell, in plan order (empty when the plan is unknown):
+    /// what the study page lays out, whatever the plan varies.
+    pub cells: Vec<StudyCell>,
 }
 
-/// The variant of a cell key: its `key=value` parts other than arena,
-/// robots and informed, in order ("" for none, and for the key `base`).
-pub fn variant_of(cell_key: &str) -> String {
-    cell_key
-        .split(';')
-        .filter(|part| {
-            let key = part.split('=').next().unwrap_or("");
-            !matches!(key, "arena" | "robots" | "informed" | "base")
-        })
-        .collect::<Vec<_>>()
-        .join(";")
+/// One value of a plan axis, typed as the plan gave it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AxisValue(pub serde_json::Value);
+
+impl AxisValue {
+    /// Its canonical text, as in the cell key (`0.1`, `argos-2018`,
+    /// `{ kind = "timed-ccw" }`).
+    pub fn text(&self) -> String {
+        match toml::Value::try_from(&self.0) {
+            Ok(v) => roost_input::canonical::key_value(&v),
+            Err(_) => self.0.to_string(),
+        }
+    }
+
+    /// The value as a number, when it is one.
+    pub fn number(&self) -> Option<f64> {
+        self.0.as_f64()
+    }
+}
+
+/// A cell of the plan, as the store's `cells` table records it: its typed
+/// axis values (never parsed back out of its key), its variant, and its
+/// resolved scenario.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StudyCell {
+    /// The cell key (`arena=I;robots=20;informed=0.1`, `base`).
+    pub key: String,
+    /// Its place in the plan.
+    pub index: u64,
+    /// The paper's arena, if the cell is one.
+    pub arena: Option<Experiment>,
+    /// Swarm size N.
+    pub robots: u32,
+    /// rho_I.
+    pub informed: f64,
+    /// The profile its parameters start from.
+    pub profile: String,
+    /// Runs the plan asks for.
+    pub replicates: u32,
+    /// The value of each of the plan's axes in this cell, in axis order.
+    pub axes: Vec<(String, AxisValue)>,
+    /// Index of the cell's variant in [`Study::variants`].
+    pub variant: u16,
+    /// The fully resolved scenario, as a scenario file.
+    pub scenario_toml: String,
+}
+
+/// The axes that place a cell in the paper's grid; the others make its
+/// variant.
+pub const GRID_AXES: [&str; 3] = ["arena", "robots", "informed"];
+
+impl StudyCell {
+    /// The cell's variant name: its axis values other than arena, N and
+    /// rho_I, as `key=value` joined by `;` ("" for none).
+    pub fn variant_name(&self) -> String {
+        self.axes
+            .iter()
+            .filter(|(k, _)| !GRID_AXES.contains(&k.as_str()))
+            .map(|(k, v)| format!("{k}={}", v.text()))
+            .collect::<Vec<_>>()
+            .join(";")
+    }
+
+    /// The resolved scenario, if it still parses.
+    pub fn scenario(&self) -> Option<roost_core::Scenario> {
+        roost_input::parse_scenario(&self.scenario_toml).ok()
+    }
 }
 
 impl Study {
@@ -290,11 +346,14 @@ impl Study {
                     expected,
                     series,
                     variants: vec![name.clone()],
-                    planned: self
-                        .planned
+                    cells: self
+                        .cells
                         .iter()
-                        .filter(|(k, _)| variant_of(k) == *name)
-                        .cloned()
+                        .filter(|c| c.variant == v)
+                        .map(|c| StudyCell {
+                            variant: 0,
+                            ..c.clone()
+                        })
                         .collect(),
                 }
             })

@@ -55,16 +55,6 @@ pub fn label_of(key: &str) -> String {
     }
 }
 
-/// The `key=value` parts of a cell key (`base` has none).
-pub fn key_parts(cell: &str) -> Vec<(String, String)> {
-    cell.split(';')
-        .filter_map(|part| {
-            let (k, v) = part.split_once('=')?;
-            Some((k.to_string(), v.to_string()))
-        })
-        .collect()
-}
-
 /// A measure that is a share of runs.
 #[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Share {
@@ -165,29 +155,39 @@ impl Survey {
     /// The survey of `study`: cells in plan order (the runs' own order when
     /// the plan's cells are unknown).
     pub fn new(study: &Study) -> Survey {
-        // Cell keys in plan order, with the planned replicates.
+        // Cells in plan order, with the planned replicates and their typed
+        // axis values; runs of a cell the plan does not list (a plan-less
+        // study) follow, without values.
         let mut order: Vec<(String, Option<u32>)> = study
-            .planned
+            .cells
             .iter()
-            .map(|(k, n)| (k.clone(), Some(*n)))
+            .map(|c| (c.key.clone(), Some(c.replicates)))
             .collect();
         for r in &study.runs {
             if !order.iter().any(|(k, _)| *k == r.cell) {
                 order.push((r.cell.clone(), None));
             }
         }
+        let values_of: BTreeMap<&str, Vec<(String, String)>> = study
+            .cells
+            .iter()
+            .map(|c| {
+                let v = c.axes.iter().map(|(k, v)| (k.clone(), v.text())).collect();
+                (c.key.as_str(), v)
+            })
+            .collect();
         let mut axes: Vec<Axis> = Vec::new();
-        for (key, _) in &order {
-            for (k, v) in key_parts(key) {
-                match axes.iter_mut().find(|a| a.key == k) {
+        for c in &study.cells {
+            for (k, v) in &values_of[c.key.as_str()] {
+                match axes.iter_mut().find(|a| a.key == *k) {
                     Some(a) => {
-                        if !a.values.contains(&v) {
-                            a.values.push(v);
+                        if !a.values.contains(v) {
+                            a.values.push(v.clone());
                         }
                     }
                     None => axes.push(Axis {
-                        key: k,
-                        values: vec![v],
+                        key: k.clone(),
+                        values: vec![v.clone()],
                     }),
                 }
             }
@@ -222,7 +222,8 @@ impl Survey {
             .iter()
             .map(|(key, planned)| {
                 let runs = by_cell.get(key.as_str()).cloned().unwrap_or_default();
-                let parts = key_parts(key);
+                let none = Vec::new();
+                let parts = values_of.get(key.as_str()).unwrap_or(&none);
                 let values = axes
                     .iter()
                     .map(|a| {
@@ -372,20 +373,6 @@ pub fn difference(a: &Proportion, b: &Proportion) -> Option<(f64, f64, f64)> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn key_parts_split_the_cell_key() {
-        assert_eq!(
-            key_parts("robots=20;group.A=0.05;controller.n_cap=none"),
-            [
-                ("robots".to_string(), "20".to_string()),
-                ("group.A".to_string(), "0.05".to_string()),
-                ("controller.n_cap".to_string(), "none".to_string())
-            ]
-        );
-        assert!(key_parts("base").is_empty());
-        assert_eq!(label_of("group.B"), "ρ_B");
-    }
 
     #[test]
     fn newcombe_interval_brackets_the_difference() {

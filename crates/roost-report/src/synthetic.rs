@@ -188,6 +188,6 @@ pub fn study(spec: &Spec) -> Study {
         expected,
         series,
         variants: vec![String::new()],
-        planned: Vec::new(),
+        cells: Vec::new(),
     }
 }

@@ -409,6 +409,8 @@ pub struct StoredCell {
     pub replicates: u32,
     /// The fully resolved scenario, as a scenario file.
     pub scenario_toml: String,
+    /// The cell's axis values (JSON object, keyed by axis).
+    pub params: serde_json::Value,
 }
 
 pub(crate) const CELL_COLUMNS: &[&str] = &[
@@ -420,18 +422,19 @@ pub(crate) const CELL_COLUMNS: &[&str] = &[
     "profile",
     "replicates",
     "scenario_toml",
+    "params_json",
 ];
 
 /// Every cell of the store at `path`, in plan order, each checked: index
 /// ≥ 0, 1 ≤ robots ≤ the simulator's bound, informed in [0, 1],
-/// replicates ≥ 0.
+/// replicates ≥ 0, params_json a JSON value.
 pub fn read_cells(path: &Path) -> Result<Vec<StoredCell>, StoreError> {
     let conn = open_read(path)?;
     let e = sql_err(path);
     let mut stmt = conn
         .prepare(
-            "SELECT cell, cell_index, arena, robots, informed, profile, replicates, scenario_toml \
-             FROM cells ORDER BY cell_index",
+            "SELECT cell, cell_index, arena, robots, informed, profile, replicates, scenario_toml, \
+             params_json FROM cells ORDER BY cell_index",
         )
         .map_err(&e)?;
     let mut raw = stmt.query([]).map_err(&e)?;
@@ -454,6 +457,8 @@ pub fn read_cells(path: &Path) -> Result<Vec<StoredCell>, StoreError> {
                 profile: c.text(5).map_err(at)?,
                 replicates: c.int(6, 0, i64::from(u32::MAX)).map_err(at)? as u32,
                 scenario_toml: c.text(7).map_err(at)?,
+                params: serde_json::from_str(&c.text(8).map_err(at)?)
+                    .map_err(|x| at(format!("column params_json: {x}")))?,
                 cell: key,
             })
         })()
