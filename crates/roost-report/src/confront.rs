@@ -941,10 +941,86 @@ fn runs_of(points: &[roost_ode::bifurcation::BranchPoint]) -> Vec<(bool, Vec<(f6
     out
 }
 
+/// Height of the key under [`compare_figure`]'s panels, px: a row for the
+/// simulation's marks and one per model.
+fn legend_strip_height(models: usize) -> u32 {
+    36 + 26 * models as u32
+}
+
+/// The key of [`compare_figure`]: the simulation's marks on the first row,
+/// each model's branches and bistable bar on the second.
+fn legend_strip<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, models: &[&str]) -> DrawResult {
+    let text = |a: &DrawingArea<DB, Shift>, s: &str, x: i32, y: i32| {
+        a.draw(&Text::new(s.to_string(), (x, y - 7), font(14)))
+            .map_err(err)
+    };
+    // First row: the simulation.
+    let y = 22;
+    let mut x = 20;
+    area.draw(&Rectangle::new(
+        [(x, y - 5), (x + 10, y + 5)],
+        BLACK.filled(),
+    ))
+    .map_err(err)?;
+    area.draw(&PathElement::new(
+        vec![(x + 5, y - 11), (x + 5, y + 11)],
+        BLACK.stroke_width(2),
+    ))
+    .map_err(err)?;
+    text(
+        area,
+        "simulation: median and Q1–Q3 of Φ_b per ρ_I",
+        x + 18,
+        y,
+    )?;
+    x += 390;
+    area.draw(&Circle::new((x + 5, y), 3, GREY.filled()))
+        .map_err(err)?;
+    text(area, "one run (jittered in ρ_I)", x + 16, y)?;
+    x += 230;
+    area.draw(&Rectangle::new(
+        [(x, y - 8), (x + 16, y + 8)],
+        RGBColor(255, 236, 160).filled(),
+    ))
+    .map_err(err)?;
+    text(area, "band: a bistable cell of the simulation", x + 24, y)?;
+    // A row per model.
+    for (k, m) in models.iter().enumerate() {
+        let (x, y) = (20, 50 + 26 * k as i32);
+        let colour = model_colour(m);
+        area.draw(&PathElement::new(
+            vec![(x, y - 6), (x + 22, y - 6)],
+            colour.stroke_width(2),
+        ))
+        .map_err(err)?;
+        area.draw(&PathElement::new(
+            vec![(x, y + 2), (x + 6, y + 2)],
+            colour.stroke_width(2),
+        ))
+        .map_err(err)?;
+        area.draw(&PathElement::new(
+            vec![(x + 10, y + 2), (x + 16, y + 2)],
+            colour.stroke_width(2),
+        ))
+        .map_err(err)?;
+        area.draw(&Rectangle::new(
+            [(x + 26, y - 6), (x + 40, y + 4)],
+            colour.filled(),
+        ))
+        .map_err(err)?;
+        let label = format!(
+            "{m}: stable branch (solid), unstable (dashed); its bar below the axis marks where it is bistable"
+        );
+        text(area, &label, x + 48, y)?;
+    }
+    Ok(())
+}
+
 /// Φ_b against ρ_I: the runs, their median and quartiles, the bistable
 /// cells, and every model's stable (solid) and unstable (dashed) branches,
 /// with the ranges where each model is bistable as bars below the axis.
-/// One panel per condition.
+/// One panel per condition; the key to every mark, band and bar is a strip
+/// under the panels, so that it covers no data.
 pub fn compare_figure(
     title: &str,
     conds: &[&Condition],
@@ -959,8 +1035,16 @@ pub fn compare_figure(
     ) -> DrawResult {
         root.fill(&WHITE).map_err(err)?;
         let root = root.titled(title, font(22)).map_err(err)?;
+        let models: Vec<&str> = conf
+            .first()
+            .map(|k| k.predictions.iter().map(|p| p.name.as_str()).collect())
+            .unwrap_or_default();
+        let (_, h) = root.dim_in_pixel();
+        let (panels, strip) =
+            root.split_vertically(h.saturating_sub(legend_strip_height(models.len())));
+        legend_strip(&strip, &models)?;
         let n = conds.len().max(1);
-        for ((area, c), k) in root.split_evenly((1, n)).iter().zip(conds).zip(conf) {
+        for ((area, c), k) in panels.split_evenly((1, n)).iter().zip(conds).zip(conf) {
             let bars = k.predictions.len() as f64;
             let y0 = -0.05 - 0.05 * bars;
             let mut chart = ChartBuilder::on(area)
@@ -1013,22 +1097,12 @@ pub fn compare_figure(
                 .map_err(err)?;
             for p in &k.predictions {
                 let colour = model_colour(&p.name);
-                let mut first = true;
                 for b in &p.panel.branches {
                     for (stable, pts) in runs_of(b) {
                         if stable {
-                            let s = chart
+                            chart
                                 .draw_series(LineSeries::new(pts, colour.stroke_width(2)))
                                 .map_err(err)?;
-                            if first {
-                                s.label(p.name.clone()).legend(move |(x, y)| {
-                                    PathElement::new(
-                                        vec![(x, y), (x + 18, y)],
-                                        colour.stroke_width(2),
-                                    )
-                                });
-                                first = false;
-                            }
                         } else {
                             chart
                                 .draw_series(DashedLineSeries::new(
@@ -1062,9 +1136,7 @@ pub fn compare_figure(
                         BLACK.filled(),
                     )
                 }))
-                .map_err(err)?
-                .label("simulation: median, Q1–Q3 (dots: runs; band: bistable)")
-                .legend(|(x, y)| Rectangle::new([(x + 4, y - 4), (x + 12, y + 4)], BLACK.filled()));
+                .map_err(err)?;
             // Where each model is bistable.
             for (j, p) in k.predictions.iter().enumerate() {
                 let colour = model_colour(&p.name);
@@ -1081,18 +1153,14 @@ pub fn compare_figure(
                     }
                 }
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperLeft)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(font(13))
-                .draw()
-                .map_err(err)?;
         }
         Ok(())
     }
-    let size = (560 * conds.len().max(1) as u32, 560);
+    let models = conf.first().map_or(0, |k| k.predictions.len());
+    let size = (
+        560 * conds.len().max(1) as u32,
+        560 + legend_strip_height(models),
+    );
     both(
         stem,
         size,

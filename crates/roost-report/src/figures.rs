@@ -120,10 +120,27 @@ pub fn histogram_figure(
                 continue;
             }
             let pct = |c: u64| 100.0 * c as f64 / p.runs as f64;
-            let top = (0..HIST_BINS)
-                .map(|b| pct(p.black[b] + p.white[b] + p.tie[b]))
-                .fold(0.0, f64::max);
-            let ymax = ((top / 10.0).ceil() * 10.0).clamp(10.0, 100.0);
+            let height = |b: usize| pct(p.black[b] + p.white[b] + p.tie[b]);
+            let top = (0..HIST_BINS).map(height).fold(0.0, f64::max);
+            // The key takes the top third of one half: on the side whose
+            // bars stay below it, else above the highest bar.
+            let half = HIST_BINS / 2;
+            let left = (0..half).map(height).fold(0.0, f64::max);
+            let right = (half..HIST_BINS).map(height).fold(0.0, f64::max);
+            let mut ymax = ((top / 10.0).ceil() * 10.0).clamp(10.0, 100.0);
+            let free = |h: f64, ymax: f64| h <= 0.62 * ymax;
+            let corner = if free(left, ymax) {
+                SeriesLabelPosition::UpperLeft
+            } else if free(right, ymax) {
+                SeriesLabelPosition::UpperRight
+            } else {
+                ymax = ((left.min(right) / 0.62 / 10.0).ceil() * 10.0).max(ymax);
+                if left <= right {
+                    SeriesLabelPosition::UpperLeft
+                } else {
+                    SeriesLabelPosition::UpperRight
+                }
+            };
             let mut chart = ChartBuilder::on(area)
                 .caption(title, font(20))
                 .margin(12)
@@ -136,7 +153,13 @@ pub fn histogram_figure(
                 .disable_x_mesh()
                 .x_desc("max(Φ_b, Φ_w): largest aggregate (fraction of N)")
                 .y_desc("runs (%)")
-                .y_label_formatter(&|y| format!("{y:.0}"))
+                .y_label_formatter(&|y| {
+                    if *y > 100.0 + 1e-9 {
+                        String::new()
+                    } else {
+                        format!("{y:.0}")
+                    }
+                })
                 .light_line_style(WHITE)
                 .label_style(font(15))
                 .axis_desc_style(font(16))
@@ -183,10 +206,14 @@ pub fn histogram_figure(
                     vec![(0.9, 0.0), (0.9, ymax)],
                     RED.stroke_width(1),
                 )))
-                .map_err(err)?;
+                .map_err(err)?
+                .label("90 % of N: a > 90 % aggregate lies right of it")
+                .legend(|(x, y)| {
+                    PathElement::new(vec![(x + 7, y - 7), (x + 7, y + 7)], RED.stroke_width(1))
+                });
             chart
                 .configure_series_labels()
-                .position(SeriesLabelPosition::UpperLeft)
+                .position(corner)
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
                 .label_font(font(15))

@@ -70,7 +70,46 @@ fn figure(s: &mut String, f: &FigureRef) {
     s.push_str(".</figcaption>\n</figure>\n");
 }
 
-/// Renders the page.
+fn verdict_cells(html: String) -> String {
+    // Colour the verdict cells; the table renderer is generic, so patch here.
+    let mut html = html;
+    for (cls, v) in [
+        ("ok", "reproduced"),
+        ("bad", "not reproduced"),
+        ("none", "no data"),
+    ] {
+        html = html.replace(
+            &format!("<td>{v}</td>"),
+            &format!("<td class=\"{cls}\">{v}</td>"),
+        );
+    }
+    html
+}
+
+fn block(s: &mut String, b: &Block) {
+    match b {
+        Block::Heading(h) => {
+            let _ = writeln!(s, "<h2>{}</h2>", escape(h));
+        }
+        Block::Text(t) => {
+            let _ = writeln!(s, "<p>{}</p>", escape(t));
+        }
+        Block::Figure(f) => {
+            let _ = writeln!(s, "<h3>{}</h3>", escape(&f.title));
+            figure(s, f);
+        }
+        Block::Table(t, csv) => {
+            s.push_str(&t.to_html());
+            if let Some(c) = csv {
+                let _ = writeln!(s, "<p>Data: <a href=\"{0}\">{0}</a>.</p>", escape(c));
+            }
+        }
+    }
+}
+
+/// Renders the page: the answer first (the summary: the claims and the
+/// headline figure), then completeness, every section, the validation in
+/// full, and last the decision rules and the provenance.
 pub fn render(study: &Study, page: &Page) -> String {
     let mut s = String::new();
     s.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\"/>\n");
@@ -78,6 +117,117 @@ pub fn render(study: &Study, page: &Page) -> String {
     let _ = writeln!(s, "<style>{CSS}</style>\n</head>\n<body>");
     s.push_str("<h1>Self-organised aggregation with informed robots: study report</h1>\n");
     s.push_str("<p>Reproduction of Firat, Ferrante, Gillet, Tuci, “On self-organised aggregation dynamics in swarms of robots with informed robots”. Φ_b (Φ_w): fraction of the swarm in the largest aggregate on a black (white) site at the end of the run; ρ_I: proportion of informed robots.</p>\n");
+
+    // Summary.
+    let missing = study.missing();
+    s.push_str("<h2 id=\"summary\">Summary</h2>\n");
+    let (ok, bad, none) = page
+        .checks
+        .iter()
+        .fold((0, 0, 0), |(a, b, c), k| match k.verdict {
+            Verdict::Reproduced => (a + 1, b, c),
+            Verdict::NotReproduced => (a, b + 1, c),
+            Verdict::NoData => (a, b, c + 1),
+        });
+    let profiles = study.info.as_ref().map_or_else(String::new, |i| {
+        format!(", profile {}", i.profiles.join(", "))
+    });
+    let completeness = if study.expected.is_empty() {
+        String::new()
+    } else if missing.is_empty() {
+        format!("; all {} planned cells complete", study.expected.len())
+    } else {
+        format!(
+            "; {} of {} planned cells incomplete (below)",
+            missing.len(),
+            study.expected.len()
+        )
+    };
+    let _ = writeln!(
+        s,
+        "<p><b>{} runs{profiles}{completeness}.</b> Of the {} checks of the published claims, <b>{ok} reproduced</b>, <b>{bad} not reproduced</b> and {none} without data, under the decision rules at the end of this page.</p>",
+        study.runs.len(),
+        page.checks.len()
+    );
+    if !page.checks.is_empty() {
+        let brief = Table {
+            title: "The published claims".into(),
+            columns: ["check", "claim", "verdict"]
+                .iter()
+                .map(|c| c.to_string())
+                .collect(),
+            rows: page
+                .checks
+                .iter()
+                .map(|c| vec![c.id.clone(), c.claim.clone(), c.verdict.name().to_string()])
+                .collect(),
+        };
+        s.push_str(&verdict_cells(brief.to_html()));
+    }
+    // The headline figure: Φ_b and Φ_w against ρ_I in the first arena, the
+    // study's answer at a glance (else the first figure).
+    let figures: Vec<&FigureRef> = page
+        .blocks
+        .iter()
+        .filter_map(|b| match b {
+            Block::Figure(f) => Some(f),
+            _ => None,
+        })
+        .collect();
+    if let Some(f) = figures
+        .iter()
+        .find(|f| f.title.contains("figure 2"))
+        .or(figures.first())
+    {
+        let _ = writeln!(s, "<h3>{}</h3>", escape(&f.title));
+        figure(&mut s, f);
+    }
+
+    // Completeness.
+    if study.runs.is_empty() {
+        s.push_str("<p class=\"warn\">The store holds no finished runs: every figure and table below is empty.</p>\n");
+    }
+    if study.expected.is_empty() {
+        s.push_str(
+            "<p class=\"warn\">The plan is unknown, so missing cells cannot be listed.</p>\n",
+        );
+    } else if !missing.is_empty() {
+        s.push_str("<h2 id=\"completeness\">Completeness</h2>\n");
+        let _ = writeln!(
+            s,
+            "<p class=\"warn\">{} of {} planned cells are incomplete; their statistics use the runs present and claims that need them say “no data”.</p>",
+            missing.len(),
+            study.expected.len()
+        );
+        let list: Vec<String> = missing
+            .iter()
+            .map(|(k, have, want)| format!("{} ({have}/{want} runs)", k.label()))
+            .collect();
+        let _ = writeln!(s, "<p>Missing: {}.</p>", escape(&list.join("; ")));
+        s.push_str(&crate::tables::missing_table(study).to_html());
+    }
+    if study.runs.iter().any(|r| r.arena.is_none()) {
+        s.push_str(
+            "<p>Runs of custom scenarios (no arena) are left out of the per-arena figures.</p>\n",
+        );
+    }
+
+    for b in &page.blocks {
+        block(&mut s, b);
+    }
+
+    s.push_str("<h2 id=\"validation\">Validation against the published claims</h2>\n");
+    let _ = writeln!(
+        s,
+        "<p>{ok} checks reproduced, {bad} not reproduced, {none} without data: each claim with the paper's value, ours, our interval and the verdict.</p>"
+    );
+    s.push_str(&verdict_cells(checks_table(page.checks).to_html()));
+    s.push_str("<p>Data: <a href=\"data/validation.csv\">validation.csv</a>.</p>\n");
+    s.push_str("<h3 id=\"rules\">Decision rules</h3>\n<ul>\n");
+    for (id, rule) in RULES {
+        let _ = writeln!(s, "<li><b>{}</b>: {}</li>", escape(id), escape(rule));
+    }
+    s.push_str("</ul>\n");
 
     s.push_str("<h2 id=\"provenance\">Provenance</h2>\n<dl>\n");
     let mut dd = |k: &str, v: &str| {
@@ -108,101 +258,7 @@ pub fn render(study: &Study, page: &Page) -> String {
     dd("roost version (report)", &page.report_version);
     dd("runs found", &study.runs.len().to_string());
     s.push_str("</dl>\n");
-
-    let missing = study.missing();
-    s.push_str("<h2 id=\"completeness\">Completeness</h2>\n");
-    if study.runs.is_empty() {
-        s.push_str("<p class=\"warn\">The store holds no finished runs: every figure and table below is empty.</p>\n");
-    }
-    if study.expected.is_empty() {
-        s.push_str(
-            "<p class=\"warn\">The plan is unknown, so missing cells cannot be listed.</p>\n",
-        );
-    } else if missing.is_empty() {
-        let _ = writeln!(
-            s,
-            "<p>All {} planned cells have all their runs.</p>",
-            study.expected.len()
-        );
-    } else {
-        let _ = writeln!(
-            s,
-            "<p class=\"warn\">{} of {} planned cells are incomplete; their statistics use the runs present and claims that need them say “no data”.</p>",
-            missing.len(),
-            study.expected.len()
-        );
-        let list: Vec<String> = missing
-            .iter()
-            .map(|(k, have, want)| format!("{} ({have}/{want} runs)", k.label()))
-            .collect();
-        let _ = writeln!(s, "<p>Missing: {}.</p>", escape(&list.join("; ")));
-        s.push_str(&crate::tables::missing_table(study).to_html());
-    }
-    let _ = writeln!(
-        s,
-        "<p>Run counts per cell (found / planned) are in the accuracy tables of each arena{}.</p>",
-        if study.runs.iter().any(|r| r.arena.is_none()) {
-            "; runs of custom scenarios (no arena) are left out of the figures"
-        } else {
-            ""
-        }
-    );
-
-    s.push_str("<h2 id=\"validation\">Validation against the published claims</h2>\n");
-    let (ok, bad, none) = page
-        .checks
-        .iter()
-        .fold((0, 0, 0), |(a, b, c), k| match k.verdict {
-            Verdict::Reproduced => (a + 1, b, c),
-            Verdict::NotReproduced => (a, b + 1, c),
-            Verdict::NoData => (a, b, c + 1),
-        });
-    let _ = writeln!(
-        s,
-        "<p>{ok} checks reproduced, {bad} not reproduced, {none} without data. Decision rules:</p>\n<ul>"
-    );
-    for (id, rule) in RULES {
-        let _ = writeln!(s, "<li><b>{}</b>: {}</li>", escape(id), escape(rule));
-    }
-    s.push_str("</ul>\n");
-    let t = checks_table(page.checks);
-    let mut html = t.to_html();
-    // Colour the verdict cells; the table renderer is generic, so patch here.
-    for (cls, v) in [
-        ("ok", "reproduced"),
-        ("bad", "not reproduced"),
-        ("none", "no data"),
-    ] {
-        html = html.replace(
-            &format!("<td>{v}</td>"),
-            &format!("<td class=\"{cls}\">{v}</td>"),
-        );
-    }
-    s.push_str(&html);
-    s.push_str("<p>Data: <a href=\"data/validation.csv\">validation.csv</a>.</p>\n");
-
-    for b in &page.blocks {
-        match b {
-            Block::Heading(h) => {
-                let _ = writeln!(s, "<h2>{}</h2>", escape(h));
-            }
-            Block::Text(t) => {
-                let _ = writeln!(s, "<p>{}</p>", escape(t));
-            }
-            Block::Figure(f) => {
-                let _ = writeln!(s, "<h3>{}</h3>", escape(&f.title));
-                figure(&mut s, f);
-            }
-            Block::Table(t, csv) => {
-                s.push_str(&t.to_html());
-                if let Some(c) = csv {
-                    let _ = writeln!(s, "<p>Data: <a href=\"{0}\">{0}</a>.</p>", escape(c));
-                }
-            }
-        }
-    }
-
-    s.push_str("<h2 id=\"parameters\">Profile and parameters (the sweep plan)</h2>\n");
+    s.push_str("<h3 id=\"parameters\">Profile and parameters (the sweep plan)</h3>\n");
     match &study.info {
         Some(i) if !i.plan_toml.is_empty() => {
             let _ = writeln!(s, "<pre>{}</pre>", escape(&i.plan_toml));

@@ -444,6 +444,43 @@ fn a_synthetic_study_of_full_size_reports_sensibly() {
     assert_eq!(r.runs, 1980);
     assert!(r.missing_cells.is_empty());
     assert_eq!(r.checks.len(), 25);
+    // The answer first: the summary (its claims and the headline figure)
+    // opens the page; the sections follow; the validation in full, the
+    // decision rules and the provenance close it.
+    let page = std::fs::read_to_string(&r.index).unwrap();
+    let at = |needle: &str| {
+        page.find(needle)
+            .unwrap_or_else(|| panic!("no {needle:?} in the page"))
+    };
+    let order = [
+        "<h2 id=\"summary\">",
+        "The published claims",
+        "figure 2: Φ_b and Φ_w against ρ_I",
+        "<h2>Arena I</h2>",
+        "<h2>Time evolution</h2>",
+        "<h2 id=\"validation\">",
+        "<h3 id=\"rules\">",
+        "<h2 id=\"provenance\">",
+    ];
+    for w in order.windows(2) {
+        assert!(at(w[0]) < at(w[1]), "{:?} comes after {:?}", w[0], w[1]);
+    }
+    let (ok, bad) = (
+        r.checks
+            .iter()
+            .filter(|c| c.verdict == roost_report::Verdict::Reproduced)
+            .count(),
+        r.checks
+            .iter()
+            .filter(|c| c.verdict == roost_report::Verdict::NotReproduced)
+            .count(),
+    );
+    assert!(
+        page.contains(&format!(
+            "<b>{ok} reproduced</b>, <b>{bad} not reproduced</b>"
+        )),
+        "the summary's counts"
+    );
 }
 
 #[test]

@@ -35,7 +35,9 @@ use arrow_array::{ArrayRef, RecordBatch};
 #[cfg(feature = "parquet")]
 use arrow_schema::{DataType, Field, Schema};
 
-use roost_store::record::{kind_names, tidy_runs, TidyColumn, TidyData};
+#[cfg(feature = "parquet")]
+use roost_store::record::TidyData;
+use roost_store::record::{kind_names, tidy_runs, TidyColumn};
 use roost_store::{RunRow, StoreError};
 
 /// Output formats.
