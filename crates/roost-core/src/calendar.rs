@@ -13,13 +13,10 @@
 
 /// Shortest P_leave period the calendar serves. With a period of 2
 /// (`argos-2018`) a standing robot is due every other tick, most robots are
-/// due in every tick, and keeping the calendar cost more than the loops it
-/// saved: 271 instructions per robot-tick against 238 (callgrind, arena I,
-/// N = 100), where the `paper` period of 20 went from 106 to 99. The
-/// world's own rule (the calendar only while at most a quarter of the
-/// robots are due) never switched it on in that run either, but a world
-/// with a calendar counts its due robots every tick, which cost 5
-/// instructions per robot-tick (204.6 against 199.4).
+/// due in every tick, and keeping the calendar costs more than the loops it
+/// saves; a world with a calendar also counts its due robots every tick.
+/// The measurements behind this bound are in docs/PERFORMANCE.md (the
+/// calendar).
 pub const MIN_CALENDAR_PERIOD: u32 = 4;
 
 /// Longest P_leave period the calendar serves; beyond it (up to the

@@ -71,9 +71,9 @@ impl Default for CountCache {
 /// every real cell has eight neighbours in the array: the check before a
 /// count is reused reads three runs of three stamps, without clamping.
 /// (Keeping the newest stamp of each 3 × 3 block instead, written with
-/// every stamp, made that check one load but cost nine writes per moving
-/// robot: 20–30 % slower at 10⁴–10⁶ robots, where robots move far more
-/// often than they count.)
+/// every stamp, makes that check one load but costs nine writes per moving
+/// robot, and large swarms move far more often than they count: measured
+/// slower in docs/PERFORMANCE.md.)
 #[derive(Clone, Debug)]
 pub struct Stamps {
     origin: f64,

@@ -35,8 +35,8 @@ pub type Pool = rayon::ThreadPool;
 pub enum Pool {}
 
 /// Robots per parallel work item: large enough to amortise scheduling,
-/// small enough to balance two to a few dozen threads (2,048 left a
-/// 10⁴-robot swarm five items for two threads).
+/// small enough to balance two to a few dozen threads (a larger item left
+/// a 10⁴-robot swarm too few items for two threads).
 #[cfg(feature = "parallel")]
 const PARALLEL_CHUNK: usize = 512;
 
@@ -490,9 +490,8 @@ impl World {
         let mut calendar = self.calendar.take();
         // The calendar pays only while most robots wait: visiting a robot
         // through it costs more than passing it in the loop over all
-        // (walking phase, arena II, N = 100: 577 instructions per
-        // robot-tick with it against 540 without). Switch on below a
-        // quarter due, off above a half, so as not to rebuild it often.
+        // (docs/PERFORMANCE.md, the calendar). Switch on below a quarter
+        // due, off above a half, so as not to rebuild it often.
         let n = slots.len();
         let threshold = if self.calendar_on { n / 2 } else { n / 4 };
         self.calendar_on = pool.is_none() && calendar.is_some() && self.last_due <= threshold;
@@ -613,7 +612,7 @@ impl World {
     /// Control of every robot, spread over `pool` when given. Returns how
     /// many were due (all of them when in parallel, none counted unless
     /// `COUNT`: only a world with a calendar needs the count, and counting
-    /// cost `argos-2018`, which has none, 5 instructions per robot-tick).
+    /// would cost `argos-2018`, which has none, on every robot-tick).
     fn control_all<const COUNT: bool>(
         &self,
         brains: &mut [Brain],
@@ -773,7 +772,7 @@ impl World {
     }
 
     /// Ticks whose contact resolution stopped at its sweep cap with overlaps
-    /// left ([`physics::MAX_CONTACT_SWEEPS`]); 0 in every run measured.
+    /// left (`physics::MAX_CONTACT_SWEEPS`); expected to stay 0.
     pub fn contact_cap_hits(&self) -> u64 {
         self.contacts.cap_hits()
     }
