@@ -545,6 +545,63 @@ mod tests {
         assert_eq!(stored(&path), stored(&whole));
     }
 
+    /// A plan whose base is an inline scenario: its hash changed when the
+    /// hash became canonical.
+    const SCENARIO_PLAN: &str = "version = 1\nreplicates = 2\n[base]\nticks = 200\nsample_every = 50\nscenario_toml = \"\"\"\nversion = 1 # a comment\nrobots = 6\n[arena]\npreset = 1\n\"\"\"\n[axes]\ninformed = [0.0, 0.5]\n";
+
+    /// Rewrites a store's sweep row to the hash an older roost gave.
+    fn age(path: &Path, hash: &str) {
+        let db = rusqlite::Connection::open(path).unwrap();
+        db.execute("UPDATE sweep SET plan_hash = ?1", [hash])
+            .unwrap();
+    }
+
+    #[test]
+    fn stores_with_the_hash_of_an_older_roost_resume_and_merge() {
+        let plan = Plan::from_toml_str(SCENARIO_PLAN).unwrap();
+        let old = plan.legacy_hash().expect("a plan with scenario text");
+        assert_ne!(old, plan.hash());
+        // A store made by roost 0.1: half the runs, the old hash.
+        let path = scratch("legacy");
+        let half = SweepOptions {
+            shard: Some((0, 2)),
+            ..SweepOptions::default()
+        };
+        run_sweep(&plan, &path, &half).unwrap();
+        age(&path, &old);
+        // Resuming accepts it, runs the rest, and migrates its hash.
+        let s = run_sweep(&plan, &path, &SweepOptions::default()).unwrap();
+        assert_eq!((s.already_present, s.done_now), (2, 2));
+        assert_eq!(
+            roost_store::read_sweep_info(&path).unwrap().plan_hash,
+            plan.hash()
+        );
+        // Shards of old and new roosts merge, into a store with today's hash.
+        let (a, b) = (scratch("legacy-a"), scratch("legacy-b"));
+        run_sweep(&plan, &a, &half).unwrap();
+        age(&a, &old);
+        let other = SweepOptions {
+            shard: Some((1, 2)),
+            ..SweepOptions::default()
+        };
+        run_sweep(&plan, &b, &other).unwrap();
+        let out = scratch("legacy-merged");
+        let r = crate::merge(&out, &[a.clone(), b]).unwrap();
+        assert_eq!((r.added, r.missing.len()), (4, 0));
+        assert_eq!(
+            roost_store::read_sweep_info(&out).unwrap().plan_hash,
+            plan.hash()
+        );
+        assert_eq!(stored(&out), stored(&path));
+        // Another plan's store is still refused, old hash or new.
+        let changed = SCENARIO_PLAN.replace("robots = 6", "robots = 7");
+        let other_plan = Plan::from_toml_str(&changed).unwrap();
+        assert!(matches!(
+            run_sweep(&other_plan, &a, &SweepOptions::default()),
+            Err(SweepError::Store(StoreError::OtherPlan { .. }))
+        ));
+    }
+
     #[test]
     fn a_full_disk_stops_with_an_error_and_keeps_the_runs_stored() {
         let plan = Plan::from_toml_str(
