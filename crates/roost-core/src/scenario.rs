@@ -21,6 +21,11 @@ pub const DEFAULT_SAMPLE_EVERY: u64 = 100;
 /// needs more memory than the machine has (see `roost run`).
 pub const MAX_ROBOTS: u32 = 50_000_000;
 
+/// The longest run and sampling period a scenario may have, ticks (10^11 s
+/// of simulated time): every tick count then fits the signed 64-bit
+/// integers of TOML files and of the store.
+pub const MAX_TICKS: u64 = 1_000_000_000_000;
+
 /// An upper bound on the memory one robot of a [`crate::World`] needs,
 /// bytes: its columns (poses, brain, broadcast state, control slot), its
 /// share of the neighbour grid (at most 8 cells per robot) and of the
@@ -105,6 +110,10 @@ pub const ALL_KINDS: KindMask = KindMask::MAX;
 
 /// Most kinds an arena may declare (the bits of a [`KindMask`]).
 pub const MAX_KINDS: usize = 32;
+
+/// Kind names that the exports' per-kind columns would make clash with
+/// the paper's columns (`phi_b`, `phi_w`).
+pub const RESERVED_KIND_NAMES: [&str; 2] = ["b", "w"];
 
 /// Readings closer than this to a limit still pass it (float slack in
 /// checks such as 0.83 − 0.65 ≥ 0.18).
@@ -780,6 +789,20 @@ impl Scenario {
                     format!("a name no other kind has (arena.kinds[{j}] has it)"),
                 );
             }
+            // The exports give each kind `phi_<name>` and `largest_<name>`
+            // columns beside the paper's `phi_b` and `phi_w`.
+            if RESERVED_KIND_NAMES.contains(&k.name.as_str()) {
+                return fail(
+                    format!("arena.kinds[{i}].name"),
+                    format!("{:?}", k.name),
+                    format!(
+                        "a name other than {} (its columns phi_{} and largest_{} would clash with the paper's Phi_b and Phi_w in the store's exports)",
+                        RESERVED_KIND_NAMES.join(" or "),
+                        k.name,
+                        k.name
+                    ),
+                );
+            }
             if !(0.0..=1.0).contains(&k.reading) {
                 return fail(
                     format!("arena.kinds[{i}].reading"),
@@ -1023,8 +1046,16 @@ impl Scenario {
         if !(0.0..=1.0).contains(&self.informed) {
             return fail("informed", number(self.informed), "a proportion in [0, 1]");
         }
-        at_least_one("ticks", self.ticks)?;
-        at_least_one("sample_every", self.sample_every)?;
+        for (field, v) in [("ticks", self.ticks), ("sample_every", self.sample_every)] {
+            at_least_one(field, v)?;
+            if v > MAX_TICKS {
+                return fail(
+                    field,
+                    v.to_string(),
+                    &format!("at most {MAX_TICKS} ticks (10^11 s of simulated time)"),
+                );
+            }
+        }
 
         let robot = &self.params.robot;
         real(

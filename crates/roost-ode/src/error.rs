@@ -6,6 +6,9 @@ use std::path::PathBuf;
 /// Everything that can go wrong in the ODE analysis.
 #[derive(Debug, thiserror::Error)]
 pub enum OdeError {
+    /// A file could not be written through the output guard.
+    #[error(transparent)]
+    Output(#[from] roost_io::IoError),
     /// A parameter or setting is out of its domain.
     #[error("{name} = {value}: {expected}")]
     Invalid {
@@ -73,6 +76,7 @@ impl roost_core::Classify for OdeError {
         use roost_core::ErrorClass;
         match self {
             OdeError::Invalid { .. } | OdeError::NoData { .. } => ErrorClass::Input,
+            OdeError::Output(e) => roost_core::Classify::class(e),
             OdeError::Io { cause, .. } => roost_core::Classify::class(cause),
             OdeError::StepSize { .. } | OdeError::NoConvergence { .. } | OdeError::Plot { .. } => {
                 ErrorClass::Runtime
@@ -83,6 +87,7 @@ impl roost_core::Classify for OdeError {
     fn io_error(&self) -> Option<&std::io::Error> {
         match self {
             OdeError::Io { cause, .. } => roost_core::Classify::io_error(cause),
+            OdeError::Output(e) => roost_core::Classify::io_error(e),
             _ => None,
         }
     }

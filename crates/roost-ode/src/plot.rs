@@ -129,14 +129,18 @@ where
     roost_plot::init();
     for path in [svg, png] {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            roost_io::check_folder(dir)?;
             std::fs::create_dir_all(dir).map_err(|cause| OdeError::Io {
                 path: dir.to_path_buf(),
                 cause,
             })?;
         }
     }
+    // Each file through the output guard: drawn to a temporary file beside
+    // it, renamed into place when complete.
+    let svg_out = roost_io::OutputFile::create(svg)?.by_path();
     {
-        let root = SVGBackend::new(svg, size).into_drawing_area();
+        let root = SVGBackend::new(svg_out.temp_path(), size).into_drawing_area();
         f_svg(&root)
             .and_then(|_| root.present().map_err(err))
             .map_err(|msg| OdeError::Plot {
@@ -144,13 +148,19 @@ where
                 msg,
             })?;
     }
-    let root = BitMapBackend::new(png, size).into_drawing_area();
-    f_png(&root)
-        .and_then(|_| root.present().map_err(err))
-        .map_err(|msg| OdeError::Plot {
-            path: png.to_path_buf(),
-            msg,
-        })
+    let png_out = roost_io::OutputFile::create(png)?.by_path();
+    {
+        let root = BitMapBackend::new(png_out.temp_path(), size).into_drawing_area();
+        f_png(&root)
+            .and_then(|_| root.present().map_err(err))
+            .map_err(|msg| OdeError::Plot {
+                path: png.to_path_buf(),
+                msg,
+            })?;
+    }
+    svg_out.commit()?;
+    png_out.commit()?;
+    Ok(())
 }
 
 /// Critical ρ_I against the varied parameter (log axis).

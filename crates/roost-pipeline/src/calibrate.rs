@@ -219,10 +219,7 @@ impl Run<'_> {
     }
 
     fn write(&mut self, path: &Path, text: &str) -> Result<()> {
-        std::fs::write(path, text).map_err(|cause| Error::Io {
-            path: path.to_path_buf(),
-            cause,
-        })?;
+        roost_io::write(path, text)?;
         if !self.files.iter().any(|f| f == path) {
             self.files.push(path.to_path_buf());
         }

@@ -87,6 +87,9 @@ pub enum Error {
     /// The ODE analysis failed.
     #[error(transparent)]
     Ode(#[from] roost_ode::OdeError),
+    /// A file refused by the output guard, or not written.
+    #[error(transparent)]
+    Output(#[from] roost_io::IoError),
     /// A file could not be written or read.
     #[error("{}: {cause}", path.display())]
     Io {
@@ -129,6 +132,7 @@ impl Classify for Error {
             Error::Compare(e) => e.class(),
             Error::Target(e) => e.class(),
             Error::Ode(e) => e.class(),
+            Error::Output(e) => e.class(),
             Error::Io { cause, .. } => cause.class(),
             Error::Os(cause) => cause.class(),
             Error::Invalid { .. } => ErrorClass::Input,
@@ -145,6 +149,7 @@ impl Classify for Error {
             Error::Compare(e) => e.io_error(),
             Error::Target(e) => e.io_error(),
             Error::Ode(e) => e.io_error(),
+            Error::Output(e) => e.io_error(),
             Error::Io { cause, .. } | Error::Os(cause) => Some(cause),
             Error::Invalid { .. } => None,
             Error::Context { cause, .. } => cause.io_error(),
@@ -183,6 +188,7 @@ impl<T, E: Into<Error>> Doing<T> for std::result::Result<T, E> {
 /// Refuses an output folder that cannot be created or written, before any
 /// work, so that the user gets one clear message (bad input).
 pub fn check_writable(dir: &Path) -> Result<()> {
+    roost_io::check_folder(dir)?;
     std::fs::create_dir_all(dir)
         .map_err(Error::Os)
         .doing(|| format!("cannot create the output folder {}", dir.display()))?;

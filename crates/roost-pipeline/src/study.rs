@@ -218,6 +218,7 @@ fn diagrams(dir: &Path, observe: Observer) -> Result<OdeSection> {
         })
         .collect::<Result<_, _>>()
         .doing(|| "computing the bifurcation diagrams".into())?;
+    roost_io::check_folder(dir)?;
     std::fs::create_dir_all(dir)
         .map_err(Error::Os)
         .doing(|| format!("creating {}", dir.display()))?;

@@ -393,7 +393,7 @@ impl Target {
 
     /// Reads and checks a target file.
     pub fn read(path: &Path) -> Result<Target, TargetError> {
-        let text = std::fs::read_to_string(path).map_err(|e| TargetError {
+        let text = roost_io::read_text(path).map_err(|e| TargetError {
             path: path.display().to_string(),
             message: format!("cannot read: {e}"),
         })?;

@@ -290,8 +290,10 @@ pub fn compare(store: &Path, references: &[PathBuf]) -> Result<Vec<Comparison>, 
     let scenarios: Vec<(&StudyCell, Option<Scenario>)> =
         study.cells.iter().map(|c| (c, c.scenario())).collect();
     let mut out = Vec::new();
-    for path in references {
-        let reference = Reference::read(path)?;
+    let labels = distinct_labels(references);
+    for (path, label) in references.iter().zip(labels) {
+        let mut reference = Reference::read(path)?;
+        reference.name = label;
         let setup = &reference.setup;
         let mut matched = Vec::new();
         let mut nearest: Option<(usize, String, String)> = None;
@@ -344,6 +346,45 @@ pub fn compare(store: &Path, references: &[PathBuf]) -> Result<Vec<Comparison>, 
         }
     }
     Ok(out)
+}
+
+/// A label per reference file: its name without `.jsonl`, or, where two
+/// files share a name, as many of the folders above it as tell them apart
+/// (`a/same`, `b/same`), numbered if even the full paths coincide.
+fn distinct_labels(paths: &[PathBuf]) -> Vec<String> {
+    let parts = |p: &PathBuf| -> Vec<String> {
+        let mut v: Vec<String> = p
+            .components()
+            .map(|c| c.as_os_str().to_string_lossy().into_owned())
+            .collect();
+        if let Some(last) = v.last_mut() {
+            *last = last.trim_end_matches(".jsonl").to_string();
+        }
+        v
+    };
+    let all: Vec<Vec<String>> = paths.iter().map(parts).collect();
+    let label = |i: usize, depth: usize| {
+        let p = &all[i];
+        p[p.len().saturating_sub(depth)..].join("/")
+    };
+    let mut out = Vec::with_capacity(paths.len());
+    for (i, parts) in all.iter().enumerate() {
+        let mut depth = 1;
+        while depth < parts.len()
+            && (0..paths.len()).any(|j| j != i && label(j, depth) == label(i, depth))
+        {
+            depth += 1;
+        }
+        out.push(label(i, depth));
+    }
+    // Identical paths given twice: number the repeats.
+    for i in 0..out.len() {
+        let repeats = out[..i].iter().filter(|l| **l == out[i]).count();
+        if repeats > 0 {
+            out[i] = format!("{} #{}", out[i], repeats + 1);
+        }
+    }
+    out
 }
 
 /// The fields of [`setup_difference`] in the order it checks them.
@@ -448,6 +489,7 @@ pub fn write_comparison(
     comparisons: &[Comparison],
     out: &Path,
 ) -> Result<Vec<PathBuf>, ReportError> {
+    roost_io::check_folder(out)?;
     std::fs::create_dir_all(out).map_err(|cause| ReportError::Io {
         path: out.to_path_buf(),
         cause,
@@ -459,14 +501,15 @@ pub fn write_comparison(
         ("compare.csv", table.to_csv()),
     ] {
         let path = out.join(name);
-        std::fs::write(&path, body).map_err(|cause| ReportError::Io {
-            path: path.clone(),
-            cause,
-        })?;
+        roost_io::write(&path, body)?;
         files.push(path);
     }
     for c in comparisons {
-        let stem = out.join(format!("ecdf-{}-{}", c.name, crate::file_tag(&c.cell)));
+        let stem = out.join(format!(
+            "ecdf-{}-{}",
+            crate::file_tag(&c.name),
+            crate::file_tag(&c.cell)
+        ));
         let secs = |v: Vec<f64>| v.into_iter().map(|t| t / 10.0).collect::<Vec<f64>>();
         let title = format!("{} ({}): time to a > 90 % aggregate", c.name, c.profile);
         let reference_label = if c.simulator.is_empty() {
@@ -516,6 +559,23 @@ impl roost_core::Classify for CompareError {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn references_with_one_file_name_get_distinct_labels() {
+        let p = |s: &str| PathBuf::from(s);
+        assert_eq!(
+            distinct_labels(&[p("a/same.jsonl"), p("b/same.jsonl"), p("c/other.jsonl")]),
+            ["a/same", "b/same", "other"]
+        );
+        assert_eq!(
+            distinct_labels(&[p("x/a/same.jsonl"), p("y/a/same.jsonl")]),
+            ["x/a/same", "y/a/same"]
+        );
+        assert_eq!(
+            distinct_labels(&[p("same.jsonl"), p("same.jsonl")]),
+            ["same", "same #2"]
+        );
+    }
 
     fn outcome(consensus: bool, t: Option<u64>) -> Outcome {
         Outcome {

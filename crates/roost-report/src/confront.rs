@@ -277,15 +277,13 @@ pub fn rho_text(m: u32) -> String {
 /// A written file, for the summary.
 pub fn written(files: &mut Vec<PathBuf>, path: PathBuf, text: &str) -> Result<(), ReportError> {
     if let Some(d) = path.parent() {
+        roost_io::check_folder(d)?;
         std::fs::create_dir_all(d).map_err(|cause| ReportError::Io {
             path: d.to_path_buf(),
             cause,
         })?;
     }
-    std::fs::write(&path, text).map_err(|cause| ReportError::Io {
-        path: path.clone(),
-        cause,
-    })?;
+    roost_io::write(&path, text)?;
     files.push(path);
     Ok(())
 }
@@ -1524,6 +1522,7 @@ pub fn compare_outputs(
     fits: &[ConditionFit],
     conf: &[Confrontation],
 ) -> Result<ConfrontSection, ReportError> {
+    roost_io::check_folder(dir)?;
     std::fs::create_dir_all(dir).map_err(|cause| ReportError::Io {
         path: dir.to_path_buf(),
         cause,

@@ -64,18 +64,24 @@ where
         path: path.to_path_buf(),
         msg,
     };
+    // Each file through the output guard: drawn to a temporary file beside
+    // it, renamed into place when complete.
+    let svg_out = roost_io::OutputFile::create(&svg)?.by_path();
     {
-        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        let root = SVGBackend::new(svg_out.temp_path(), size).into_drawing_area();
         f_svg(&root)
             .and_then(|_| root.present().map_err(err))
             .map_err(|m| plot_err(&svg, m))?;
     }
+    let png_out = roost_io::OutputFile::create(&png)?.by_path();
     {
-        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        let root = BitMapBackend::new(png_out.temp_path(), size).into_drawing_area();
         f_png(&root)
             .and_then(|_| root.present().map_err(err))
             .map_err(|m| plot_err(&png, m))?;
     }
+    svg_out.commit()?;
+    png_out.commit()?;
     Ok([svg, png])
 }
 

@@ -75,6 +75,10 @@ pub enum ReportError {
         /// The library's error.
         cause: roost_ode::OdeError,
     },
+    /// A file could not be written through the output guard (refused, or
+    /// the operating system failed).
+    #[error(transparent)]
+    Output(#[from] roost_io::IoError),
     /// The results store could not be read. The store's own message names
     /// the file.
     #[error("reading {cause}")]
@@ -92,6 +96,7 @@ impl roost_core::Classify for ReportError {
         match self {
             ReportError::Io { cause, .. } => roost_core::Classify::class(cause),
             ReportError::Plot { .. } => ErrorClass::Runtime,
+            ReportError::Output(e) => roost_core::Classify::class(e),
             ReportError::NoData { .. } => ErrorClass::Input,
             ReportError::Ode { cause, .. } => roost_core::Classify::class(cause),
             ReportError::Store { cause, .. } => roost_core::Classify::class(&**cause),
@@ -101,6 +106,7 @@ impl roost_core::Classify for ReportError {
     fn io_error(&self) -> Option<&std::io::Error> {
         match self {
             ReportError::Io { cause, .. } => roost_core::Classify::io_error(cause),
+            ReportError::Output(e) => roost_core::Classify::io_error(e),
             ReportError::Ode { cause, .. } => roost_core::Classify::io_error(cause),
             ReportError::Store { cause, .. } => roost_core::Classify::io_error(&**cause),
             _ => None,

@@ -42,13 +42,7 @@ impl Table {
 
     /// RFC 4180 CSV (fields with commas or quotes are quoted).
     pub fn to_csv(&self) -> String {
-        let field = |f: &String| {
-            if f.contains([',', '"', '\n']) {
-                format!("\"{}\"", f.replace('"', "\"\""))
-            } else {
-                f.clone()
-            }
-        };
+        let field = |f: &String| roost_io::csv_cell(f);
         let mut s = String::new();
         for row in std::iter::once(&self.columns).chain(&self.rows) {
             s.push_str(&row.iter().map(field).collect::<Vec<_>>().join(","));

@@ -126,7 +126,7 @@ impl Reference {
             path: path.to_path_buf(),
             message,
         };
-        let text = std::fs::read_to_string(path).map_err(|e| fail(format!("cannot read: {e}")))?;
+        let text = roost_io::read_text(path).map_err(|e| fail(format!("cannot read: {e}")))?;
         let mut lines = text
             .lines()
             .enumerate()
@@ -196,6 +196,14 @@ fn check_setup(s: &ReferenceSetup) -> Result<(), String> {
             s.informed_count, s.robots
         ));
     }
+    // The count is ρ_I N rounded (either way at a half).
+    let exact = s.informed * f64::from(s.robots);
+    if (f64::from(s.informed_count) - exact).abs() > 0.5 + 1e-9 {
+        return Err(format!(
+            "informed_count = {}: expected informed × robots rounded ({} × {} = {exact})",
+            s.informed_count, s.informed, s.robots
+        ));
+    }
     if s.sites.is_empty() {
         return Err("sites = []: expected at least one site".into());
     }
@@ -251,6 +259,9 @@ fn check_run(r: &ReferenceRun, s: &ReferenceSetup) -> Result<(), String> {
                 f64::from(largest) / n
             ));
         }
+    }
+    if let Some(w) = r.wall_seconds.filter(|w| !(w.is_finite() && *w >= 0.0)) {
+        return Err(format!("wall_seconds = {w}: expected a time ≥ 0 s"));
     }
     if let Some(t) = r.first_tick_over_90 {
         if t == 0 || t > s.ticks || t % s.sample_every != 0 {

@@ -41,6 +41,7 @@ impl Page {
     /// A page in `out` (its `figures/` and `data/` folders created).
     pub fn new(out: &Path) -> Result<Page, ReportError> {
         for d in [out.to_path_buf(), out.join("figures"), out.join("data")] {
+            roost_io::check_folder(&d)?;
             std::fs::create_dir_all(&d).map_err(io(&d))?;
         }
         Ok(Page {
@@ -76,7 +77,7 @@ impl Page {
     /// Writes `body` to `rel` (relative to the report's folder).
     pub fn write(&mut self, rel: &str, body: &str) -> Result<(), ReportError> {
         let path = self.out.join(rel);
-        std::fs::write(&path, body).map_err(io(&path))?;
+        roost_io::write(&path, body)?;
         self.files.push(path);
         Ok(())
     }
@@ -134,7 +135,7 @@ impl Page {
             .map(|n| format!("ode-{}", n.to_string_lossy()))
             .unwrap_or_else(|| "ode-figure".into());
         let dst = self.out.join(dir).join(&name);
-        std::fs::copy(src, &dst).map_err(io(src))?;
+        copy_file(src, &dst)?;
         self.files.push(dst);
         Ok(name)
     }
@@ -177,7 +178,7 @@ impl Page {
             blocks: self.blocks,
         };
         let index = self.out.join("index.html");
-        std::fs::write(&index, html::render(study, &page)).map_err(io(&index))?;
+        roost_io::write(&index, html::render(study, &page))?;
         self.files.push(index.clone());
         Ok(ReportSummary {
             index,
@@ -187,6 +188,13 @@ impl Page {
             checks: self.checks,
         })
     }
+}
+
+/// Copies a file made elsewhere into the report, through the output guard.
+fn copy_file(src: &Path, dst: &Path) -> Result<(), ReportError> {
+    let bytes = std::fs::read(src).map_err(io(src))?;
+    roost_io::write(dst, bytes)?;
+    Ok(())
 }
 
 /// One section of the report.
@@ -343,7 +351,7 @@ impl Section for OdeDiagrams<'_> {
             (&ode.png, "ode-bifurcation.png"),
         ] {
             let dst = fig.join(name);
-            std::fs::copy(src, &dst).map_err(io(src))?;
+            copy_file(src, &dst)?;
             page.files.push(dst);
         }
         page.blocks.push(Block::Figure(FigureRef {

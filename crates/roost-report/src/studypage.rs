@@ -38,13 +38,6 @@ fn pct3(p: &Proportion) -> [String; 3] {
     }
 }
 
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ReportError + '_ {
-    move |cause| ReportError::Io {
-        path: path.to_path_buf(),
-        cause,
-    }
-}
-
 /// The plan's name, from its canonical TOML.
 fn plan_name(study: &Study) -> Option<String> {
     let toml = &study.info.as_ref()?.plan_toml;
@@ -222,7 +215,7 @@ pub fn study_section(study: &Study, out: &Path) -> Result<StudySection, ReportEr
     let mut text = String::new();
     let put = |files: &mut Vec<PathBuf>, rel: &str, body: &str| -> Result<(), ReportError> {
         let path = out.join(rel);
-        std::fs::write(&path, body).map_err(io(&path))?;
+        roost_io::write(&path, body)?;
         files.push(path);
         Ok(())
     };

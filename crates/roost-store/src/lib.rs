@@ -166,6 +166,13 @@ pub enum StoreError {
         /// The path as given.
         path: String,
     },
+    /// The store's folder cannot be written and runs wait in its `-wal`
+    /// file: reading it exactly needs write access to the folder.
+    #[error("store {path} is in a folder this process cannot write, and runs still sit in its -wal file: read it where the folder is writable (or copy the store, its -wal and -shm files elsewhere)")]
+    ReadOnly {
+        /// The store.
+        path: String,
+    },
     /// The file is not a roost results store.
     #[error("{path} is not a roost results store ({why})")]
     NotRoost {

@@ -78,15 +78,50 @@ pub(crate) fn open_read(path: &Path) -> Result<Connection, StoreError> {
             path: path.display().to_string(),
         });
     }
-    let conn = Connection::open_with_flags(
-        path,
-        OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX,
-    )
-    .map_err(sql_err(path))?;
-    conn.busy_timeout(Duration::from_secs(30))
+    let open = |immutable: bool| -> Result<Connection, StoreError> {
+        let flags = OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX;
+        let conn = if immutable {
+            Connection::open_with_flags(immutable_uri(path), flags | OpenFlags::SQLITE_OPEN_URI)
+        } else {
+            Connection::open_with_flags(path, flags)
+        }
         .map_err(sql_err(path))?;
-    check_marks(&conn, path)?;
-    Ok(conn)
+        conn.busy_timeout(Duration::from_secs(30))
+            .map_err(sql_err(path))?;
+        check_marks(&conn, path)?;
+        Ok(conn)
+    };
+    match open(false) {
+        // A reader of a WAL store writes its `-shm` index beside it: in a
+        // folder it may not write, read the file as it stands instead,
+        // which is exact unless runs still sit in a `-wal` file.
+        Err(StoreError::Sqlite { cause, .. }) if crate::schema::read_only_error(&cause) => {
+            let mut wal = path.as_os_str().to_owned();
+            wal.push("-wal");
+            if std::fs::metadata(&wal).is_ok_and(|m| m.len() > 0) {
+                return Err(StoreError::ReadOnly {
+                    path: path.display().to_string(),
+                });
+            }
+            open(true)
+        }
+        other => other,
+    }
+}
+
+/// `file:` URI of `path` with `immutable=1`: SQLite reads it without
+/// locks or a WAL index.
+fn immutable_uri(path: &Path) -> String {
+    let abs = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    let mut uri = String::from("file:");
+    for c in abs.to_string_lossy().chars() {
+        match c {
+            '%' | '?' | '#' => uri.push_str(&format!("%{:02X}", c as u32)),
+            _ => uri.push(c),
+        }
+    }
+    uri.push_str("?immutable=1");
+    uri
 }
 
 pub(crate) const SWEEP_COLUMNS: &[&str] = &[

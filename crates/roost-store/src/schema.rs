@@ -103,6 +103,15 @@ pub(crate) fn backfill(conn: &Connection, path: &Path) -> Result<(), StoreError>
 
 /// Checks the marks of an open database: roost's application id and a
 /// schema version this build reads.
+/// An SQLite error that says the file or its folder cannot be written
+/// (what a WAL reader needs for its `-shm` index).
+pub(crate) fn read_only_error(e: &rusqlite::Error) -> bool {
+    matches!(
+        e.sqlite_error_code(),
+        Some(rusqlite::ErrorCode::ReadOnly | rusqlite::ErrorCode::CannotOpen)
+    )
+}
+
 pub(crate) fn check_marks(conn: &Connection, path: &Path) -> Result<(), StoreError> {
     let not_roost = |why: String| StoreError::NotRoost {
         path: path.display().to_string(),
@@ -110,7 +119,15 @@ pub(crate) fn check_marks(conn: &Connection, path: &Path) -> Result<(), StoreErr
     };
     let app: i32 = conn
         .query_row("PRAGMA application_id", [], |r| r.get(0))
-        .map_err(|e| not_roost(e.to_string()))?;
+        .map_err(|e| {
+            // A store that cannot be read as it stands (a read-only folder
+            // for its WAL index) is a store: the caller decides.
+            if read_only_error(&e) {
+                sql_err(path)(e)
+            } else {
+                not_roost(e.to_string())
+            }
+        })?;
     if app != APPLICATION_ID {
         return Err(not_roost(format!(
             "application_id {app:#x}, expected {APPLICATION_ID:#x}"

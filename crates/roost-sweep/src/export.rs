@@ -14,14 +14,13 @@
 //! timing is easy to drop when comparing exports).
 //! Series columns: run_id, tick, phi_b, phi_w, `phi_<kind>`..., site_0...
 //!
-//! Safety of the outputs: both paths are resolved first (symbolic links
-//! followed; for an output that does not exist yet, its folder), and the
-//! export is refused, before anything is written, if either resolves to the
-//! store itself (or its `-wal`, `-shm` or `-journal` file), to the other
-//! output, or to an existing SQLite database (its first 16 bytes are
-//! `SQLite format 3\0`). Each table is written to a temporary file beside
-//! its output and renamed into place once both are complete, so an existing
-//! output is never truncated: it is either replaced whole or left as it was.
+//! Safety of the outputs: both go through roost-io's output guard, before
+//! anything is written: never the store or another SQLite database (nor a
+//! journal of one), a device, a FIFO, a socket or a folder, links followed;
+//! and the two may not land on one file. Each table is written to a
+//! temporary file beside its output and renamed into place once both are
+//! complete, so an existing output is either replaced whole or left as it
+//! was.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -85,6 +84,10 @@ pub enum ExportError {
         /// The encoder's message.
         message: String,
     },
+    /// An output refused by the output guard, or an operating-system
+    /// failure while writing it.
+    #[error(transparent)]
+    Output(#[from] roost_io::IoError),
     /// An output path that must not be written (the store, another
     /// database, the other output): nothing was written.
     #[error("refusing to write {path}: {why}")]
@@ -125,38 +128,48 @@ fn phi_of(counts: &[u32], r: &RunRow, name: &str) -> Option<f64> {
 }
 
 fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
+    roost_io::csv_cell(s)
 }
 
 /// Writes the store at `store` as two tables (see the module docs).
 pub fn export(store: &Path, format: Format, out: &Path) -> Result<ExportSummary, ExportError> {
     let reader = roost_store::Reader::open(store)?;
     let series_out = series_path(out);
-    let (runs_dest, series_dest) = check_outputs(store, out, &series_out)?;
+    check_outputs(store, out, &series_out)?;
     let rows = reader.runs()?;
     let table = tidy_runs(&rows);
     let kinds = kind_names(&rows);
     let max_sites = rows.iter().map(|r| r.final_counts.len()).max().unwrap_or(0);
-    let (runs_tmp, runs_file) = Staged::new(&runs_dest, out)?;
-    let (series_tmp, series_file) = Staged::new(&series_dest, &series_out)?;
+    let mut runs_file = roost_io::OutputFile::create(out)?;
+    let mut series_file = roost_io::OutputFile::create(&series_out)?;
     let samples = match format {
         Format::Csv => {
-            write_runs_csv(&table, rows.len(), runs_file, out)?;
-            write_series_csv(&reader, &rows, &kinds, max_sites, series_file, &series_out)?
+            write_runs_csv(&table, rows.len(), &mut runs_file, out)?;
+            write_series_csv(
+                &reader,
+                &rows,
+                &kinds,
+                max_sites,
+                &mut series_file,
+                &series_out,
+            )?
         }
         #[cfg(feature = "parquet")]
         Format::Parquet => {
-            write_runs_parquet(&table, runs_file, out)?;
-            write_series_parquet(&reader, &rows, &kinds, max_sites, series_file, &series_out)?
+            write_runs_parquet(&table, &mut runs_file, out)?;
+            write_series_parquet(
+                &reader,
+                &rows,
+                &kinds,
+                max_sites,
+                &mut series_file,
+                &series_out,
+            )?
         }
     };
     // Both tables are complete: only now does either replace an output.
-    runs_tmp.commit()?;
-    series_tmp.commit()?;
+    runs_file.commit()?;
+    series_file.commit()?;
     Ok(ExportSummary {
         runs_path: out.to_path_buf(),
         series_path: series_out,
@@ -165,98 +178,27 @@ pub fn export(store: &Path, format: Format, out: &Path) -> Result<ExportSummary,
     })
 }
 
-/// The 16-byte header of every SQLite 3 database file.
-const SQLITE_HEADER: &[u8; 16] = b"SQLite format 3\0";
-
-/// Where writing `path` would land: the path with every symbolic link
-/// followed, or, for a path that does not exist yet (or a link to one), its
-/// folder's real path joined with its name.
-fn resolve(path: &Path) -> std::io::Result<PathBuf> {
-    if let Ok(real) = path.canonicalize() {
-        return Ok(real);
-    }
-    let mut target = path.to_path_buf();
-    // A dangling link: follow it by hand (bounded, as the kernel does).
-    for _ in 0..40 {
-        match std::fs::read_link(&target) {
-            Ok(next) => {
-                target = match target.parent() {
-                    Some(dir) if next.is_relative() => dir.join(next),
-                    _ => next,
-                }
-            }
-            Err(_) => break,
-        }
-    }
-    let name = target
-        .file_name()
-        .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file name"))?;
-    let dir = match target.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    Ok(dir.canonicalize()?.join(name))
-}
-
-fn is_sqlite(path: &Path) -> bool {
-    use std::io::Read;
-    let mut head = [0u8; 16];
-    std::fs::File::open(path)
-        .and_then(|mut f| f.read_exact(&mut head))
-        .is_ok_and(|()| &head == SQLITE_HEADER)
-}
-
-/// Resolves both outputs and refuses any that would overwrite the store, a
-/// file of the store, another SQLite database or the other output.
-fn check_outputs(
-    store: &Path,
-    out: &Path,
-    series_out: &Path,
-) -> Result<(PathBuf, PathBuf), ExportError> {
-    let store_real = store.canonicalize().map_err(|cause| ExportError::Io {
-        path: store.display().to_string(),
-        cause,
-    })?;
-    let mut resolved = Vec::new();
+/// Checks both outputs through the output guard (roost-io: never a
+/// store, another database, a device, a FIFO or a folder) and refuses two
+/// outputs that land on one file.
+fn check_outputs(store: &Path, out: &Path, series_out: &Path) -> Result<(), ExportError> {
+    // The store itself, first, with the plainest message.
+    let store_real = roost_io::resolve(store).ok();
     for given in [out, series_out] {
-        let refuse = |why: String| ExportError::Refused {
-            path: given.display().to_string(),
-            why,
-        };
-        let real = resolve(given).map_err(io_err(given))?;
-        let shown = if real.as_path() == given {
-            String::new()
-        } else {
-            format!(" (it resolves to {})", real.display())
-        };
-        if real == store_real {
-            return Err(refuse(format!(
-                "it is the store being exported{shown}; choose another --out"
-            )));
+        let real = roost_io::resolve(given).ok();
+        if real.is_some() && real == store_real {
+            let shown = match &real {
+                Some(r) if r.as_path() != given => format!(" (it resolves to {})", r.display()),
+                _ => String::new(),
+            };
+            return Err(ExportError::Refused {
+                path: given.display().to_string(),
+                why: format!("it is the store being exported{shown}; choose another --out"),
+            });
         }
-        for suffix in ["-wal", "-shm", "-journal"] {
-            let mut part = store_real.clone().into_os_string();
-            part.push(suffix);
-            if real.as_os_str() == part {
-                return Err(refuse(format!(
-                    "it is the {suffix} file of the store being exported{shown}; choose another --out"
-                )));
-            }
-        }
-        if real.is_dir() {
-            return Err(refuse(format!(
-                "it is a folder{shown}; choose a file for --out"
-            )));
-        }
-        if is_sqlite(&real) {
-            return Err(refuse(format!(
-                "it is an SQLite database{shown}, which export never overwrites; choose another --out"
-            )));
-        }
-        resolved.push(real);
     }
-    let series_real = resolved.pop().expect("two outputs");
-    let runs_real = resolved.pop().expect("two outputs");
+    let runs_real = roost_io::check_file(out)?;
+    let series_real = roost_io::check_file(series_out)?;
     if runs_real == series_real {
         return Err(ExportError::Refused {
             path: series_out.display().to_string(),
@@ -267,68 +209,7 @@ fn check_outputs(
             ),
         });
     }
-    Ok((runs_real, series_real))
-}
-
-/// An output being written: a temporary file beside its destination,
-/// renamed over it by [`Staged::commit`], removed if dropped before.
-struct Staged {
-    tmp: PathBuf,
-    dest: PathBuf,
-    /// The path as the user gave it, for messages.
-    shown: PathBuf,
-    done: bool,
-}
-
-impl Staged {
-    /// Creates the temporary file (never an existing one) for `dest`.
-    fn new(dest: &Path, shown: &Path) -> Result<(Staged, std::fs::File), ExportError> {
-        let name = dest
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let dir = dest.parent().unwrap_or(Path::new("."));
-        let mut k = 0u32;
-        loop {
-            let tmp = dir.join(format!(".{name}.roost-tmp-{}-{k}", std::process::id()));
-            match std::fs::OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .open(&tmp)
-            {
-                Ok(f) => {
-                    let staged = Staged {
-                        tmp,
-                        dest: dest.to_path_buf(),
-                        shown: shown.to_path_buf(),
-                        done: false,
-                    };
-                    return Ok((staged, f));
-                }
-                Err(err) if err.kind() == std::io::ErrorKind::AlreadyExists && k < 100 => k += 1,
-                Err(err) => return Err(io_err(shown)(err)),
-            }
-        }
-    }
-
-    /// Flushes the temporary file to disk and renames it into place.
-    fn commit(mut self) -> Result<(), ExportError> {
-        let e = io_err(&self.shown);
-        std::fs::File::open(&self.tmp)
-            .and_then(|f| f.sync_all())
-            .map_err(&e)?;
-        std::fs::rename(&self.tmp, &self.dest).map_err(&e)?;
-        self.done = true;
-        Ok(())
-    }
-}
-
-impl Drop for Staged {
-    fn drop(&mut self) {
-        if !self.done {
-            let _ = std::fs::remove_file(&self.tmp);
-        }
-    }
+    Ok(())
 }
 
 fn io_err(path: &Path) -> impl Fn(std::io::Error) -> ExportError + '_ {
@@ -342,10 +223,9 @@ fn io_err(path: &Path) -> impl Fn(std::io::Error) -> ExportError + '_ {
 fn write_runs_csv(
     table: &[TidyColumn],
     rows: usize,
-    file: std::fs::File,
+    w: &mut roost_io::OutputFile,
     out: &Path,
 ) -> Result<(), ExportError> {
-    let mut w = std::io::BufWriter::new(file);
     let e = io_err(out);
     let header: Vec<String> = table.iter().map(|c| csv_field(&c.name)).collect();
     writeln!(w, "{}", header.join(",")).map_err(&e)?;
@@ -361,10 +241,9 @@ fn write_series_csv(
     rows: &[RunRow],
     kinds: &[String],
     max_sites: usize,
-    file: std::fs::File,
+    w: &mut roost_io::OutputFile,
     out: &Path,
 ) -> Result<u64, ExportError> {
-    let mut w = std::io::BufWriter::new(file);
     let e = io_err(out);
     write!(w, "run_id,tick,phi_b,phi_w").map_err(&e)?;
     for k in kinds {
@@ -421,11 +300,11 @@ fn arrow_err(path: &Path) -> impl Fn(arrow_schema::ArrowError) -> ExportError + 
 }
 
 #[cfg(feature = "parquet")]
-fn parquet_writer(
-    file: std::fs::File,
+fn parquet_writer<'a>(
+    file: &'a mut roost_io::OutputFile,
     out: &Path,
     schema: Arc<Schema>,
-) -> Result<parquet::arrow::ArrowWriter<std::fs::File>, ExportError> {
+) -> Result<parquet::arrow::ArrowWriter<&'a mut roost_io::OutputFile>, ExportError> {
     let props = parquet::file::properties::WriterProperties::builder()
         .set_compression(parquet::basic::Compression::SNAPPY)
         .build();
@@ -437,7 +316,7 @@ fn parquet_writer(
 #[cfg(feature = "parquet")]
 fn write_runs_parquet(
     table: &[TidyColumn],
-    file: std::fs::File,
+    file: &mut roost_io::OutputFile,
     out: &Path,
 ) -> Result<(), ExportError> {
     let mut fields = Vec::with_capacity(table.len());
@@ -486,7 +365,7 @@ fn write_series_parquet(
     rows: &[RunRow],
     kinds: &[String],
     max_sites: usize,
-    file: std::fs::File,
+    file: &mut roost_io::OutputFile,
     out: &Path,
 ) -> Result<u64, ExportError> {
     let mut fields = vec![
@@ -558,6 +437,7 @@ impl roost_core::Classify for ExportError {
             ExportError::Store(e) => roost_core::Classify::class(e),
             ExportError::Io { cause, .. } => roost_core::Classify::class(cause),
             ExportError::Parquet { .. } => ErrorClass::Runtime,
+            ExportError::Output(e) => roost_core::Classify::class(e),
             ExportError::Refused { .. } => ErrorClass::Input,
         }
     }
@@ -566,6 +446,7 @@ impl roost_core::Classify for ExportError {
         match self {
             ExportError::Store(e) => roost_core::Classify::io_error(e),
             ExportError::Io { cause, .. } => roost_core::Classify::io_error(cause),
+            ExportError::Output(e) => roost_core::Classify::io_error(e),
             _ => None,
         }
     }

@@ -133,6 +133,10 @@ pub struct SlurmFiles {
 /// Why writing or submitting failed.
 #[derive(Debug, thiserror::Error)]
 pub enum SlurmError {
+    /// A file refused by the output guard, or an operating-system failure
+    /// while writing it.
+    #[error(transparent)]
+    Output(#[from] roost_io::IoError),
     /// `--shards 0`.
     #[error("--shards {0}: expected at least 1")]
     Shards(u32),
@@ -310,11 +314,13 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> SlurmError + '_ {
 pub fn write_job(plan: &Plan, job: &SlurmJob) -> Result<SlurmFiles, SlurmError> {
     job.check(plan.total_runs())?;
     let logs = job.dir.join("logs");
+    roost_io::check_folder(&job.dir)?;
+    roost_io::check_folder(&logs)?;
     std::fs::create_dir_all(&logs).map_err(io(&logs))?;
     let plan_path = job.dir.join("plan.toml");
-    std::fs::write(&plan_path, plan.to_toml()).map_err(io(&plan_path))?;
+    roost_io::write(&plan_path, plan.to_toml())?;
     let script = job.dir.join("sweep.sbatch");
-    std::fs::write(&script, job.script()).map_err(io(&script))?;
+    roost_io::write(&script, job.script())?;
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;
@@ -384,6 +390,7 @@ impl roost_core::Classify for SlurmError {
         match self {
             SlurmError::Io { cause, .. } => roost_core::Classify::class(cause),
             SlurmError::Submit { .. } => ErrorClass::Runtime,
+            SlurmError::Output(e) => roost_core::Classify::class(e),
             _ => ErrorClass::Input,
         }
     }
@@ -391,6 +398,7 @@ impl roost_core::Classify for SlurmError {
     fn io_error(&self) -> Option<&std::io::Error> {
         match self {
             SlurmError::Io { cause, .. } => roost_core::Classify::io_error(cause),
+            SlurmError::Output(e) => roost_core::Classify::io_error(e),
             _ => None,
         }
     }

@@ -111,6 +111,10 @@ impl Drop for Admitted {
     }
 }
 
+/// The address a request came from, for the per-client bound on viewers.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ClientAddr(pub(crate) std::net::IpAddr);
+
 /// Accepts connections on `listener` and serves `app` on each, for ever.
 pub(crate) async fn accept_loop(
     listener: TcpListener,
@@ -119,8 +123,8 @@ pub(crate) async fn accept_loop(
     header_timeout: Duration,
 ) {
     loop {
-        let stream = match listener.accept().await {
-            Ok((stream, _)) => stream,
+        let (stream, peer) = match listener.accept().await {
+            Ok(accepted) => accepted,
             Err(_) => {
                 // Out of descriptors or a connection reset before accept:
                 // wait for slots to free rather than spin.
@@ -138,6 +142,7 @@ pub(crate) async fn accept_loop(
         };
         tokio::spawn(serve_connection(
             stream,
+            ClientAddr(peer.ip()),
             app.clone(),
             admitted,
             header_timeout,
@@ -147,6 +152,7 @@ pub(crate) async fn accept_loop(
 
 async fn serve_connection(
     stream: TcpStream,
+    client: ClientAddr,
     app: Router,
     admitted: Admitted,
     header_timeout: Duration,
@@ -154,7 +160,8 @@ async fn serve_connection(
     let _ = stream.set_nodelay(true);
     let conn = admitted.conn.clone();
     let table = admitted.table.clone();
-    let service = hyper::service::service_fn(move |req: Request<Incoming>| {
+    let service = hyper::service::service_fn(move |mut req: Request<Incoming>| {
+        req.extensions_mut().insert(client);
         let mut app = app.clone();
         let conn = conn.clone();
         let table = table.clone();

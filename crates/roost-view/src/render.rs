@@ -206,8 +206,11 @@ pub enum RenderError {
     /// GIF encoding failed (usually the output file).
     #[error("GIF: {0}")]
     Gif(gif::EncodingError),
-    /// A PNG frame could not be written.
-    #[error("PNG frame {path}: {message}")]
+    /// A file refused by the output guard, or not written.
+    #[error(transparent)]
+    Output(#[from] roost_io::IoError),
+    /// A PNG frame could not be encoded.
+    #[error("PNG frame {}: {message}", path.display())]
     Png {
         /// The frame file.
         path: PathBuf,
@@ -326,7 +329,7 @@ pub fn render_gif<W: Write>(
         enc.write_frame(&frame)?;
         if let Some(dir) = &opts.frames_dir {
             let path = dir.join(format!("frame-{frames:06}.png"));
-            write_png(&path, &canvas).map_err(|message| RenderError::Png { path, message })?;
+            write_png(&path, &canvas)?;
         }
         frames += 1;
         let next = world.tick() + opts.every;
@@ -340,21 +343,30 @@ pub fn render_gif<W: Write>(
     Ok(frames)
 }
 
-/// Writes `canvas` as an indexed PNG.
-pub fn write_png(path: &Path, canvas: &Canvas) -> Result<(), String> {
-    let file = std::fs::File::create(path).map_err(|e| e.to_string())?;
-    let mut enc = png::Encoder::new(
-        std::io::BufWriter::new(file),
-        canvas.width as u32,
-        canvas.height as u32,
-    );
-    enc.set_color(png::ColorType::Indexed);
-    enc.set_depth(png::BitDepth::Eight);
-    enc.set_palette(PALETTE.iter().flatten().copied().collect::<Vec<u8>>());
-    let mut w = enc.write_header().map_err(|e| e.to_string())?;
-    w.write_image_data(&canvas.pixels)
-        .map_err(|e| e.to_string())?;
-    w.finish().map_err(|e| e.to_string())
+/// Writes `canvas` as an indexed PNG, through the output guard.
+pub fn write_png(path: &Path, canvas: &Canvas) -> Result<(), RenderError> {
+    let png_err = |e: png::EncodingError| match e {
+        png::EncodingError::IoError(cause) => RenderError::Output(roost_io::IoError::Os {
+            path: path.to_path_buf(),
+            cause,
+        }),
+        other => RenderError::Png {
+            path: path.to_path_buf(),
+            message: other.to_string(),
+        },
+    };
+    let mut out = roost_io::OutputFile::create(path)?;
+    {
+        let mut enc = png::Encoder::new(&mut out, canvas.width as u32, canvas.height as u32);
+        enc.set_color(png::ColorType::Indexed);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_palette(PALETTE.iter().flatten().copied().collect::<Vec<u8>>());
+        let mut w = enc.write_header().map_err(png_err)?;
+        w.write_image_data(&canvas.pixels).map_err(png_err)?;
+        w.finish().map_err(png_err)?;
+    }
+    out.commit()?;
+    Ok(())
 }
 
 /// Decodes a GIF and returns (width, height, frames): a check for tests
@@ -379,6 +391,7 @@ impl roost_core::Classify for RenderError {
             RenderError::Scenario(e) => roost_core::Classify::class(e),
             RenderError::Gif(gif::EncodingError::Io(e)) => roost_core::Classify::class(e),
             RenderError::Gif(_) | RenderError::Png { .. } => ErrorClass::Runtime,
+            RenderError::Output(e) => roost_core::Classify::class(e),
         }
     }
 
@@ -386,6 +399,7 @@ impl roost_core::Classify for RenderError {
         match self {
             RenderError::Scenario(e) => roost_core::Classify::io_error(e),
             RenderError::Gif(gif::EncodingError::Io(e)) => roost_core::Classify::io_error(e),
+            RenderError::Output(e) => roost_core::Classify::io_error(e),
             _ => None,
         }
     }

@@ -40,6 +40,22 @@ use crate::session::Session;
 
 /// Most simultaneous simulations (tabs) one server runs.
 pub const MAX_SESSIONS: usize = 32;
+
+/// Most open viewers from one client address, so that one client cannot
+/// take every slot.
+pub const MAX_SESSIONS_PER_ADDRESS: usize = 16;
+
+/// How often the server pings a viewer (a browser answers by itself, even
+/// from a background tab).
+pub const PING_INTERVAL: Duration = Duration::from_secs(10);
+
+/// A viewer from which nothing arrives for this long (not even the answer
+/// to a ping) is closed and frees its slot.
+pub const IDLE_TIMEOUT: Duration = Duration::from_secs(30);
+
+/// A frame the client does not take within this long (it stopped reading)
+/// closes the viewer.
+pub const SEND_TIMEOUT: Duration = Duration::from_secs(10);
 /// Commands queued for one simulation at most; a page that sends faster
 /// than its simulation applies them gets an error instead of growing the
 /// queue.
@@ -99,6 +115,12 @@ pub struct Options {
     pub header_read_timeout: Duration,
     /// Most plain-HTTP connections open at once.
     pub max_http_connections: usize,
+    /// How often a viewer is pinged ([`PING_INTERVAL`]).
+    pub ping_interval: Duration,
+    /// Silence after which a viewer is closed ([`IDLE_TIMEOUT`]).
+    pub idle_timeout: Duration,
+    /// Longest wait for a client to take a frame ([`SEND_TIMEOUT`]).
+    pub send_timeout: Duration,
 }
 
 impl Default for Options {
@@ -107,6 +129,9 @@ impl Default for Options {
             allow_hosts: Vec::new(),
             header_read_timeout: HEADER_READ_TIMEOUT,
             max_http_connections: MAX_HTTP_CONNECTIONS,
+            ping_interval: PING_INTERVAL,
+            idle_timeout: IDLE_TIMEOUT,
+            send_timeout: SEND_TIMEOUT,
         }
     }
 }
@@ -115,7 +140,18 @@ impl Default for Options {
 struct AppState {
     source: Source,
     sessions: Arc<AtomicUsize>,
+    /// Open viewers per client address.
+    per_address: Arc<std::sync::Mutex<std::collections::HashMap<std::net::IpAddr, usize>>>,
     hosts: Arc<HostList>,
+    timing: Timing,
+}
+
+/// The WebSocket timers of [`Options`].
+#[derive(Clone, Copy)]
+struct Timing {
+    ping: Duration,
+    idle: Duration,
+    send: Duration,
 }
 
 /// A handle on a running server (tests and the CLI).
@@ -220,7 +256,13 @@ pub async fn serve_with(
     let app = router(AppState {
         source,
         sessions: sessions.clone(),
+        per_address: Arc::default(),
         hosts: Arc::new(hosts),
+        timing: Timing {
+            ping: options.ping_interval,
+            idle: options.idle_timeout,
+            send: options.send_timeout,
+        },
     });
     let connections = Arc::new(Table::new(options.max_http_connections));
     tokio::spawn(conn::accept_loop(
@@ -271,8 +313,10 @@ async fn asset(uri: Uri) -> Response {
 async fn ws_upgrade(
     ws: WebSocketUpgrade,
     headers: HeaderMap,
+    client: Option<axum::Extension<conn::ClientAddr>>,
     State(app): State<AppState>,
 ) -> Response {
+    let client = client.map(|c| c.0 .0);
     // A page from another origin must not drive a simulation: its Origin
     // must be an accepted host, not merely equal to the request's Host
     // (which a rebound name also satisfies).
@@ -281,7 +325,7 @@ async fn ws_upgrade(
     }
     ws.max_message_size(HARD_MESSAGE_BYTES)
         .max_frame_size(HARD_MESSAGE_BYTES)
-        .on_upgrade(move |socket| connection(socket, app))
+        .on_upgrade(move |socket| connection(socket, app, client))
 }
 
 /// A message from the simulation thread to the socket.
@@ -328,24 +372,53 @@ fn truncate_reason(mut reason: String) -> String {
     reason
 }
 
-/// Decrements the session count however the thread ends (panics included).
-struct SessionGuard(Arc<AtomicUsize>);
+/// Decrements the session counts however the thread ends (panics
+/// included).
+struct SessionGuard {
+    sessions: Arc<AtomicUsize>,
+    per_address: Arc<std::sync::Mutex<std::collections::HashMap<std::net::IpAddr, usize>>>,
+    client: Option<std::net::IpAddr>,
+}
 
 impl Drop for SessionGuard {
     fn drop(&mut self) {
-        self.0.fetch_sub(1, Ordering::SeqCst);
+        self.sessions.fetch_sub(1, Ordering::SeqCst);
+        if let Some(ip) = self.client {
+            let mut map = self.per_address.lock().unwrap_or_else(|e| e.into_inner());
+            if let Some(n) = map.get_mut(&ip) {
+                *n = n.saturating_sub(1);
+                if *n == 0 {
+                    map.remove(&ip);
+                }
+            }
+        }
     }
 }
 
-async fn connection(mut socket: WebSocket, app: AppState) {
+async fn connection(mut socket: WebSocket, app: AppState, client: Option<std::net::IpAddr>) {
     let previous = app.sessions.fetch_add(1, Ordering::SeqCst);
-    let guard = SessionGuard(app.sessions.clone());
-    if previous >= MAX_SESSIONS {
-        let _ = socket
-            .send(Message::Text(
-                error_json(&format!("too many open viewers: at most {MAX_SESSIONS}")).into(),
-            ))
-            .await;
+    let from_client = client.map_or(0, |ip| {
+        let mut map = app.per_address.lock().unwrap_or_else(|e| e.into_inner());
+        let n = map.entry(ip).or_insert(0);
+        *n += 1;
+        *n
+    });
+    let guard = SessionGuard {
+        sessions: app.sessions.clone(),
+        per_address: app.per_address.clone(),
+        client,
+    };
+    let refusal = if previous >= MAX_SESSIONS {
+        Some(format!("too many open viewers: at most {MAX_SESSIONS}"))
+    } else if from_client > MAX_SESSIONS_PER_ADDRESS {
+        Some(format!(
+            "too many open viewers from this address: at most {MAX_SESSIONS_PER_ADDRESS}"
+        ))
+    } else {
+        None
+    };
+    if let Some(why) = refusal {
+        let _ = socket.send(Message::Text(error_json(&why).into())).await;
         let _ = socket.send(Message::Close(None)).await;
         return;
     }
@@ -376,29 +449,36 @@ async fn connection(mut socket: WebSocket, app: AppState) {
             .await;
         return;
     }
+    let timing = app.timing;
+    let mut ping = tokio::time::interval(timing.ping);
+    ping.reset();
+    let mut heard = tokio::time::Instant::now();
     loop {
+        let idle = tokio::time::sleep_until(heard + timing.idle);
         tokio::select! {
-            msg = socket.recv() => match msg {
+            msg = socket.recv() => {
+                heard = tokio::time::Instant::now();
+                match msg {
                 Some(Ok(Message::Text(text))) => match protocol::parse(text.as_str()) {
                     Ok(cmd) => match cmd_tx.try_send(cmd) {
                         Ok(()) => {}
                         Err(mpsc::TrySendError::Full(_)) => {
                             let e = format!("command dropped: more than {MAX_QUEUED_COMMANDS} waiting");
-                            if socket.send(Message::Text(error_json(&e).into())).await.is_err() {
+                            if send(&mut socket, Message::Text(error_json(&e).into()), timing).await.is_err() {
                                 break;
                             }
                         }
                         Err(mpsc::TrySendError::Disconnected(_)) => break,
                     },
                     Err(e) => {
-                        if socket.send(Message::Text(error_json(&e.0).into())).await.is_err() {
+                        if send(&mut socket, Message::Text(error_json(&e.0).into()), timing).await.is_err() {
                             break;
                         }
                     }
                 },
                 Some(Ok(Message::Binary(b))) => {
                     let e = format!("binary message of {} bytes refused: commands are JSON text", b.len());
-                    if socket.send(Message::Text(error_json(&e).into())).await.is_err() {
+                    if send(&mut socket, Message::Text(error_json(&e).into()), timing).await.is_err() {
                         break;
                     }
                 }
@@ -408,24 +488,48 @@ async fn connection(mut socket: WebSocket, app: AppState) {
                     // Frames the WebSocket layer refuses end the connection:
                     // say why where the socket still allows it.
                     if let Some(close) = close_frame_for(e) {
-                        let _ = socket.send(Message::Close(Some(close))).await;
+                        let _ = send(&mut socket, Message::Close(Some(close)), timing).await;
                     }
                     break;
                 }
-            },
+            }},
             out = out_rx.recv() => {
-                let sent = match out {
-                    Some(Out::Text(t)) => socket.send(Message::Text(t.into())).await,
-                    Some(Out::Binary(b)) => socket.send(Message::Binary(b.into())).await,
+                let message = match out {
+                    Some(Out::Text(t)) => Message::Text(t.into()),
+                    Some(Out::Binary(b)) => Message::Binary(b.into()),
                     None => break,
                 };
-                if sent.is_err() {
+                if send(&mut socket, message, timing).await.is_err() {
                     break;
                 }
+            }
+            _ = ping.tick() => {
+                if send(&mut socket, Message::Ping(Vec::new().into()), timing).await.is_err() {
+                    break;
+                }
+            }
+            () = idle => {
+                // Nothing, not even a pong, for the whole timeout: the slot
+                // goes to the next viewer.
+                let close = CloseFrame {
+                    code: 1001,
+                    reason: "closed: nothing heard from this viewer for too long".into(),
+                };
+                let _ = send(&mut socket, Message::Close(Some(close)), timing).await;
+                break;
             }
         }
     }
     // Dropping cmd_tx (here) ends the simulation thread at its next wait.
+}
+
+/// Sends `m`, or fails when the client does not take it within the send
+/// timeout (it stopped reading: its slot must not be held for ever).
+async fn send(socket: &mut WebSocket, m: Message, timing: Timing) -> Result<(), ()> {
+    match tokio::time::timeout(timing.send, socket.send(m)).await {
+        Ok(Ok(())) => Ok(()),
+        _ => Err(()),
+    }
 }
 
 /// The simulation thread of one connection.

@@ -195,6 +195,12 @@ impl Session {
             "robots": sc.robots,
             "informed": sc.informed,
             "informed_count": sc.informed_count(),
+            // Every informed group, the paper's `informed` shorthand first:
+            // the robots the frames mark informed are their sum.
+            "groups": sc.all_groups().iter().zip(sc.group_counts()).map(|(g, n)| {
+                serde_json::json!({"name": g.name, "proportion": g.proportion, "count": n, "accepts": g.accepts})
+            }).collect::<Vec<_>>(),
+            "informed_total": sc.group_counts().iter().sum::<u32>(),
             "profile": sc.profile.name(),
             "seed": self.seed,
             "body_radius": sc.params.robot.body_radius,

@@ -633,3 +633,73 @@ async fn slow_requests_are_cut_off_and_cannot_lock_others_out() {
         }
     }
 }
+
+/// A server whose WebSocket timers are short enough for a test.
+async fn live_with_timers(n: u32, ping: u64, idle: u64) -> Running {
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let options = Options {
+        ping_interval: Duration::from_millis(ping),
+        idle_timeout: Duration::from_millis(idle),
+        ..Options::default()
+    };
+    let source = Source::Live {
+        scenario: Box::new(scenario(n)),
+        seed: 1,
+    };
+    serve_with(listener, source, options).await.unwrap()
+}
+
+#[tokio::test]
+async fn silent_viewers_are_closed_and_free_their_slots() {
+    // Every slot taken by clients that finish the handshake and then say
+    // nothing (they never read, so never answer a ping).
+    let server = live_with_timers(10, 100, 400).await;
+    let mut silent = Vec::new();
+    for _ in 0..roost_view::server::MAX_SESSIONS_PER_ADDRESS {
+        silent.push(raw_ws(server.addr).await);
+    }
+    // One address may hold no more than its share: the next is refused.
+    let mut over = connect(server.addr).await;
+    assert!(error(&mut over).await.contains("from this address"));
+    // Once the idle timeout has passed, the silent ones are gone and a new
+    // viewer is served.
+    tokio::time::sleep(Duration::from_millis(1500)).await;
+    assert_eq!(server.sessions.load(Ordering::SeqCst), 0);
+    let mut fresh = connect(server.addr).await;
+    assert_eq!(text_of(&mut fresh, "scenario").await["robots"], 10);
+    // A viewer that answers pings stays past the idle timeout.
+    for _ in 0..12 {
+        tokio::time::sleep(Duration::from_millis(100)).await;
+        // Reading answers the server's pings (tungstenite queues the pong).
+        let _ = tokio::time::timeout(Duration::from_millis(50), fresh.next()).await;
+    }
+    send(&mut fresh, r#"{"type":"pause"}"#).await;
+    assert_eq!(server.sessions.load(Ordering::SeqCst), 1);
+    drop(silent);
+}
+
+#[tokio::test]
+async fn the_scenario_message_names_every_informed_group() {
+    let mut s = scenario(20);
+    s.informed = 0.1;
+    s.groups = vec![roost_core::Group {
+        name: "A".into(),
+        proportion: 0.25,
+        accepts: vec!["white".into()],
+    }];
+    let server = start(Source::Live {
+        scenario: Box::new(s),
+        seed: 1,
+    })
+    .await;
+    let mut ws = connect(server.addr).await;
+    let hello = text_of(&mut ws, "scenario").await;
+    assert_eq!(hello["informed_count"], 2);
+    assert_eq!(hello["informed_total"], 7);
+    let groups = hello["groups"].as_array().unwrap();
+    assert_eq!(groups.len(), 2);
+    assert_eq!(
+        (groups[1]["name"].as_str(), groups[1]["count"].as_u64()),
+        (Some("A"), Some(5))
+    );
+}

@@ -95,9 +95,16 @@ pub(super) fn expand(
 
 fn cell_scenario(base: &Base, vals: &[(&str, &toml::Value)]) -> Result<Scenario, ScenarioError> {
     let get = |k: &str| vals.iter().find(|(key, _)| *key == k).map(|(_, v)| *v);
-    let robots = get("robots")
-        .and_then(|v| v.as_integer())
-        .map_or(base.robots, |i| i as u32);
+    // Axis counts were checked against the field's range when the plan was
+    // read; an out-of-range value is refused here too, never wrapped.
+    let robots = match get("robots").and_then(|v| v.as_integer()) {
+        None => base.robots,
+        Some(i) => u32::try_from(i).map_err(|_| ScenarioError::Invalid {
+            field: "robots".into(),
+            value: i.to_string(),
+            expected: format!("at most {} robots", roost_core::scenario::MAX_ROBOTS),
+        })?,
+    };
     let informed = get("informed")
         .and_then(|v| v.as_float())
         .unwrap_or(base.informed);

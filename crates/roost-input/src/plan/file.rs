@@ -274,6 +274,29 @@ fn as_u64(key: &str, v: &toml::Value) -> Result<u64, PlanError> {
     }
 }
 
+/// A count on a plan axis, checked in its field's own range (never cast):
+/// robots in 1..=MAX_ROBOTS, ticks and sample_every in 1..=MAX_TICKS.
+fn count(field: &str, key: &str, v: &toml::Value) -> Result<i64, PlanError> {
+    let (hi, what) = match field {
+        "robots" => (u64::from(roost_core::scenario::MAX_ROBOTS), "robots"),
+        _ => (roost_core::scenario::MAX_TICKS, "ticks"),
+    };
+    match v {
+        toml::Value::Integer(i) if *i >= 1 && (*i as u64) <= hi => Ok(*i),
+        toml::Value::Integer(_) => {
+            Err(invalid(key, v, &format!("an integer in 1..={hi} ({what})")))
+        }
+        toml::Value::Float(f) if f.fract() != 0.0 || !f.is_finite() => Err(invalid(
+            key,
+            crate::canonical::float(*f),
+            &format!(
+                "a whole number of {what} (a range's from, to and step must all be integers here)"
+            ),
+        )),
+        _ => Err(invalid(key, v, &format!("an integer in 1..={hi} ({what})"))),
+    }
+}
+
 fn as_f64(key: &str, v: &toml::Value) -> Result<f64, PlanError> {
     match v {
         toml::Value::Float(f) => Ok(*f),
@@ -374,6 +397,18 @@ fn expand_range(key: &str, t: &toml::Table) -> Result<Vec<toml::Value>, PlanErro
         })
     };
     let (from, to, step) = (get("from")?, get("to")?, get("step")?);
+    // A count axis ranges over integers only: name the part that is not one.
+    if matches!(key, "axes.robots" | "axes.ticks" | "axes.sample_every") {
+        for (name, v) in [("from", from), ("to", to), ("step", step)] {
+            if !matches!(v, toml::Value::Integer(_)) {
+                return Err(invalid(
+                    &format!("{key}.{name}"),
+                    v,
+                    "an integer (this axis counts robots or ticks)",
+                ));
+            }
+        }
+    }
     let too_many = |n: String| {
         invalid(
             &format!("{key}.step"),
@@ -491,7 +526,7 @@ fn parse_axes(table: toml::Table, combine: Combine) -> Result<Vec<Axis>, Located
                     toml::Value::String(parse_profile(&key, &x).map_err(with_key)?.name().into())
                 }
                 "robots" | "ticks" | "sample_every" => {
-                    toml::Value::Integer(as_u64(&key, &x).map_err(with_key)? as i64)
+                    toml::Value::Integer(count(k.as_str(), &key, &x).map_err(with_key)?)
                 }
                 "informed" => toml::Value::Float(as_f64(&key, &x).map_err(with_key)?),
                 "scenario" | "scenario_toml" => {
@@ -503,6 +538,12 @@ fn parse_axes(table: toml::Table, combine: Combine) -> Result<Vec<Axis>, Located
                 }
                 _ => x,
             });
+            // −0.0 and 0.0 are one value: one key, one cell, one seed.
+            if let Some(toml::Value::Float(f)) = values.last_mut() {
+                if *f == 0.0 {
+                    *f = 0.0;
+                }
+            }
         }
         // Zipped axes may repeat a value; their tuples must differ (checked
         // on the cells). Sorting finds repeats in n log n.

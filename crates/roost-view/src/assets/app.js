@@ -55,7 +55,14 @@ function onText(msg) {
     $('robots').value = msg.robots;
     $('robots').max = msg.max_robots;
     $('informed').value = msg.informed;
-    $('informed-out').textContent = Number(msg.informed).toFixed(2);
+    // Informed groups beyond the paper's ρ_I: named beside the slider, which
+    // sets only the paper's informed robots.
+    const others = (msg.groups || []).filter(g => g.name !== 'informed');
+    $('informed-out').textContent = Number(msg.informed).toFixed(2) +
+      others.map(g => ` + ${g.name} ${g.count}`).join('');
+    $('informed-out').title = others.length
+      ? `the slider sets ρ_I; the scenario's groups (${others.map(g => `${g.name}: ${g.count} robots, resting on ${g.accepts.join(', ')}`).join('; ')}) stay as they are; ${msg.informed_total} informed robots in all`
+      : '';
     $('profile').value = msg.profile;
     $('speed').value = String(msg.speed);
     $('slider').max = Math.max(0, msg.frames - 1);

@@ -532,11 +532,15 @@ fn integrate_cmd(a: IntegrateArgs) -> Result<()> {
         }
         csv.push('\n');
     }
+    // Every output checked before any is written.
+    let (svg, png) = (with_ext(&a.out, "svg"), with_ext(&a.out, "png"));
+    for p in [&a.out, &svg, &png] {
+        roost_io::check_file(p).context("--out")?;
+    }
     if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    std::fs::write(&a.out, csv).with_context(|| format!("writing {}", a.out.display()))?;
-    let (svg, png) = (with_ext(&a.out, "svg"), with_ext(&a.out, "png"));
+    roost_io::write(&a.out, csv).context("--out")?;
     plot::trajectory_figure(&m, a.rho, &tr, &svg, &png).context("drawing the time course")?;
     let last = tr.u.last().copied().unwrap_or(u0);
     let (pb, pw) = m.phi(&last);
@@ -700,7 +704,7 @@ fn fit_cmd(a: FitArgs) -> Result<()> {
         )
         .map_err(crate::error::Error::json)?;
         let path = a.out.join("fsm.json");
-        std::fs::write(&path, &json_text).with_context(|| format!("writing {}", path.display()))?;
+        roost_io::write(&path, &json_text)?;
         files.push(path);
         if a.json {
             out!("{json_text}");
@@ -724,8 +728,7 @@ fn fit_cmd(a: FitArgs) -> Result<()> {
         let fits = confront::fit_conditions(&conds, routes, &set)?;
         let table = confront::fit_table(&conds, &fits);
         let path = a.out.join("fits.csv");
-        std::fs::write(&path, table.to_csv())
-            .with_context(|| format!("writing {}", path.display()))?;
+        roost_io::write(&path, table.to_csv())?;
         files.push(path);
         let mut panels = Vec::new();
         let mut models = Vec::new();
@@ -772,7 +775,7 @@ fn fit_cmd(a: FitArgs) -> Result<()> {
             serde_json::to_string_pretty(&json!({ "model": kind.name(), "fits": records }))
                 .map_err(crate::error::Error::json)?;
         let path = a.out.join("fits.json");
-        std::fs::write(&path, &json_text).with_context(|| format!("writing {}", path.display()))?;
+        roost_io::write(&path, &json_text)?;
         files.push(path);
         if a.json {
             out!("{json_text}");
@@ -807,7 +810,7 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
             "{}.csv",
             roost_report::file_tag(&t.title.to_lowercase())
         ));
-        std::fs::write(&path, t.to_csv()).with_context(|| format!("writing {}", path.display()))?;
+        roost_io::write(&path, t.to_csv())?;
         n += 1;
     }
     if a.json {

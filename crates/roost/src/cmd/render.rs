@@ -45,13 +45,14 @@ pub fn main(args: RenderArgs) -> Result<()> {
     // Bad options are refused before any file or folder is created.
     opts.check()?;
     if let Some(dir) = &args.frames {
+        roost_io::check_folder(dir).context("--frames")?;
         std::fs::create_dir_all(dir)
             .with_context(|| format!("--frames {}: cannot create folder", dir.display()))?;
     }
-    let file = std::fs::File::create(&args.out)
-        .with_context(|| format!("--out {}: cannot create file", args.out.display()))?;
-    let frames = render::render_gif(&scenario, args.seed, &opts, std::io::BufWriter::new(file))
+    let mut file = roost_io::OutputFile::create(&args.out).context("--out")?;
+    let frames = render::render_gif(&scenario, args.seed, &opts, &mut file)
         .with_context(|| format!("--out {}", args.out.display()))?;
+    file.commit().context("--out")?;
     out!(
         "roost render: {frames} frames ({} ticks every {}) to {}",
         scenario.ticks,

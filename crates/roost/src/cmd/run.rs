@@ -148,11 +148,8 @@ pub fn main(args: RunArgs) -> Result<()> {
     }
     // Open output files before the run, so that a bad path fails at once
     // instead of after hours of simulation.
-    let mut series_file = match &args.series {
-        Some(path) => Some(std::io::BufWriter::new(
-            std::fs::File::create(path)
-                .with_context(|| format!("--series {}: cannot create file", path.display()))?,
-        )),
+    let series_file = match &args.series {
+        Some(path) => Some(roost_io::OutputFile::create(path).context("--series")?),
         None => None,
     };
     let pool = rayon::ThreadPoolBuilder::new()
@@ -161,15 +158,9 @@ pub fn main(args: RunArgs) -> Result<()> {
         .map_err(|e| crate::error::Error::runtime(format!("cannot start worker threads: {e}")))?;
     let mut recorder = match &args.record {
         Some(path) => {
-            let file = std::fs::File::create(path)
-                .with_context(|| format!("--record {}: cannot create file", path.display()))?;
-            let rec = Recorder::create(
-                std::io::BufWriter::new(file),
-                &scenario,
-                args.seed,
-                args.record_every,
-            )
-            .with_context(|| format!("--record {}", path.display()))?;
+            let file = roost_io::OutputFile::create(path).context("--record")?;
+            let rec = Recorder::create(file, &scenario, args.seed, args.record_every)
+                .with_context(|| format!("--record {}", path.display()))?;
             Some(rec)
         }
         None => None,
@@ -190,18 +181,18 @@ pub fn main(args: RunArgs) -> Result<()> {
     if let Some(path) = &args.record {
         let written = match (recorder.take(), record_error) {
             (_, Some(e)) => Err(e),
-            (Some(rec), None) => rec.finish().map(drop),
-            (None, None) => Ok(()),
+            (Some(rec), None) => rec.finish().map(Some),
+            (None, None) => Ok(None),
         };
-        written.with_context(|| format!("--record {}: write failed", path.display()))?;
+        let file = written.with_context(|| format!("--record {}: write failed", path.display()))?;
+        if let Some(file) = file {
+            file.commit().context("--record")?;
+        }
     }
-    if let Some(file) = series_file.as_mut() {
-        write_series(file, &scenario, &result).with_context(|| {
-            format!(
-                "--series {}: write failed",
-                args.series.as_ref().unwrap().display()
-            )
-        })?;
+    if let (Some(mut file), Some(path)) = (series_file, &args.series) {
+        write_series(&mut file, &scenario, &result)
+            .with_context(|| format!("--series {}: write failed", path.display()))?;
+        file.commit().context("--series")?;
     }
     let stdout = std::io::stdout();
     let mut out = stdout.lock();

@@ -236,11 +236,11 @@ fn kinds_and_groups_bad_input_exits_2_with_the_field_named() {
     std::fs::create_dir_all(&dir).unwrap();
     let two = |a: f64, b: f64| {
         format!(
-            "[[arena.kinds]]\nname = \"a\"\nreading = {a:?}\n[[arena.kinds]]\nname = \"b\"\nreading = {b:?}\n"
+            "[[arena.kinds]]\nname = \"a\"\nreading = {a:?}\n[[arena.kinds]]\nname = \"c\"\nreading = {b:?}\n"
         )
     };
     let ab_sites = "[[arena.sites]]\nkind = \"a\"\nx = -2.0\ny = 0.0\nradius = 0.9\n\
-         [[arena.sites]]\nkind = \"b\"\nx = 2.0\ny = 0.0\nradius = 0.9\n";
+         [[arena.sites]]\nkind = \"c\"\nx = 2.0\ny = 0.0\nradius = 0.9\n";
     let group = |p: &str, accepts: &str| {
         format!("[[groups]]\nname = \"A\"\nproportion = {p}\naccepts = {accepts}\n")
     };
@@ -255,16 +255,26 @@ fn kinds_and_groups_bad_input_exits_2_with_the_field_named() {
             vec!["arena.sites[0].kind = \"blue\"", "unknown kind", "\"red\""],
         ),
         (
+            // Its phi_b and largest_b columns would clash with Phi_b.
+            "reserved-name.toml",
+            kinds_scenario(
+                "[[arena.kinds]]\nname = \"a\"\nreading = 0.2\n[[arena.kinds]]\nname = \"b\"\nreading = 0.8\n",
+                "[[arena.sites]]\nkind = \"a\"\nx = -2.0\ny = 0.0\nradius = 0.9\n[[arena.sites]]\nkind = \"b\"\nx = 2.0\ny = 0.0\nradius = 0.9\n",
+                "",
+            ),
+            vec!["arena.kinds[1].name = \"b\"", "other than b or w", "phi_b"],
+        ),
+        (
             "duplicate-reading.toml",
             kinds_scenario(&two(0.2, 0.2), ab_sites, ""),
-            vec!["arena.kinds[1].reading = 0.2", "duplicate reading", "\"a\"", "\"b\""],
+            vec!["arena.kinds[1].reading = 0.2", "duplicate reading", "\"a\"", "\"c\""],
         ),
         (
             "too-close.toml",
             kinds_scenario(&two(0.2, 0.3), ab_sites, ""),
             vec![
                 "arena.kinds[1].reading = 0.3",
-                "kinds \"a\" (0.2) and \"b\" (0.3)",
+                "kinds \"a\" (0.2) and \"c\" (0.3)",
                 "closer than the ground sensors can tell apart",
             ],
         ),

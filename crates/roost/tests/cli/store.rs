@@ -152,7 +152,7 @@ fn export_never_writes_over_its_store_or_another_database() {
     wal.push("-wal");
     fails_with(
         &export(&store, "csv", Path::new(&wal)),
-        &["-wal file of the store"],
+        &["-wal file of the database"],
     );
     let other = d.join("other.sqlite");
     std::fs::copy(&store, &other).unwrap();
