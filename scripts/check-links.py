@@ -53,9 +53,20 @@ def slug(heading):
     return kept.replace(" ", "-")
 
 
+def headings(path):
+    """The heading lines of a Markdown file outside fenced code, with
+    their inline code kept (GitHub's anchors keep the code's text)."""
+    fenced = False
+    for line in path.read_text(encoding="utf-8").splitlines():
+        if FENCE.match(line.strip()):
+            fenced = not fenced
+        elif not fenced:
+            yield line
+
+
 def anchors(path):
     seen, out = {}, set()
-    for line in text_outside_code(path):
+    for line in headings(path):
         m = re.match(r"^#{1,6}\s+(.*?)\s*#*\s*$", line)
         if not m:
             continue

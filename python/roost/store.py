@@ -1,6 +1,6 @@
 """Reading a results store: :func:`open_store` and :class:`Store`.
 
-The tables are those of ``roost export`` (README, "Results store"): the
+The tables are those of ``roost export`` (docs/guide/store.md): the
 runs table has one row per finished run and the series table one row per
 run × sample, with the sampled ticks decoded. Every read opens the file
 read-only, so a store can be read while a sweep writes to it; each access

@@ -107,6 +107,14 @@ pub(crate) fn json_to_py<'py>(
     })
 }
 
+/// The limits `roost run` checks, with its messages: threads (at most 4 per
+/// core and 1,024) and the memory the world needs.
+pub(crate) fn check_limits(threads: usize, scenario: &roost_core::Scenario) -> PyResult<()> {
+    roost_pipeline::limits::check_threads("threads", threads)
+        .and_then(|()| roost_pipeline::limits::check_memory(scenario))
+        .map_err(pipeline::pipeline_err)
+}
+
 /// The shared rayon pools, one per thread count (0: all cores), so that
 /// many short runs do not each start threads.
 pub(crate) fn pool(threads: usize) -> PyResult<Arc<rayon::ThreadPool>> {

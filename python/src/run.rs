@@ -41,6 +41,7 @@ fn _run<'py>(
     )?;
     let seed = seed.filter(|s| !s.is_none()).map_or(Ok(1), args::seed)?;
     let scenario = py.detach(|| opts.scenario()).map_err(crate::scenario_err)?;
+    crate::check_limits(threads, &scenario)?;
     let pool = crate::pool(threads)?;
     // Ctrl-C: the run checks for a signal every few tens of milliseconds
     // (taking the GIL back for an instant) and stops if one came.

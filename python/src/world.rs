@@ -148,11 +148,10 @@ impl PyWorld {
             params,
         )?;
         let seed = seed.filter(|s| !s.is_none()).map_or(Ok(1), args::seed)?;
+        let scenario = py.detach(|| opts.scenario()).map_err(crate::scenario_err)?;
+        crate::check_limits(threads, &scenario)?;
         let world = py
-            .detach(|| {
-                let scenario = opts.scenario()?;
-                World::new(&scenario, seed)
-            })
+            .detach(|| World::new(&scenario, seed))
             .map_err(crate::scenario_err)?;
         let pool = if world.len() >= PARALLEL_THRESHOLD && threads != 1 {
             Some(crate::pool(threads)?)

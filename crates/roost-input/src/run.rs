@@ -129,7 +129,7 @@ pub fn parse_override(text: &str) -> Result<(String, toml::Value), ScenarioError
 }
 
 /// The JSON object of `roost run --json`, a stable contract for scripts
-/// (the README lists its keys). `roost.run` in Python has the same fields.
+/// (docs/guide/cli.md lists its keys). `roost.run` in Python has the same fields.
 pub fn result_json(scenario: &Scenario, result: &RunResult) -> serde_json::Value {
     let sites: Vec<serde_json::Value> = scenario
         .arena
