@@ -279,3 +279,18 @@ def test_ctrl_c_raises_keyboard_interrupt_promptly() -> None:
     with pytest.raises(KeyboardInterrupt):
         roost.run(arena=1, robots=100, ticks=100_000_000)
     assert time.monotonic() - t < 5.0
+
+
+def test_sizes_beyond_their_bounds_raise_value_errors_not_panics() -> None:
+    # u64::MAX ticks or sampling period: a ValueError naming the field, as
+    # `roost run` exits 2 (it used to raise PanicException).
+    with pytest.raises(ValueError, match=r"^sample_every = 18446744073709551615: expected at most"):
+        roost.run(arena=1, robots=5, ticks=10, sample_every=2**64 - 1)
+    with pytest.raises(ValueError, match=r"^ticks = 1000000000001: expected at most"):
+        roost.run(arena=1, robots=5, ticks=10**12 + 1)
+    # Threads: the command line's bound, checked before any is started.
+    for threads in (2000, 100000):
+        with pytest.raises(ValueError, match=rf"^threads = {threads}: expected at most"):
+            roost.run(arena=1, robots=5, ticks=10, threads=threads)
+        with pytest.raises(ValueError, match=rf"^threads = {threads}: expected at most"):
+            roost.World(arena=1, robots=5, threads=threads)

@@ -374,18 +374,21 @@ mod n_cap_serde {
     }
 
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<u32>, D::Error> {
+        // Any integer or any string is taken, so that a value out of range
+        // gets this message rather than serde's "did not match any variant".
         #[derive(Deserialize)]
         #[serde(untagged)]
         enum Raw {
-            Count(u32),
+            Count(i64),
             Word(String),
         }
-        match Raw::deserialize(d)? {
-            Raw::Count(n) => Ok(Some(n)),
+        const EXPECTED: &str = "a count of messages in 0..=4294967295, or \"none\" for no cap";
+        match Raw::deserialize(d).map_err(|_| serde::de::Error::custom(EXPECTED))? {
+            Raw::Count(n) => u32::try_from(n)
+                .map(Some)
+                .map_err(|_| serde::de::Error::custom(EXPECTED)),
             Raw::Word(w) if w == "none" => Ok(None),
-            Raw::Word(w) => Err(serde::de::Error::custom(format!(
-                "n_cap = {w:?}: expected a non-negative integer or \"none\""
-            ))),
+            Raw::Word(_) => Err(serde::de::Error::custom(EXPECTED)),
         }
     }
 }

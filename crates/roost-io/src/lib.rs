@@ -128,8 +128,9 @@ pub fn resolve(path: &Path) -> std::io::Result<PathBuf> {
     }
 }
 
-/// What an existing path is, in words, if it is not a regular file.
-fn special(meta: &std::fs::Metadata) -> Option<&'static str> {
+/// What an existing path is, in words, if it is not a regular file: a
+/// folder, a device, a FIFO (named pipe) or a socket.
+pub fn special(meta: &std::fs::Metadata) -> Option<&'static str> {
     let t = meta.file_type();
     if t.is_dir() {
         return Some("a folder");

@@ -225,6 +225,21 @@ impl Default for Settings {
 /// anything is allocated.
 pub const MAX_BOOTSTRAP: usize = 100_000;
 
+impl Settings {
+    /// Refuses settings that would allocate or iterate without bound,
+    /// before any work: at most [`MAX_BOOTSTRAP`] replicates.
+    pub fn check(&self) -> Result<(), OdeError> {
+        if self.bootstrap > MAX_BOOTSTRAP {
+            return Err(OdeError::invalid(
+                "bootstrap",
+                self.bootstrap,
+                format!("expected at most {MAX_BOOTSTRAP} bootstrap replicates"),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// The result of one route on one condition.
 #[derive(Clone, Debug, Serialize)]
 pub struct Fit {
@@ -752,6 +767,7 @@ fn identified(theta: f64, ci: Option<(f64, f64)>) -> bool {
 /// `set.fit_sigma`, and if it then turns out not identifiable it is held at
 /// `set.start.sigma` and the others refitted.
 pub fn fit_time_courses(data: &Data, set: &Settings) -> Result<Fit, OdeError> {
+    set.check()?;
     if !data.has_courses() {
         return Err(OdeError::NoData {
             why: format!(
@@ -1139,6 +1155,7 @@ fn nelder_mead(
 /// Fits the final states of `data`: μ/ε and γ (σ held at `set.start.sigma`,
 /// ε at `set.start.eps`, so μ is read at that ε).
 pub fn fit_final_states(data: &Data, set: &Settings) -> Result<Fit, OdeError> {
+    set.check()?;
     if data.runs.is_empty() {
         return Err(OdeError::NoData {
             why: format!("N = {}: no runs", data.robots),

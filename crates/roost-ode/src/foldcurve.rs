@@ -81,8 +81,13 @@ pub struct FoldCurve {
     pub curves: Vec<Vec<FoldCurvePoint>>,
 }
 
+/// The most values of the varied parameter a fold curve takes: each is a
+/// continuation, so even this many take hours.
+pub const MAX_POINTS: usize = 100_000;
+
 /// Computes the fold curves over `points` values from `from` to `to`
-/// (geometrically spaced: the parameters act on log scales).
+/// (geometrically spaced: the parameters act on log scales), at most
+/// [`MAX_POINTS`].
 pub fn fold_curve(
     kind: ModelKind,
     base: Params,
@@ -102,6 +107,13 @@ pub fn fold_curve(
     }
     if from == to {
         return Err(OdeError::invalid("to", to, "must differ from --from"));
+    }
+    if points > MAX_POINTS {
+        return Err(OdeError::invalid(
+            "points",
+            points,
+            format!("at most {MAX_POINTS} values of the varied parameter"),
+        ));
     }
     base.validate()?;
     let n = points.max(2);

@@ -324,7 +324,6 @@ pub fn calibrate(
 ) -> Result<Calibration> {
     let stages = stages(opts);
     let target = check(opts, &stages)?;
-    check_writable(&opts.out)?;
     let mut run = Run {
         opts,
         factors: factors(),
@@ -332,11 +331,18 @@ pub fn calibrate(
         stop,
         files: Vec::new(),
     };
-    // The later stages' plans are checked now too, with stand-in
-    // configurations: their shape does not depend on the results.
-    for s in &stages {
-        run.plan(s, &[profile_levels(false)])?;
+    // Every stage's plan is checked before anything is written, with
+    // stand-in configurations: their size and shape do not depend on the
+    // results (the largest stage, the screen, with its 32 configurations).
+    for (k, s) in stages.iter().enumerate() {
+        let configs = if k == 0 {
+            screening_design()
+        } else {
+            vec![profile_levels(false)]
+        };
+        run.plan(s, &configs)?;
     }
+    check_writable(&opts.out)?;
     let stopped = |files| Calibration {
         summary: String::new(),
         best: String::new(),

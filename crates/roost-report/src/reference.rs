@@ -122,11 +122,20 @@ pub struct ReferenceError {
 impl Reference {
     /// Reads and checks a reference file.
     pub fn read(path: &Path) -> Result<Reference, ReferenceError> {
+        let text = roost_io::read_text(path).map_err(|e| ReferenceError {
+            path: path.to_path_buf(),
+            message: format!("cannot read: {e}"),
+        })?;
+        Reference::parse(&text, path)
+    }
+
+    /// Parses and checks the text of a reference file; `path` names it
+    /// (and gives the condition's name).
+    pub fn parse(text: &str, path: &Path) -> Result<Reference, ReferenceError> {
         let fail = |message: String| ReferenceError {
             path: path.to_path_buf(),
             message,
         };
-        let text = roost_io::read_text(path).map_err(|e| fail(format!("cannot read: {e}")))?;
         let mut lines = text
             .lines()
             .enumerate()

@@ -213,6 +213,14 @@ pub enum StoreError {
         /// The path.
         path: String,
     },
+    /// The path is a device, a FIFO or a socket: never a store.
+    #[error("store {path} is {what}, not a roost results store file: choose a file path")]
+    NotRegular {
+        /// The path.
+        path: String,
+        /// What it is.
+        what: &'static str,
+    },
     /// The path is a symbolic link to nothing.
     #[error("store {path} is a symbolic link to {target}, which does not exist: fix the link, or choose another store path")]
     Dangling {

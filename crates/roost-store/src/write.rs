@@ -72,6 +72,12 @@ pub(crate) fn probe(path: &Path) -> Result<bool, StoreError> {
             cause,
         }),
         Ok(m) if m.is_dir() => Err(StoreError::NotAFile { path: shown() }),
+        // A device or a FIFO is never opened: SQLite would block on a FIFO
+        // or write to a device.
+        Ok(m) if !m.is_file() => Err(StoreError::NotRegular {
+            path: shown(),
+            what: roost_io::special(&m).unwrap_or("not a regular file"),
+        }),
         Ok(m) if m.is_file() && m.len() == 0 => Err(StoreError::Empty { path: shown() }),
         Ok(_) => Ok(false),
     }

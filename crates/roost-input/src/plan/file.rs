@@ -412,18 +412,22 @@ fn expand_range(key: &str, t: &toml::Table) -> Result<Vec<toml::Value>, PlanErro
     let too_many = |n: String| {
         invalid(
             &format!("{key}.step"),
-            step,
+            crate::canonical::value(step),
             &format!("a step giving at most {MAX_AXIS_VALUES} values (this one gives {n})"),
         )
     };
     if let (Some(f), Some(t_), Some(s)) = (from.as_integer(), to.as_integer(), step.as_integer()) {
         if s <= 0 {
-            return Err(invalid(&format!("{key}.step"), step, "an integer > 0"));
+            return Err(invalid(
+                &format!("{key}.step"),
+                crate::canonical::value(step),
+                "an integer > 0",
+            ));
         }
         if t_ < f {
             return Err(invalid(
                 &format!("{key}.to"),
-                to,
+                crate::canonical::value(to),
                 &format!("an integer >= from ({f})"),
             ));
         }
@@ -442,24 +446,34 @@ fn expand_range(key: &str, t: &toml::Table) -> Result<Vec<toml::Value>, PlanErro
         if !v.is_finite() {
             return Err(invalid(
                 &format!("{key}.{name}"),
-                raw,
+                crate::canonical::value(raw),
                 "a finite number (a range has finitely many values)",
             ));
         }
     }
     if s <= 0.0 {
-        return Err(invalid(&format!("{key}.step"), step, "a number > 0"));
+        return Err(invalid(
+            &format!("{key}.step"),
+            crate::canonical::value(step),
+            "a number > 0",
+        ));
     }
     if t_ < f {
         return Err(invalid(
             &format!("{key}.to"),
-            to,
+            crate::canonical::value(to),
             &format!("a number >= from ({from})"),
         ));
     }
     let n = ((t_ - f) / s + 1e-9).floor() + 1.0;
     if n > MAX_AXIS_VALUES as f64 {
-        return Err(too_many(format!("{n:.0}")));
+        // Far beyond the bound, a count of 10^300 values is best read in
+        // scientific notation.
+        return Err(too_many(if n < 1e15 {
+            format!("{n:.0}")
+        } else {
+            format!("{n:.3e}")
+        }));
     }
     Ok((0..n as u64)
         .map(|i| {

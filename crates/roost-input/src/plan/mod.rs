@@ -422,6 +422,19 @@ impl Plan {
             }
             self.base.ticks = t;
         }
+        let runs = self.cells.len() as u128 * u128::from(self.replicates);
+        if runs > u128::from(file::MAX_RUNS) {
+            return Err(invalid(
+                "runs",
+                self.replicates,
+                &format!(
+                    "at most {} runs in the plan ({} cells × {} runs is {runs})",
+                    file::MAX_RUNS,
+                    self.cells.len(),
+                    self.replicates
+                ),
+            ));
+        }
         self.name = Some(format!("{}-trial", self.name.as_deref().unwrap_or("plan")));
         self.cells = expand::expand(&self.base, &self.axes, self.combine, self.replicates)?;
         Ok(self)

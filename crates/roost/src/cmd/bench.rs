@@ -34,7 +34,9 @@ pub struct BenchArgs {
     pub large: Vec<u32>,
     /// Wall seconds to spend stepping each large swarm per thread count,
     /// in (0, 86400].
-    #[arg(long, default_value_t = 3.0, allow_negative_numbers = true)]
+    // Hyphen values, so that `-inf` reaches the range check instead of
+    // reading as a flag.
+    #[arg(long, default_value_t = 3.0, allow_hyphen_values = true)]
     pub seconds: f64,
     /// Kinds of site to time on one ring of eight sites (comma-separated;
     /// each with no informed groups and with one group per kind); 2 is the
@@ -186,6 +188,9 @@ struct BenchReport {
     projected_study_seconds: std::collections::BTreeMap<&'static str, f64>,
 }
 
+/// The most --runs: a bench of more would take days.
+const MAX_RUNS: u64 = 1000;
+
 /// The longest --seconds: a day per swarm size and thread count.
 const MAX_SECONDS: f64 = 86_400.0;
 
@@ -198,11 +203,21 @@ fn check(args: &BenchArgs, profile: Profile) -> Result<()> {
             args.seconds
         );
     }
-    if args.runs == 0 {
-        bail!("--runs 0: expected at least 1 run per arena and swarm size");
+    if !(1..=MAX_RUNS).contains(&args.runs) {
+        bail!(
+            "--runs {}: expected 1 to {MAX_RUNS} runs per arena and swarm size",
+            args.runs
+        );
     }
-    if args.ticks == 0 {
-        bail!("--ticks 0: expected at least 1 tick per run");
+    if !(1..=roost_core::scenario::MAX_TICKS).contains(&args.ticks) {
+        bail!(
+            "--ticks {}: expected 1 to {} ticks per run",
+            args.ticks,
+            roost_core::scenario::MAX_TICKS
+        );
+    }
+    if args.kinds_robots == 0 && !args.kinds.is_empty() {
+        bail!("--kinds-robots 0: expected at least 1 robot in the kinds rows");
     }
     for &robots in &args.large {
         if robots == 0 {

@@ -300,7 +300,7 @@ impl FitFlags {
             sigma: self.sigma.unwrap_or(d.sigma),
         };
         start.validate().map_err(flag)?;
-        Ok(roost_report::confront::Settings {
+        let set = roost_report::confront::Settings {
             kind,
             start,
             fit_sigma: !self.hold_sigma,
@@ -309,7 +309,10 @@ impl FitFlags {
             seed: self.seed,
             max_iterations: self.max_iterations,
             ..roost_report::confront::Settings::default()
-        })
+        };
+        // Before the store is read: a bound that holds in every fit.
+        set.check().map_err(flag)?;
+        Ok(set)
     }
     fn fsm_options(&self) -> roost_ode::fsm::Options {
         roost_ode::fsm::Options {

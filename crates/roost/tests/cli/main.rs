@@ -4,6 +4,8 @@
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
+mod guard;
+mod limits;
 mod ode;
 mod ode_fit;
 mod report;
