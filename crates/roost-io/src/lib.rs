@@ -1,7 +1,7 @@
 //! roost-io: the one guard every file roost writes goes through, and the
 //! one size-capped reader every file roost reads goes through.
 //!
-//! **Writing** ([`OutputFile`], [`write`], [`check_folder`]). The target is
+//! **Writing** ([`OutputFile`], [`write()`], [`check_folder`]). The target is
 //! resolved first (symbolic links followed, also a link to nothing), and
 //! refused, before anything is written, when it resolves to something that
 //! must never be replaced: a folder, a device (`/dev/null`, `/dev/full`), a
