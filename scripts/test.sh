@@ -12,6 +12,9 @@ cargo test --profile ci --workspace
 # the exports and the tidy table of Python's DataFrame (roost-store's
 # feature test-metric adds the entry; a build of its own).
 cargo test --profile ci -p roost-sweep --features test-metric,parquet --test record_metric
+# Every subset of the fast paths gives the plain stepping's bits, and each
+# path is taken (roost-core's feature counters; docs/FASTPATHS.md).
+cargo test --profile ci -p roost-core --features counters --test fastpaths
 scripts/test-python.sh
 for e2e in scripts/e2e-*.sh; do
   [ -e "$e2e" ] || continue

@@ -2,8 +2,8 @@
 //!
 //! The pipeline of a tick, one module per stage: [`scenario`] (what is
 //! simulated) → [`world`] (robot columns) → `sensors` (proximity, ground,
-//! range-and-bearing) → [`controller`] (the probabilistic finite-state
-//! machine) → `physics` (drive and contacts) → [`metrics`] (aggregates, Φ
+//! range-and-bearing) → a [`control::Controller`] (the probabilistic
+//! finite-state machine of [`aggregation`], or another) → `physics` (drive and contacts) → [`metrics`] (aggregates, Φ
 //! per kind, Phi_b, Phi_w) → [`run()`] (one run from start to end).
 //! [`params`] holds every constant and the two profiles; [`rng`] the
 //! version-stable random streams. The hot loop's own structures are
@@ -14,9 +14,11 @@
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
+pub mod aggregation;
 pub(crate) mod calendar;
-pub mod controller;
+pub mod control;
 pub mod error;
+pub mod fastpath;
 pub mod metrics;
 pub mod params;
 pub(crate) mod physics;
@@ -30,10 +32,13 @@ pub(crate) mod stamps;
 pub mod state;
 pub mod world;
 
+pub use aggregation::Aggregation;
+pub use control::{Command, Controller, Fault, Io, Sensors};
 pub use error::{Classify, ErrorClass, ScenarioError};
+pub use fastpath::{Counters, FastPath, FastPaths};
 pub use params::{Params, Profile};
 pub use physics::{max_overlap, OVERLAP_TOLERANCE};
 pub use run::{run, run_observed, run_until, RunResult, Stepping};
 pub use scenario::{Colour, Experiment, Group, Kind, KindId, KindMask, Scenario, Site};
 pub use state::{Motion, State};
-pub use world::World;
+pub use world::{Meddle, Swarm, World};

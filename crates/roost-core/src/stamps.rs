@@ -25,17 +25,6 @@ pub struct CountCache {
 /// No count kept.
 pub const NEVER: u64 = u64::MAX;
 
-impl CountCache {
-    /// Whether the kept count is still exact for robot i at control tick
-    /// `tick`: nothing changed around it since the tick it was made.
-    /// `memo` keeps what was read for other robots of the same cell this
-    /// tick.
-    #[inline]
-    pub fn holds(&self, stamps: &Stamps, i: usize, tick: u64, memo: &mut AroundMemo) -> bool {
-        self.at != NEVER && stamps.newest_around_memo(i, tick, memo) <= self.at
-    }
-}
-
 /// Entries of an [`AroundMemo`].
 const MEMO_SLOTS: usize = 64;
 
@@ -53,6 +42,8 @@ const MEMO_SLOTS: usize = 64;
 pub struct AroundMemo {
     /// (cell, control tick, newest stamp around the cell).
     entries: Vec<(u32, u64, u64)>,
+    /// Reads answered from the memo since last taken.
+    pub hits: u64,
 }
 
 impl Default for CountCache {
@@ -155,7 +146,12 @@ impl Stamps {
     pub fn newest_around_memo(&self, i: usize, tick: u64, memo: &mut AroundMemo) -> u64 {
         let c = self.cell_of[i];
         match memo.entries.get(c as usize % MEMO_SLOTS) {
-            Some(&(cell, at, newest)) if cell == c && at == tick => newest,
+            Some(&(cell, at, newest)) if cell == c && at == tick => {
+                if crate::fastpath::COUNTING {
+                    memo.hits += 1;
+                }
+                newest
+            }
             _ => self.read_into(c, tick, memo),
         }
     }
@@ -171,10 +167,9 @@ impl Stamps {
         newest
     }
 
-    /// The newest stamp in the 3 × 3 cells around robot i, read directly
-    /// (the world reads through [`Stamps::newest_around_memo`]).
-    #[cfg(test)]
-    fn newest_around(&self, i: usize) -> u64 {
+    /// The newest stamp in the 3 × 3 cells around robot i, read directly.
+    #[inline]
+    pub fn newest_around(&self, i: usize) -> u64 {
         self.newest_around_cell(self.cell_of[i] as usize)
     }
 

@@ -3,17 +3,28 @@
 //!
 //! Sensing reads the state at the start of tick t (positions, and the states
 //! robots broadcast at the end of tick t − 1: the RAB's one tick of latency);
-//! control writes each robot's own brain and wheel command; actuation and
-//! contacts then write tick t + 1. No robot reads another's half-updated
-//! state, so the order of robots — or the number of threads stepping them —
-//! cannot change a single bit.
+//! control writes each robot's own controller state and wheel command;
+//! actuation and contacts then write tick t + 1. No robot reads another's
+//! half-updated state, so the order of robots — or the number of threads
+//! stepping them — cannot change a single bit.
+//!
+//! The world is generic over its [`Controller`]: [`World`] alone is the
+//! aggregation controller's. What observers see of it, whatever the
+//! controller, is its [`Swarm`] (the world dereferences to it). Every
+//! change made to a robot from outside (a drag, a new heading,
+//! tele-operation, re-informing) goes through [`World::meddle`], which
+//! always disturbs the robot: it ends any quiet ([`crate::control`]).
+
+use std::ops::Deref;
 
 #[cfg(feature = "parallel")]
 use rayon::prelude::*;
 
+use crate::aggregation::Aggregation;
 use crate::calendar::Calendar;
-use crate::controller::{Brain, ControllerConfig, Senses};
+use crate::control::{rab_changed, Controller, Fault, Io};
 use crate::error::ScenarioError;
+use crate::fastpath::{Counters, FastPath, FastPaths};
 use crate::params::StartArea;
 use crate::physics::{self, Contacts, Drive};
 use crate::poses::{PoseMut, Poses, PosesMut};
@@ -46,15 +57,12 @@ pub const SPATIAL_LAYOUT_THRESHOLD: usize = 20_000;
 /// Swarms at least this large step in parallel when a pool is available.
 pub const PARALLEL_THRESHOLD: usize = 8_192;
 
-/// The state of one run.
-#[derive(Clone)]
-pub struct World {
+/// What anyone may see of a world, whatever its controller: the scenario,
+/// the tick, and the robots' poses, broadcast states and informed groups.
+#[derive(Clone, Debug)]
+pub struct Swarm {
     scenario: Scenario,
     seed: u64,
-    sensors: SensorConfig,
-    controller: ControllerConfig,
-    drive: Drive,
-    wall_limit: f64,
     tick: u64,
     /// Centres and headings.
     poses: Poses,
@@ -69,128 +77,9 @@ pub struct World {
     ids: Vec<u32>,
     /// States as broadcast at the end of the previous tick.
     broadcast: Vec<State>,
-    brains: Vec<Brain>,
-    /// What each robot's control decided this tick.
-    slots: Vec<Slot>,
-    /// The robots each tick must visit, when stepped on the calling thread
-    /// (`None` for P_leave periods too long to keep one).
-    calendar: Option<Calendar>,
-    /// Whether this tick steps the robots of the calendar only.
-    calendar_on: bool,
-    /// How many robots were due last tick (stepped or drawing).
-    last_due: usize,
-    /// The robots the calendar said were due this tick, in index order.
-    due: Vec<u32>,
-    /// Commands that override the controller (tele-operation), if any.
-    driven: Vec<Option<Motion>>,
-    any_driven: bool,
-    /// Straightforward stepping: brute-force sensing and contacts, no
-    /// skipped robots, every draw decided by counting all messages.
-    reference: bool,
-    grid: Grid,
-    /// Change stamps for reusing message counts; `None` in the reference
-    /// stepping and with a noisy channel.
-    stamps: Option<Stamps>,
-    /// Robots whose broadcast Stay-ness changed this tick.
-    flipped: Vec<u32>,
-    /// Scratch for counting messages on the calling thread.
-    near: Near,
-    moved: Vec<u32>,
-    may_touch: Vec<u32>,
-    contacts: Contacts,
 }
 
-impl World {
-    /// Places the swarm (uniform positions without overlap, uniform
-    /// headings) and initialises every controller. The scenario must be
-    /// valid. Swarms of [`SPATIAL_LAYOUT_THRESHOLD`] robots or more are
-    /// stored in spatial order (see [`World::with_layout`]).
-    pub fn new(scenario: &Scenario, seed: u64) -> Result<World, ScenarioError> {
-        let spatial = scenario.robots as usize >= SPATIAL_LAYOUT_THRESHOLD;
-        World::with_layout(scenario, seed, spatial)
-    }
-
-    /// [`World::new`] with an explicit storage layout. With `spatial`,
-    /// robots are stored in the order of the grid cells they start in, so
-    /// that neighbours in space are neighbours in memory: the difference
-    /// between cache hits and misses for a million robots. Robot i of the
-    /// accessors is then the robot in slot i, whose identity is
-    /// `ids()[i]`. Both layouts give the same bits, identity for identity.
-    pub fn with_layout(
-        scenario: &Scenario,
-        seed: u64,
-        spatial: bool,
-    ) -> Result<World, ScenarioError> {
-        scenario.validate()?;
-        let n = scenario.robots as usize;
-        let params = &scenario.params;
-        let radius = params.robot.body_radius;
-        let controller = ControllerConfig::new(params, scenario.robots);
-        let mut poses = place_robots(scenario, seed)?;
-        let acceptance = scenario.acceptance();
-        let mut grid = Grid::new(scenario.arena.radius, n);
-        let mut ids: Vec<u32> = (0..n as u32).collect();
-        if spatial {
-            ids.sort_by_key(|&id| {
-                let k = id as usize;
-                (grid.cell_index(poses.x[k], poses.y[k]), id)
-            });
-            poses.permute(&ids);
-        }
-        grid.rebuild(&poses.x, &poses.y);
-        // A ground sensor reaches `ground_reach` from the centre.
-        let reach = SensorConfig::new(params).ground_reach;
-        let site_reach: Vec<_> = (scenario.arena.sites.iter())
-            .map(|s| (s.x, s.y, s.radius + reach))
-            .collect();
-        grid.mark_far_from(&site_reach);
-        let quiet_channel = params.rab.packet_drop == 0.0 && params.rab.distance_noise == 0.0;
-        let stamps = quiet_channel.then(|| {
-            Stamps::new(
-                scenario.arena.radius,
-                params.rab.range + radius,
-                &poses.x,
-                &poses.y,
-            )
-        });
-        Ok(World {
-            calendar: Calendar::new(n, controller.params().leave_period),
-            calendar_on: false,
-            last_due: n,
-            due: Vec::new(),
-            stamps,
-            flipped: Vec::new(),
-            near: Near::new(),
-            seed,
-            sensors: SensorConfig::new(params),
-            drive: Drive::new(params.robot.step_length(), params.robot.turn_per_tick()),
-            wall_limit: scenario.arena.radius - radius,
-            tick: 0,
-            poses,
-            informed: ids
-                .iter()
-                .map(|&id| acceptance[id as usize] != ALL_KINDS)
-                .collect(),
-            accepts: ids.iter().map(|&id| acceptance[id as usize]).collect(),
-            broadcast: vec![State::RandomWalk; n],
-            brains: ids
-                .iter()
-                .map(|&id| Brain::new(Pcg32::for_robot(seed, id), &controller))
-                .collect(),
-            ids,
-            controller,
-            slots: vec![Slot::default(); n],
-            driven: vec![None; n],
-            any_driven: false,
-            reference: false,
-            grid,
-            moved: Vec::with_capacity(n),
-            may_touch: Vec::new(),
-            contacts: Contacts::new(n, radius, scenario.arena.radius - radius),
-            scenario: scenario.clone(),
-        })
-    }
-
+impl Swarm {
     /// The identity of the robot in each slot (`ids()[i] == i` unless the
     /// world was built with the spatial layout).
     pub fn ids(&self) -> &[u32] {
@@ -257,32 +146,300 @@ impl World {
         &self.accepts
     }
 
+    /// Per-site counts of aggregated robots (docs/MODEL.md §6): in Stay (walk-in
+    /// included) with the centre inside the site's disc.
+    pub fn site_counts(&self, counts: &mut [u32]) {
+        let sites = &self.scenario.arena.sites;
+        counts.fill(0);
+        for ((&s, &x), &y) in self.broadcast.iter().zip(&self.poses.x).zip(&self.poses.y) {
+            if s == State::Stay {
+                if let Some(k) = sites.iter().position(|site| site.contains(x, y)) {
+                    counts[k] += 1;
+                }
+            }
+        }
+    }
+
+    /// The kind of every site, in order.
+    pub fn site_kinds(&self) -> Vec<KindId> {
+        self.scenario.arena.site_kinds()
+    }
+}
+
+/// A change made to a robot from outside its controller: by a viewer's
+/// user, a Python script or a test. Each disturbs the robot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Meddle {
+    /// Move it to (x, y), clamped inside the wall; overlaps are resolved as
+    /// for any move.
+    Place {
+        /// x, m.
+        x: f64,
+        /// y, m.
+        y: f64,
+    },
+    /// Turn it to a heading, rad.
+    Heading(f64),
+    /// Override its controller with a fixed wheel command, or hand control
+    /// back (`None`): tele-operation.
+    Drive(Option<Motion>),
+    /// Mark it informed (it accepts what the `informed` shorthand's robots
+    /// do, [`Scenario::informed_mask`]) or not (every kind).
+    Informed(bool),
+}
+
+/// The state of one run.
+#[derive(Clone)]
+pub struct World<C: Controller = Aggregation> {
+    swarm: Swarm,
+    controller: C,
+    sensors: SensorConfig,
+    drive: Drive,
+    wall_limit: f64,
+    robots: Vec<C::Robot>,
+    /// What each robot's control decided this tick.
+    slots: Vec<Slot>,
+    /// The robots each tick must visit, when stepped on the calling thread
+    /// (`None` when the controller's quiet is too short or unbounded for
+    /// one to pay).
+    calendar: Option<Calendar>,
+    /// The longest quiet honoured, ticks (a longer one is woken early).
+    longest_quiet: u64,
+    /// Whether this tick steps the robots of the calendar only.
+    calendar_on: bool,
+    /// How many robots were due last tick.
+    last_due: usize,
+    /// The robots the calendar said were due this tick, in index order.
+    due: Vec<u32>,
+    /// Commands that override the controller (tele-operation), if any.
+    driven: Vec<Option<Motion>>,
+    any_driven: bool,
+    /// The fast paths on.
+    paths: FastPaths,
+    /// How often each was taken.
+    counters: Counters,
+    /// The first controller fault, which ends the run.
+    fault: Option<Fault>,
+    grid: Grid,
+    /// Change stamps for reusing message counts; `None` with a noisy
+    /// channel.
+    stamps: Option<Stamps>,
+    /// Robots whose broadcast Stay-ness changed this tick.
+    flipped: Vec<u32>,
+    /// Scratch for counting messages on the calling thread.
+    near: Near,
+    moved: Vec<u32>,
+    may_touch: Vec<u32>,
+    contacts: Contacts,
+}
+
+impl<C: Controller> Deref for World<C> {
+    type Target = Swarm;
+    fn deref(&self) -> &Swarm {
+        &self.swarm
+    }
+}
+
+impl World {
+    /// Places the swarm (uniform positions without overlap, uniform
+    /// headings) and initialises every robot's aggregation controller.
+    /// The scenario must be valid. Swarms of [`SPATIAL_LAYOUT_THRESHOLD`]
+    /// robots or more are stored in spatial order (see
+    /// [`World::with_controller`]).
+    pub fn new(scenario: &Scenario, seed: u64) -> Result<World, ScenarioError> {
+        let spatial = scenario.robots as usize >= SPATIAL_LAYOUT_THRESHOLD;
+        World::with_layout(scenario, seed, spatial)
+    }
+
+    /// [`World::new`] with an explicit storage layout.
+    pub fn with_layout(
+        scenario: &Scenario,
+        seed: u64,
+        spatial: bool,
+    ) -> Result<World, ScenarioError> {
+        let controller = Aggregation::new(&scenario.params, scenario.robots);
+        World::with_controller(scenario, seed, controller, spatial)
+    }
+
     /// The controllers (for inspection and tests).
-    pub fn brains(&self) -> &[Brain] {
-        &self.brains
+    pub fn brains(&self) -> &[crate::aggregation::Brain] {
+        &self.robots
+    }
+}
+
+impl<C: Controller> World<C> {
+    /// Places the swarm and initialises each robot of `controller`. With
+    /// `spatial`, robots are stored in the order of the grid cells they
+    /// start in, so that neighbours in space are neighbours in memory: the
+    /// difference between cache hits and misses for a million robots. Robot
+    /// i of the accessors is then the robot in slot i, whose identity is
+    /// `ids()[i]`. Both layouts give the same bits, identity for identity.
+    pub fn with_controller(
+        scenario: &Scenario,
+        seed: u64,
+        controller: C,
+        spatial: bool,
+    ) -> Result<World<C>, ScenarioError> {
+        scenario.validate()?;
+        let n = scenario.robots as usize;
+        let params = &scenario.params;
+        let radius = params.robot.body_radius;
+        let mut poses = place_robots(scenario, seed)?;
+        let acceptance = scenario.acceptance();
+        let mut grid = Grid::new(scenario.arena.radius, n);
+        let mut ids: Vec<u32> = (0..n as u32).collect();
+        if spatial {
+            ids.sort_by_key(|&id| {
+                let k = id as usize;
+                (grid.cell_index(poses.x[k], poses.y[k]), id)
+            });
+            poses.permute(&ids);
+        }
+        grid.rebuild(&poses.x, &poses.y);
+        // A ground sensor reaches `ground_reach` from the centre.
+        let reach = SensorConfig::new(params).ground_reach;
+        let site_reach: Vec<_> = (scenario.arena.sites.iter())
+            .map(|s| (s.x, s.y, s.radius + reach))
+            .collect();
+        grid.mark_far_from(&site_reach);
+        let quiet_channel = params.rab.packet_drop == 0.0 && params.rab.distance_noise == 0.0;
+        let stamps = quiet_channel.then(|| {
+            Stamps::new(
+                scenario.arena.radius,
+                params.rab.range + radius,
+                &poses.x,
+                &poses.y,
+            )
+        });
+        let longest = controller.longest_quiet();
+        let robots = ids
+            .iter()
+            .map(|&id| controller.robot(id, Pcg32::for_robot(seed, id)))
+            .collect();
+        let broadcast = vec![State::RandomWalk; n];
+        Ok(World {
+            calendar: longest.and_then(|p| Calendar::new(n, p)),
+            longest_quiet: longest.map_or(u64::MAX, u64::from),
+            calendar_on: false,
+            last_due: n,
+            due: Vec::new(),
+            stamps,
+            flipped: Vec::new(),
+            near: Near::new(),
+            sensors: SensorConfig::new(params),
+            drive: Drive::new(params.robot.step_length(), params.robot.turn_per_tick()),
+            wall_limit: scenario.arena.radius - radius,
+            robots,
+            controller,
+            slots: vec![Slot::default(); n],
+            driven: vec![None; n],
+            any_driven: false,
+            paths: FastPaths::ALL,
+            counters: Counters::default(),
+            fault: None,
+            grid,
+            moved: Vec::with_capacity(n),
+            may_touch: Vec::new(),
+            contacts: Contacts::new(n, radius, scenario.arena.radius - radius),
+            swarm: Swarm {
+                informed: ids
+                    .iter()
+                    .map(|&id| acceptance[id as usize] != ALL_KINDS)
+                    .collect(),
+                accepts: ids.iter().map(|&id| acceptance[id as usize]).collect(),
+                broadcast,
+                ids,
+                poses,
+                tick: 0,
+                seed,
+                scenario: scenario.clone(),
+            },
+        })
+    }
+
+    /// What observers see: the scenario, tick, poses and states.
+    pub fn swarm(&self) -> &Swarm {
+        &self.swarm
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &C {
+        &self.controller
+    }
+
+    /// Each robot's controller state.
+    pub fn robots(&self) -> &[C::Robot] {
+        &self.robots
+    }
+
+    /// The fault that stopped the run, if any: a controller read a sensor
+    /// it did not declare. A world with a fault steps no further.
+    pub fn fault(&self) -> Option<&Fault> {
+        self.fault.as_ref()
+    }
+
+    /// Records a fault found outside the world (a controller in another
+    /// language returned what the world cannot use): the world steps no
+    /// further.
+    pub fn set_fault(&mut self, fault: Fault) {
+        self.fault.get_or_insert(fault);
+    }
+
+    /// How often each fast path was taken so far, in builds that count
+    /// them ([`crate::fastpath::COUNTING`]: roost-core's `counters`
+    /// feature); `None` in others.
+    pub fn counters(&self) -> Option<&Counters> {
+        crate::fastpath::COUNTING.then_some(&self.counters)
+    }
+
+    /// The fast paths on.
+    pub fn fast_paths(&self) -> FastPaths {
+        self.paths
+    }
+
+    /// Switches fast paths on or off ([`FastPaths::NONE`]: the plain
+    /// stepping, every query by brute force, every robot stepped every
+    /// tick). Every robot is disturbed. Any set gives the same bits
+    /// (tested).
+    pub fn set_fast_paths(&mut self, paths: FastPaths) {
+        self.paths = paths;
+        for k in 0..self.slots.len() {
+            self.disturb(k, self.tick);
+        }
+    }
+
+    /// Switches to (or from) the plain stepping: [`World::set_fast_paths`]
+    /// with none (or all).
+    pub fn set_reference(&mut self, reference: bool) {
+        self.set_fast_paths(if reference {
+            FastPaths::NONE
+        } else {
+            FastPaths::ALL
+        });
     }
 
     /// The sensing snapshot of the current tick.
-    pub fn view(&self) -> View<'_> {
+    pub(crate) fn view(&self) -> View<'_> {
+        let sw = &self.swarm;
         View {
             cfg: &self.sensors,
-            arena_radius: self.scenario.arena.radius,
-            sites: &self.scenario.arena.sites,
-            kinds: &self.scenario.arena.kinds,
-            x: &self.poses.x,
-            y: &self.poses.y,
-            hx: &self.poses.hx,
-            hy: &self.poses.hy,
-            broadcast: &self.broadcast,
-            ids: &self.ids,
+            arena_radius: sw.scenario.arena.radius,
+            sites: &sw.scenario.arena.sites,
+            kinds: &sw.scenario.arena.kinds,
+            x: &sw.poses.x,
+            y: &sw.poses.y,
+            hx: &sw.poses.hx,
+            hy: &sw.poses.hy,
+            broadcast: &sw.broadcast,
+            ids: &sw.ids,
             grid: &self.grid,
-            seed: self.seed,
-            tick: self.tick,
-            reference: self.reference,
-            stamps: if self.reference {
-                None
-            } else {
+            seed: sw.seed,
+            tick: sw.tick,
+            paths: self.paths,
+            stamps: if self.paths.has(FastPath::CountReuse) {
                 self.stamps.as_ref()
+            } else {
+                None
             },
             separated: self.contacts.cap_hits() == 0,
         }
@@ -301,7 +458,7 @@ impl World {
         let hx = vec![1.0; m];
         let hy = vec![0.0; m];
         let ids: Vec<u32> = (0..m as u32).collect();
-        let mut grid = Grid::new(self.scenario.arena.radius, m);
+        let mut grid = Grid::new(self.swarm.scenario.arena.radius, m);
         grid.rebuild(x, y);
         let view = View {
             x,
@@ -311,7 +468,7 @@ impl World {
             broadcast: states,
             ids: &ids,
             grid: &grid,
-            reference: false,
+            paths: FastPaths::of(&[FastPath::RabGrid]),
             stamps: None,
             separated: false,
             ..self.view()
@@ -324,100 +481,132 @@ impl World {
             .collect()
     }
 
-    /// Switches to (or from) the reference stepping: every query by brute
-    /// force, no skipped robots, draws decided by counting every message.
-    /// Orders of magnitude slower; the fast stepping is tested to give the
-    /// same bits.
-    pub fn set_reference(&mut self, reference: bool) {
-        self.reference = reference;
-        for k in 0..self.slots.len() {
-            self.wake(k, self.tick);
+    /// Whether robot i's obstacle test (a front proximity ray above the
+    /// threshold) fires in the current snapshot: for analyses of
+    /// constructed layouts (the ODE crate's wall geometry).
+    pub fn obstacle_ahead(&self, i: usize) -> bool {
+        self.view().scan(i, &mut Near::new()).obstacle
+    }
+
+    /// The site under each of robot i's ground sensors (`None`: grey), in
+    /// the current snapshot.
+    pub fn ground_under(&self, i: usize) -> [Option<u16>; 4] {
+        self.view().ground_sites(i, &mut Counters::default())
+    }
+
+    /// The Stay messages robot i hears in the current snapshot, every
+    /// message counted.
+    pub fn stay_messages_heard(&self, i: usize) -> u32 {
+        self.view().stay_messages(i, u32::MAX, &mut Near::new())
+    }
+
+    /// The one entry point for changing a robot from outside its
+    /// controller: applies `change` to robot i and disturbs it.
+    pub fn meddle(&mut self, i: usize, change: Meddle) {
+        let tick = self.swarm.tick;
+        match change {
+            Meddle::Place { x, y } => {
+                let (mut x, mut y) = (x, y);
+                physics::clamp_to_wall(&mut x, &mut y, self.wall_limit);
+                let poses = &mut self.swarm.poses;
+                poses.x[i] = x;
+                poses.y[i] = y;
+                self.grid.update(i, x, y);
+                if let Some(stamps) = &mut self.stamps {
+                    stamps.moved(i, x, y, tick);
+                }
+                self.disturb(i, tick);
+                let moved = [i as u32];
+                self.contacts.resolve(
+                    &moved,
+                    &mut self.swarm.poses,
+                    &self.swarm.ids,
+                    Some(&self.grid),
+                    0.1,
+                );
+                self.rebin_pushed(tick);
+            }
+            Meddle::Heading(theta) => {
+                self.swarm.poses.hx[i] = libm::cos(theta);
+                self.swarm.poses.hy[i] = libm::sin(theta);
+                self.disturb(i, tick);
+            }
+            Meddle::Drive(motion) => {
+                self.driven[i] = motion;
+                // Hand control back at once: a quiet robot must not keep
+                // the driven command.
+                self.disturb(i, tick);
+                self.slots[i].motion = Motion::Still;
+                self.slots[i].crowded = true;
+                self.slots[i].count = CountCache::default();
+                self.any_driven = self.driven.iter().any(Option::is_some);
+            }
+            Meddle::Informed(informed) => {
+                self.swarm.informed[i] = informed;
+                self.swarm.accepts[i] = if informed {
+                    self.swarm.scenario.informed_mask()
+                } else {
+                    ALL_KINDS
+                };
+                self.disturb(i, tick);
+            }
         }
     }
 
-    /// Marks robot i informed or not (viewer: human in the loop): an
-    /// informed robot accepts what the `informed` shorthand's robots do
-    /// ([`Scenario::informed_mask`]), the others every kind.
+    /// Marks robot i informed or not ([`Meddle::Informed`]).
     pub fn set_informed(&mut self, i: usize, informed: bool) {
-        self.informed[i] = informed;
-        self.accepts[i] = if informed {
-            self.scenario.informed_mask()
-        } else {
-            ALL_KINDS
-        };
-        self.wake(i, self.tick);
+        self.meddle(i, Meddle::Informed(informed));
     }
 
-    /// Overrides robot i's controller with a fixed wheel command, or hands
-    /// it back with `None` (tele-operation).
+    /// Tele-operates robot i, or hands it back ([`Meddle::Drive`]).
     pub fn drive(&mut self, i: usize, motion: Option<Motion>) {
-        self.driven[i] = motion;
-        // Hand control back at once: a skipped robot must not keep the
-        // driven command.
-        self.wake(i, self.tick);
-        self.slots[i] = Slot::default();
-        self.any_driven = self.driven.iter().any(Option::is_some);
+        self.meddle(i, Meddle::Drive(motion));
     }
 
-    /// Moves robot i to (x, y) (dragging in the viewer), clamped inside the
-    /// wall; overlaps are resolved as for any move.
+    /// Moves robot i to (x, y) ([`Meddle::Place`]).
     pub fn place(&mut self, i: usize, x: f64, y: f64) {
-        let (mut x, mut y) = (x, y);
-        physics::clamp_to_wall(&mut x, &mut y, self.wall_limit);
-        self.poses.x[i] = x;
-        self.poses.y[i] = y;
-        self.grid.update(i, x, y);
-        if let Some(stamps) = &mut self.stamps {
-            stamps.moved(i, x, y, self.tick);
-        }
-        self.wake(i, self.tick);
-        let moved = [i as u32];
-        self.contacts
-            .resolve(&moved, &mut self.poses, &self.ids, Some(&self.grid), 0.1);
-        self.rebin_pushed(self.tick);
+        self.meddle(i, Meddle::Place { x, y });
     }
 
-    /// Re-bins the robots the last contact resolution pushed and wakes any
-    /// that were skipped: a standing robot checks its ground again when moved.
+    /// Turns robot i to heading `theta`, rad ([`Meddle::Heading`]).
+    pub fn set_heading(&mut self, i: usize, theta: f64) {
+        self.meddle(i, Meddle::Heading(theta));
+    }
+
+    /// Re-bins the robots the last contact resolution pushed and disturbs
+    /// them: a push ends a quiet.
     fn rebin_pushed(&mut self, next_tick: u64) {
         for n in 0..self.contacts.pushed().len() {
             let k = self.contacts.pushed()[n] as usize;
-            self.grid.update(k, self.poses.x[k], self.poses.y[k]);
+            let (x, y) = (self.swarm.poses.x[k], self.swarm.poses.y[k]);
+            self.grid.update(k, x, y);
             if let Some(stamps) = &mut self.stamps {
-                stamps.moved(k, self.poses.x[k], self.poses.y[k], next_tick);
+                stamps.moved(k, x, y, next_tick);
             }
-            self.wake(k, next_tick);
+            self.disturb(k, next_tick);
         }
     }
 
-    /// Makes robot k step again from `tick` on, after something other than
-    /// its wheels moved, turned or re-informed it: a skipped standing
-    /// robot's brain, fast-forwarded to its draw, is set back to where
-    /// stepping it every tick would have left it, and the ground it
-    /// confirmed is checked again.
-    fn wake(&mut self, k: usize, tick: u64) {
+    /// Robot k is disturbed as of `tick`: it is stepped that tick, told it
+    /// was disturbed, and its quiet is over.
+    fn disturb(&mut self, k: usize, tick: u64) {
         let slot = &mut self.slots[k];
         if slot.wake >= tick {
             if let Some(calendar) = &mut self.calendar {
                 calendar.woken(k as u32);
             }
         }
-        if slot.wake > tick {
-            self.brains[k].rewind_standing((slot.wake - tick) as u32);
-        }
         slot.wake = 0;
-        self.brains[k].unground();
+        slot.rab_every = 0;
+        slot.disturbed = true;
     }
 
-    /// Turns robot i to heading `theta`, rad (viewer, Python).
-    pub fn set_heading(&mut self, i: usize, theta: f64) {
-        self.poses.hx[i] = libm::cos(theta);
-        self.poses.hy[i] = libm::sin(theta);
-        self.wake(i, self.tick);
-    }
-
-    /// Advances one tick on the calling thread.
+    /// Advances one tick on the calling thread (nothing, once the world
+    /// has a [`World::fault`]).
     pub fn step(&mut self) {
+        if self.fault.is_some() {
+            return;
+        }
         self.control(None);
         self.finish_tick(None);
     }
@@ -425,6 +614,9 @@ impl World {
     /// Advances one tick, sensing and control spread over `pool` for large
     /// swarms. Bit-identical to [`World::step`] for any pool size.
     pub fn step_in(&mut self, pool: &Pool) {
+        if self.fault.is_some() {
+            return;
+        }
         #[cfg(feature = "parallel")]
         if let Some(pool) = self.parallel(Some(pool)) {
             self.step_on(pool);
@@ -436,12 +628,12 @@ impl World {
 
     /// One tick on the pool's threads, which stay awake for all of it. A
     /// tick has two parallel loops with serial work around them, and a
-    /// pool's idle threads sleep within microseconds: on this project's
-    /// virtual machine waking a sleeping thread took about 70 µs, a quarter
-    /// of a 10⁴-robot tick's parallel work, twice a tick. So every thread
-    /// but one spins (running any loop chunks queued meanwhile) until the
-    /// tick is done, and the serial work runs on a pool thread rather than
-    /// on the caller's, which would compete with them for the cores.
+    /// pool's idle threads fall asleep within microseconds, and waking
+    /// them costs a good part of a large swarm's tick (docs/PERFORMANCE.md,
+    /// parallel stepping). So every thread but one spins (running any loop
+    /// chunks queued meanwhile) until the tick is done, and the serial work
+    /// runs on a pool thread rather than on the caller's, which would
+    /// compete with them for the cores.
     #[cfg(feature = "parallel")]
     fn step_on(&mut self, pool: &Pool) {
         use std::sync::atomic::{AtomicBool, Ordering};
@@ -471,7 +663,7 @@ impl World {
     fn parallel<'p>(&self, pool: Option<&'p Pool>) -> Option<&'p Pool> {
         #[cfg(feature = "parallel")]
         if let Some(pool) = pool {
-            if self.brains.len() >= PARALLEL_THRESHOLD && pool.current_num_threads() > 1 {
+            if self.robots.len() >= PARALLEL_THRESHOLD && pool.current_num_threads() > 1 {
                 return Some(pool);
             }
         }
@@ -480,11 +672,11 @@ impl World {
     }
 
     fn control(&mut self, pool: Option<&Pool>) {
-        // Control writes only the brains, slots and calendar; moving them
+        // Control writes only the robots, slots and calendar; moving them
         // out (free: a pointer swap) lets the rest of the world be read as
         // one View.
         let pool = self.parallel(pool);
-        let mut brains = std::mem::take(&mut self.brains);
+        let mut robots = std::mem::take(&mut self.robots);
         let mut slots = std::mem::take(&mut self.slots);
         let mut near = std::mem::take(&mut self.near);
         let mut calendar = self.calendar.take();
@@ -494,32 +686,58 @@ impl World {
         // due, off above a half, so as not to rebuild it often.
         let n = slots.len();
         let threshold = if self.calendar_on { n / 2 } else { n / 4 };
-        self.calendar_on = pool.is_none() && calendar.is_some() && self.last_due <= threshold;
+        self.calendar_on = pool.is_none()
+            && calendar.is_some()
+            && self.paths.has(FastPath::Calendar)
+            && self.paths.has(FastPath::Quiescence)
+            && self.last_due <= threshold;
+        let mut faults = Vec::new();
         match (&mut calendar, self.calendar_on) {
             (Some(calendar), true) => {
+                near.counters.hit(FastPath::Calendar);
                 let mut due = std::mem::take(&mut self.due);
-                self.control_due(&mut brains, &mut slots, &mut near, calendar, &mut due);
+                self.control_due(&mut robots, &mut slots, &mut near, calendar, &mut due);
                 self.last_due = due.len();
                 self.due = due;
             }
             (Some(calendar), false) => {
                 calendar.invalidate();
-                self.last_due = self.control_all::<true>(&mut brains, &mut slots, &mut near, pool);
+                self.last_due =
+                    self.control_all::<true>(&mut robots, &mut slots, &mut near, pool, &mut faults);
             }
             (None, _) => {
-                self.control_all::<false>(&mut brains, &mut slots, &mut near, pool);
+                self.control_all::<false>(&mut robots, &mut slots, &mut near, pool, &mut faults);
             }
         }
-        self.brains = brains;
+        if let Some(fault) = near.fault.take() {
+            faults.push(fault);
+        }
+        self.counters.absorb(&near.counters.take());
+        self.counters
+            .add(FastPath::StampMemo, std::mem::take(&mut near.around.hits));
+        self.robots = robots;
         self.slots = slots;
         self.near = near;
         self.calendar = calendar;
+        if let Some(&(i, sensor)) = faults.iter().min_by_key(|f| self.swarm.ids[f.0]) {
+            self.fault = Some(Fault {
+                controller: self.controller.name().to_string(),
+                field: format!("sensor {}", sensor.names().join(", ")),
+                problem: format!(
+                    "robot {} read it at tick {}, but the controller declares only [{}]",
+                    self.swarm.ids[i],
+                    self.swarm.tick,
+                    C::SENSORS.names().join(", ")
+                ),
+            });
+        }
         if self.any_driven {
+            let tick = self.swarm.tick;
             for k in 0..self.slots.len() {
                 if let Some(d) = self.driven[k] {
-                    // Its wheels are not its brain's: it must step every
-                    // tick and check the ground it is driven over.
-                    self.wake(k, self.tick + 1);
+                    // Its wheels are not its controller's: it must step
+                    // every tick and check the ground it is driven over.
+                    self.disturb(k, tick + 1);
                     self.slots[k].motion = d;
                     self.slots[k].crowded = true;
                 }
@@ -527,131 +745,167 @@ impl World {
         }
     }
 
-    /// Steps robot i's controller, unless it is standing between draws (or
-    /// its due draw keeps it, which needs no step): then it is marked
-    /// skipped, and its slot still says Still.
+    /// Steps robot i's controller, unless it is quiet (and, if it
+    /// subscribed to its RAB neighbourhood, nothing changed there): then it
+    /// is marked skipped, and its slot still says Still.
     // Inlined into both loops: a call per robot-tick costs what skipping a
     // robot does.
+    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn control_one(
         view: &View,
-        controller: &ControllerConfig,
+        controller: &C,
+        longest_quiet: u64,
         accepts: KindMask,
         i: usize,
-        brain: &mut Brain,
+        robot: &mut C::Robot,
         slot: &mut Slot,
         near: &mut Near,
     ) {
-        // Hoisted out of the robot loops by hand: the loads were not.
-        let (tick, period) = (view.tick, u64::from(controller.params().leave_period));
+        let tick = view.tick;
         if slot.wake > tick {
-            slot.skipped = true;
-            return;
-        }
-        // Its draw is due: if the count it kept still holds and the draw
-        // keeps it, the draw is all there is to do.
-        if slot.wake == tick {
-            let count = slot.count;
-            let holds = view
-                .stamps
-                .is_some_and(|s| count.holds(s, i, tick, &mut near.around));
-            if holds && brain.certain_stay(controller, count) {
-                slot.wake = tick + period;
+            // Quiet: look only at the checks of its neighbourhood it asked
+            // for, and step it if one finds a change.
+            let check = slot.rab_every != 0 && tick >= slot.next_check;
+            if !check || !rab_changed(view, i, slot.since, near) {
+                if check {
+                    slot.next_check += u64::from(slot.rab_every);
+                }
                 slot.skipped = true;
                 return;
             }
         }
         slot.skipped = false;
-        let mut senses = Senses::new(view, i, near, &mut slot.count);
-        slot.motion = brain.step(&mut senses, controller, accepts);
-        slot.crowded = senses.crowded();
-        if let Some(wait) = brain.standing_wait(controller) {
-            if wait > 0 && !view.reference {
-                brain.fast_forward_standing(wait);
-                slot.wake = tick + 1 + u64::from(wait);
-            }
+        let disturbed = slot.disturbed || !view.fast(FastPath::Undisturbed);
+        let mut io = Io::<C>::new(view, i, near, &mut slot.count, accepts, disturbed);
+        let command = controller.step(robot, &mut io);
+        slot.crowded = io.crowded();
+        if let Some(sensor) = io.undeclared() {
+            near.fault.get_or_insert((i, sensor));
+        }
+        if !disturbed {
+            near.counters.hit(FastPath::Undisturbed);
+        }
+        slot.motion = command.wheels;
+        slot.disturbed = false;
+        slot.wake = 0;
+        if command.until > tick + 1
+            && command.wheels == Motion::Still
+            && view.fast(FastPath::Quiescence)
+        {
+            near.counters.hit(FastPath::Quiescence);
+            // No look further apart than the calendar's ring: a later
+            // check or wake comes earlier, which the contract allows.
+            let horizon = tick.saturating_add(longest_quiet);
+            slot.since = tick;
+            slot.rab_every = command
+                .rab_every
+                .min(longest_quiet.min(u64::from(u32::MAX)) as u32);
+            slot.next_check = command.rab_first.clamp(tick + 1, horizon);
+            slot.wake = if command.rab_every != 0 && slot.next_check < command.until {
+                command.until
+            } else {
+                slot.rab_every = 0;
+                command.until.min(horizon)
+            };
         }
     }
 
-    /// Control of the robots the calendar says are due; the others stand
-    /// between draws and are not looked at.
+    /// Control of the robots the calendar says are due; the others are
+    /// quiet and are not looked at.
     fn control_due(
         &self,
-        brains: &mut [Brain],
+        robots: &mut [C::Robot],
         slots: &mut [Slot],
         near: &mut Near,
         calendar: &mut Calendar,
         due: &mut Vec<u32>,
     ) {
         let view = self.view();
-        let tick = self.tick;
-        calendar.take_due(tick, |k| slots[k].wake, due);
+        let tick = self.swarm.tick;
+        calendar.take_due(tick, |k| slots[k].wake_for_calendar(), due);
         // The calendar is a cache of the slots' wake ticks: check it.
         debug_assert!(
             due.iter()
                 .map(|&k| k as usize)
-                .eq((0..slots.len()).filter(|&k| slots[k].wake <= tick)),
+                .eq((0..slots.len()).filter(|&k| slots[k].wake_for_calendar() <= tick)),
             "tick {tick}: the calendar lost or invented a due robot"
         );
         for &i in due.iter() {
             let k = i as usize;
-            let (brain, slot) = (&mut brains[k], &mut slots[k]);
+            let (robot, slot) = (&mut robots[k], &mut slots[k]);
             World::control_one(
                 &view,
                 &self.controller,
-                self.accepts[k],
+                self.longest_quiet,
+                self.swarm.accepts[k],
                 k,
-                brain,
+                robot,
                 slot,
                 near,
             );
-            calendar.file(i, tick, slot.wake);
+            calendar.file(i, tick, slot.wake_for_calendar());
         }
     }
 
     /// Control of every robot, spread over `pool` when given. Returns how
     /// many were due (all of them when in parallel, none counted unless
     /// `COUNT`: only a world with a calendar needs the count, and counting
-    /// would cost `argos-2018`, which has none, on every robot-tick).
+    /// would cost a controller whose quiet is too short for one on every
+    /// robot-tick).
     fn control_all<const COUNT: bool>(
         &self,
-        brains: &mut [Brain],
+        robots: &mut [C::Robot],
         slots: &mut [Slot],
         near: &mut Near,
         pool: Option<&Pool>,
+        faults: &mut Vec<(usize, crate::control::Sensors)>,
     ) -> usize {
         let view = self.view();
         let controller = &self.controller;
-        let accepts = &self.accepts;
-        let tick = self.tick;
+        let accepts = &self.swarm.accepts;
+        let longest = self.longest_quiet;
+        let tick = self.swarm.tick;
         let control_range =
-            |offset: usize, brains: &mut [Brain], slots: &mut [Slot], near: &mut Near| {
+            |offset: usize, robots: &mut [C::Robot], slots: &mut [Slot], near: &mut Near| {
                 let mut due = 0;
-                let robots = brains.iter_mut().zip(slots.iter_mut());
-                for (k, ((brain, slot), &accepts)) in robots.zip(&accepts[offset..]).enumerate() {
+                let pairs = robots.iter_mut().zip(slots.iter_mut());
+                for (k, ((robot, slot), &accepts)) in pairs.zip(&accepts[offset..]).enumerate() {
                     if COUNT {
                         due += usize::from(slot.wake <= tick);
                     }
                     let i = offset + k;
-                    World::control_one(&view, controller, accepts, i, brain, slot, near);
+                    World::control_one(&view, controller, longest, accepts, i, robot, slot, near);
                 }
                 due
             };
         match pool {
             #[cfg(feature = "parallel")]
             Some(pool) => {
-                pool.install(|| {
-                    brains
+                // Each work item's scratch comes back with what it counted.
+                let parts: Vec<Near> = pool.install(|| {
+                    robots
                         .par_chunks_mut(PARALLEL_CHUNK)
                         .zip(slots.par_chunks_mut(PARALLEL_CHUNK))
                         .enumerate()
-                        .for_each(|(c, (b, t))| {
-                            control_range(c * PARALLEL_CHUNK, b, t, &mut Near::new());
-                        });
+                        .map(|(c, (r, t))| {
+                            let mut near = Near::new();
+                            control_range(c * PARALLEL_CHUNK, r, t, &mut near);
+                            near
+                        })
+                        .collect()
                 });
-                brains.len()
+                for part in parts {
+                    near.counters.absorb(&part.counters);
+                    near.around.hits += part.around.hits;
+                    faults.extend(part.fault);
+                }
+                robots.len()
             }
-            _ => control_range(0, brains, slots, near),
+            _ => {
+                let _ = faults;
+                control_range(0, robots, slots, near)
+            }
         }
     }
 
@@ -659,7 +913,7 @@ impl World {
         let act = Actuation {
             drive: self.drive,
             wall_limit: self.wall_limit,
-            reference: self.reference,
+            crowded_only: self.paths.has(FastPath::ContactsCrowded),
         };
         let mut lists = Lists {
             moved: std::mem::take(&mut self.moved),
@@ -669,20 +923,31 @@ impl World {
         lists.moved.clear();
         lists.may_touch.clear();
         lists.flipped.clear();
-        match (self.parallel(pool), self.calendar_on) {
+        let parallel = self.parallel(pool);
+        let controller = &self.controller;
+        let sw = &mut self.swarm;
+        match (parallel, self.calendar_on) {
             #[cfg(feature = "parallel")]
             (Some(pool), _) => {
                 let c = PARALLEL_CHUNK;
                 let parts: Vec<Lists> = pool.install(|| {
                     self.slots
                         .par_chunks(c)
-                        .zip(self.brains.par_chunks(c))
-                        .zip(self.broadcast.par_chunks_mut(c))
-                        .zip(self.poses.par_chunks_mut(c))
+                        .zip(self.robots.par_chunks(c))
+                        .zip(sw.broadcast.par_chunks_mut(c))
+                        .zip(sw.poses.par_chunks_mut(c))
                         .enumerate()
-                        .map(|(k, (((slots, brains), broadcast), poses))| {
+                        .map(|(k, (((slots, robots), broadcast), poses))| {
                             let mut part = Lists::default();
-                            act.range(k * c, slots, brains, broadcast, poses, &mut part);
+                            act.range(
+                                k * c,
+                                controller,
+                                slots,
+                                robots,
+                                broadcast,
+                                poses,
+                                &mut part,
+                            );
                             part
                         })
                         .collect()
@@ -694,10 +959,10 @@ impl World {
                 }
             }
             // Only the robots control visited can have anything to do
-            // (tele-operated ones are woken every tick, so they are among
-            // them).
+            // (tele-operated ones are disturbed every tick, so they are
+            // among them).
             (None, true) => {
-                let poses = &mut self.poses;
+                let poses = &mut sw.poses;
                 for &i in &self.due {
                     let i = i as usize;
                     let pose = PoseMut {
@@ -706,27 +971,36 @@ impl World {
                         hx: &mut poses.hx[i],
                         hy: &mut poses.hy[i],
                     };
-                    let (slot, brain) = (&self.slots[i], &self.brains[i]);
-                    act.one(i, slot, brain, &mut self.broadcast[i], pose, &mut lists);
+                    let state = controller.broadcast(&self.robots[i]);
+                    act.one(
+                        i,
+                        &self.slots[i],
+                        state,
+                        &mut sw.broadcast[i],
+                        pose,
+                        &mut lists,
+                    );
                 }
             }
             _ => act.range(
                 0,
+                controller,
                 &self.slots,
-                &self.brains,
-                &mut self.broadcast,
-                self.poses.as_mut(),
+                &self.robots,
+                &mut sw.broadcast,
+                sw.poses.as_mut(),
                 &mut lists,
             ),
         }
         self.moved = lists.moved;
         self.may_touch = lists.may_touch;
         self.flipped = lists.flipped;
-        let seen_at = self.tick + 1;
+        let seen_at = sw.tick + 1;
+        let poses = &sw.poses;
         if let Some(stamps) = &mut self.stamps {
             for &i in &self.moved {
                 let i = i as usize;
-                stamps.moved(i, self.poses.x[i], self.poses.y[i], seen_at);
+                stamps.moved(i, poses.x[i], poses.y[i], seen_at);
             }
             // Moves are binned first, so a flipped robot's cell is current.
             for &i in &self.flipped {
@@ -735,40 +1009,31 @@ impl World {
         }
         for &i in &self.moved {
             let i = i as usize;
-            self.grid.update(i, self.poses.x[i], self.poses.y[i]);
+            self.grid.update(i, poses.x[i], poses.y[i]);
         }
         if !self.may_touch.is_empty() {
+            if act.crowded_only {
+                self.counters.add(
+                    FastPath::ContactsCrowded,
+                    (self.moved.len() - self.may_touch.len()) as u64,
+                );
+            }
             // Pushes are at most half an overlap, itself at most one step.
             let slack = 4.0 * self.drive.step + 0.01;
+            let grid = self.paths.has(FastPath::ContactsGrid);
+            if grid {
+                self.counters.hit(FastPath::ContactsGrid);
+            }
             self.contacts.resolve(
                 &self.may_touch,
-                &mut self.poses,
-                &self.ids,
-                (!self.reference).then_some(&self.grid),
+                &mut self.swarm.poses,
+                &self.swarm.ids,
+                grid.then_some(&self.grid),
                 slack,
             );
-            self.rebin_pushed(self.tick + 1);
+            self.rebin_pushed(self.swarm.tick + 1);
         }
-        self.tick += 1;
-    }
-
-    /// Per-site counts of aggregated robots (docs/MODEL.md §6): in Stay (walk-in
-    /// included) with the centre inside the site's disc.
-    pub fn site_counts(&self, counts: &mut [u32]) {
-        let sites = &self.scenario.arena.sites;
-        counts.fill(0);
-        for ((&s, &x), &y) in self.broadcast.iter().zip(&self.poses.x).zip(&self.poses.y) {
-            if s == State::Stay {
-                if let Some(k) = sites.iter().position(|site| site.contains(x, y)) {
-                    counts[k] += 1;
-                }
-            }
-        }
-    }
-
-    /// The kind of every site, in order.
-    pub fn site_kinds(&self) -> Vec<KindId> {
-        self.scenario.arena.site_kinds()
+        self.swarm.tick += 1;
     }
 
     /// Ticks whose contact resolution stopped at its sweep cap with overlaps
@@ -785,7 +1050,7 @@ impl World {
             + 4
             + 1
             + 1
-            + std::mem::size_of::<Brain>()
+            + std::mem::size_of::<C::Robot>()
             + std::mem::size_of::<Slot>()
             + 1
             + 4)
@@ -839,7 +1104,9 @@ fn metres(v: f64) -> String {
 struct Actuation {
     drive: Drive,
     wall_limit: f64,
-    reference: bool,
+    /// Whether only robots whose scan found another near may touch one
+    /// ([`FastPath::ContactsCrowded`]).
+    crowded_only: bool,
 }
 
 impl Actuation {
@@ -851,49 +1118,50 @@ impl Actuation {
         self,
         i: usize,
         slot: &Slot,
-        brain: &Brain,
+        state: State,
         broadcast: &mut State,
         pose: PoseMut,
         lists: &mut Lists,
     ) {
-        // Skipped by control this tick: its brain has not changed since the
-        // tick its state was broadcast, and it stands still (unless
-        // tele-operated): nothing to do.
+        // Skipped by control this tick: its controller state has not
+        // changed since the tick its state was broadcast, and it stands
+        // still (unless tele-operated): nothing to do.
         if slot.skipped && slot.motion == Motion::Still {
-            debug_assert_eq!(*broadcast, brain.state);
+            debug_assert_eq!(*broadcast, state);
             return;
         }
-        if (*broadcast == State::Stay) != (brain.state == State::Stay) {
+        if (*broadcast == State::Stay) != (state == State::Stay) {
             lists.flipped.push(i as u32);
         }
-        *broadcast = brain.state;
+        *broadcast = state;
         let PoseMut { x, y, hx, hy } = pose;
         if physics::actuate(&self.drive, slot.motion, x, y, hx, hy) {
             physics::clamp_to_wall(x, y, self.wall_limit);
             lists.moved.push(i as u32);
-            if slot.crowded || self.reference {
+            if slot.crowded || !self.crowded_only {
                 lists.may_touch.push(i as u32);
             }
         }
     }
-}
 
-impl Actuation {
     /// [`Actuation::one`] for a range of robots from `offset` on, in index
     /// order.
+    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn range(
+    fn range<C: Controller>(
         self,
         offset: usize,
+        controller: &C,
         slots: &[Slot],
-        brains: &[Brain],
+        robots: &[C::Robot],
         broadcast: &mut [State],
         mut poses: PosesMut,
         lists: &mut Lists,
     ) {
-        let robots = slots.iter().zip(brains).zip(broadcast.iter_mut());
-        for (k, (((slot, brain), broadcast), pose)) in robots.zip(poses.iter_mut()).enumerate() {
-            self.one(offset + k, slot, brain, broadcast, pose, lists);
+        let each = slots.iter().zip(robots).zip(broadcast.iter_mut());
+        for (k, (((slot, robot), broadcast), pose)) in each.zip(poses.iter_mut()).enumerate() {
+            let state = controller.broadcast(robot);
+            self.one(offset + k, slot, state, broadcast, pose, lists);
         }
     }
 }
@@ -916,12 +1184,34 @@ struct Slot {
     /// Whether its scan found a robot close enough to touch after moving:
     /// a robot that moves without one cannot create a contact.
     crowded: bool,
-    /// The robot is standing and has nothing to do before this tick.
-    wake: u64,
-    /// Control skipped the robot this tick (it is waiting for its draw).
+    /// Control skipped the robot this tick (it is quiet).
     skipped: bool,
+    /// Something other than its wheels changed it since its last step.
+    disturbed: bool,
+    /// Ticks between the checks of its RAB neighbourhood that can end its
+    /// quiet (0: none).
+    rab_every: u32,
+    /// Quiet until this tick (0: stepped every tick).
+    wake: u64,
+    /// The next check of its RAB neighbourhood.
+    next_check: u64,
+    /// The tick it went quiet.
+    since: u64,
     /// Its last count of Stay messages, for reuse.
     count: CountCache,
+}
+
+impl Slot {
+    /// The tick the calendar files the robot under: its wake tick, or its
+    /// next check if that comes first.
+    #[inline(always)]
+    fn wake_for_calendar(&self) -> u64 {
+        if self.rab_every != 0 {
+            self.wake.min(self.next_check)
+        } else {
+            self.wake
+        }
+    }
 }
 
 impl Default for Slot {
@@ -929,8 +1219,12 @@ impl Default for Slot {
         Slot {
             motion: Motion::Still,
             crowded: true,
-            wake: 0,
             skipped: false,
+            disturbed: false,
+            rab_every: 0,
+            wake: 0,
+            next_check: 0,
+            since: 0,
             count: CountCache::default(),
         }
     }

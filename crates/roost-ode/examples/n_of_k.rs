@@ -34,7 +34,6 @@ fn main() {
             if t % 1000 != 999 {
                 continue;
             }
-            let v = w.view();
             for site in &sc.arena.sites {
                 let members: Vec<usize> = (0..w.len())
                     .filter(|&i| {
@@ -50,7 +49,7 @@ fn main() {
                     .position(|e| k >= e[0] && k < e[1])
                     .unwrap();
                 for &i in &members {
-                    let ni = c.capped(v.stay_messages_reference(i));
+                    let ni = c.capped(w.stay_messages_heard(i));
                     acc[b].0 += f64::from(ni);
                     acc[b].1 += rate(ni);
                     acc[b].2 += 1;

@@ -318,7 +318,7 @@ impl Wall {
             w.set_heading(0, h);
             for _ in 0..10_000 {
                 w.place(0, x, y);
-                if w.view().obstacle(0) {
+                if w.obstacle_ahead(0) {
                     break;
                 }
                 x += step * h.cos();
@@ -344,7 +344,7 @@ impl Wall {
             w.place(0, px, py);
             let mut blocked = |c: i32| {
                 w.set_heading(0, h + f64::from(c) * turn);
-                w.view().obstacle(0)
+                w.obstacle_ahead(0)
             };
             // Distribution of checks over the cumulative rotation c (ticks)
             // and the ticks spent: a small Markov chain, run to the

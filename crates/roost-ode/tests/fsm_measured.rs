@@ -36,7 +36,14 @@ fn lone_robot(
         if before == State::RandomWalk {
             free_ticks += 1;
         }
-        let site = w.view().ground(0).site;
+        let under = w.ground_under(0);
+        let site = match sc.params.controller.perception {
+            roost_core::params::Perception::AllSensors => (under[0].is_some()
+                && under.iter().all(|&k| k == under[0]))
+            .then_some(under[0])
+            .flatten(),
+            roost_core::params::Perception::AnySensor => under.iter().flatten().next().copied(),
+        };
         if before == State::RandomWalk
             && now_state == State::RandomWalk
             && site.is_some()

@@ -28,17 +28,16 @@ fn main() {
         let mut prev_standing: Vec<bool> = w.brains().iter().map(|b| b.standing()).collect();
         let mut prev_n: Vec<u32> = vec![0; n as usize];
         for _ in 0..ticks {
-            let v = w.view();
             let nn: Vec<u32> = (0..w.len())
                 .map(|i| {
                     if prev[i] == State::Stay {
-                        v.stay_messages_reference(i)
+                        w.stay_messages_heard(i)
                     } else {
                         0
                     }
                 })
                 .collect();
-            let sites: Vec<[Option<u16>; 4]> = (0..w.len()).map(|i| v.ground_sites(i)).collect();
+            let sites: Vec<[Option<u16>; 4]> = (0..w.len()).map(|i| w.ground_under(i)).collect();
             w.step();
             for i in 0..w.len() {
                 let st = w.states()[i];
@@ -69,14 +68,13 @@ fn main() {
             prev_n = nn;
         }
         if std::env::var("DUMP").is_ok() {
-            let v = w.view();
             for i in 0..w.len() {
                 println!(
                     "{seed} {i} {:.3} {:.3} {:?} n={} {:?}",
                     w.xs()[i],
                     w.ys()[i],
                     w.states()[i],
-                    v.stay_messages_reference(i),
+                    w.stay_messages_heard(i),
                     w.brains()[i]
                 );
             }

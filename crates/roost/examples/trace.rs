@@ -25,7 +25,6 @@ fn main() {
     for t in 1..=ticks {
         w.step();
         if t % every == 0 {
-            let v = w.view();
             for i in 0..w.len() {
                 println!(
                     "{t} {i} {:.4} {:.4} 0 {} {} 0 {} {}",
@@ -33,7 +32,7 @@ fn main() {
                     w.ys()[i],
                     w.states()[i] as u8,
                     u8::from(w.brains()[i].standing()),
-                    v.stay_messages_reference(i),
+                    w.stay_messages_heard(i),
                     u8::from(w.informed()[i])
                 );
             }

@@ -9,24 +9,33 @@
 //! parameter ([`ControllerParams`]), so that both profiles, and any mix of
 //! them, run through the one machine.
 //!
-//! Each robot's controller is a small [`Brain`] value. A tick of control
-//! reads the tick's snapshot through [`Senses`] (lazily) and returns the
-//! wheel command for the tick. All randomness comes from the robot's own
-//! stream.
+//! It is the first client of the controller API ([`crate::control`]):
+//! [`Aggregation`] holds the constants all robots share, and each robot's
+//! state is a small [`Brain`] value. A tick of control reads the senses
+//! through [`Io`] (lazily) and returns the wheel command for the tick. All
+//! randomness comes from the robot's own stream.
+//!
+//! A robot standing on a floor it has confirmed, with noiseless sensors,
+//! does nothing until it is disturbed but wait for its P_leave draws. It
+//! reads its stream ahead (on a copy) to see which of its coming draws it
+//! survives with the messages it hears now, and promises quiet until the
+//! first it might not, ended early by a change in its neighbourhood seen at
+//! one of the draws before. When it is next stepped it catches up from the
+//! tick it is given: the ticks it waited, and the draws it survived.
 
+use crate::control::{Command, Controller, Io, Sensors};
 use crate::params::{
     ControllerParams, ObstacleReaction, OverSiteWalk, Params, Perception, RejectedSite,
     StepCounter, TurnEnd, TurnExecution, WalkInLimit,
 };
 use crate::rng::{wrapped_cauchy, Pcg32};
-use crate::scenario::{KindId, KindMask, ALL_KINDS};
-use crate::sensors::{Near, Scan, View};
-use crate::stamps::CountCache;
+use crate::scenario::{KindMask, ALL_KINDS};
 pub use crate::state::{Motion, State};
 
-/// Constants derived once from [`ControllerParams`].
+/// The aggregation controller: the constants derived once from
+/// [`ControllerParams`].
 #[derive(Clone, Debug)]
-pub struct ControllerConfig {
+pub struct Aggregation {
     params: ControllerParams,
     turn_per_tick: f64,
     /// P_stay(n) for n = 0..len (n capped; ends where it stops changing).
@@ -38,9 +47,9 @@ pub struct ControllerConfig {
     miss_all: Option<[f64; 5]>,
 }
 
-impl ControllerConfig {
+impl Aggregation {
     /// Derives the controller constants; `robots` bounds n when uncapped.
-    pub fn new(params: &Params, robots: u32) -> ControllerConfig {
+    pub fn new(params: &Params, robots: u32) -> Aggregation {
         let c = params.controller.clone();
         let n_max = c.capped(robots.saturating_sub(1));
         let miss_all = (c.ground_noise > 0.0).then(|| {
@@ -49,7 +58,7 @@ impl ControllerConfig {
             let hit = libm::erf(c.ground_tolerance / (c.ground_noise * std::f64::consts::SQRT_2));
             std::array::from_fn(|k| (1.0 - hit).powi(k as i32))
         });
-        ControllerConfig {
+        Aggregation {
             stay_table: probability_table(n_max, |n| c.p_stay(n), c.a),
             leave_table: probability_table(n_max, |n| c.p_leave(n), c.b),
             turn_per_tick: params.robot.turn_per_tick(),
@@ -120,155 +129,6 @@ fn probability_table(n_max: u32, p: impl Fn(u32) -> f64, rate: f64) -> Vec<f64> 
     table
 }
 
-/// Lazy, memoised access to what robot `i` senses this tick: from the
-/// world's snapshot, or from a script (unit tests of the controller).
-pub struct Senses<'v, 'a> {
-    source: Source<'v, 'a>,
-    scan: Option<Scan>,
-    ground: Option<[Option<u16>; 4]>,
-}
-
-enum Source<'v, 'a> {
-    World {
-        view: &'v View<'a>,
-        i: usize,
-        near: &'v mut Near,
-        count: &'v mut CountCache,
-    },
-    Script(&'v Script<'v>),
-}
-
-/// Scripted senses for one tick: what the controller would read from the
-/// world, given directly.
-#[derive(Clone, Debug)]
-pub struct Script<'c> {
-    /// A front ray reads above the obstacle threshold.
-    pub obstacle: bool,
-    /// The site under each ground sensor (`None`: grey floor).
-    pub ground: [Option<u16>; 4],
-    /// The kind of each site.
-    pub kinds: &'c [KindId],
-    /// Stay messages received.
-    pub stay_messages: u32,
-}
-
-impl<'v, 'a> Senses<'v, 'a> {
-    /// Senses of robot `i` in `view`, with the caller's scratch for
-    /// counting messages and the robot's kept count.
-    pub fn new(
-        view: &'v View<'a>,
-        i: usize,
-        near: &'v mut Near,
-        count: &'v mut CountCache,
-    ) -> Self {
-        Senses {
-            source: Source::World {
-                view,
-                i,
-                near,
-                count,
-            },
-            scan: None,
-            ground: None,
-        }
-    }
-
-    /// Senses that read a script.
-    pub fn scripted(script: &'v Script<'v>) -> Self {
-        Senses {
-            source: Source::Script(script),
-            scan: None,
-            ground: None,
-        }
-    }
-
-    fn obstacle(&mut self) -> bool {
-        match &self.source {
-            Source::World { view, i, .. } => {
-                let (view, i) = (*view, *i);
-                self.scan.get_or_insert_with(|| view.scan(i)).obstacle
-            }
-            Source::Script(script) => script.obstacle,
-        }
-    }
-
-    /// Whether another robot may touch this one by the end of the tick;
-    /// `true` (the safe answer) if the controller never looked.
-    pub fn crowded(&self) -> bool {
-        self.scan.is_none_or(|s| s.crowded)
-    }
-
-    /// The site under each ground sensor (`None`: grey floor).
-    fn ground(&mut self) -> [Option<u16>; 4] {
-        let source = &self.source;
-        *self.ground.get_or_insert_with(|| match source {
-            Source::World { view, i, .. } => view.ground_sites(*i),
-            Source::Script(script) => script.ground,
-        })
-    }
-
-    fn any_grey(&mut self) -> bool {
-        self.ground().contains(&None)
-    }
-
-    #[inline]
-    fn kind(&self, site: u16) -> KindId {
-        match &self.source {
-            Source::World { view, .. } => view.kind(site),
-            Source::Script(script) => script.kinds[site as usize],
-        }
-    }
-
-    /// min(n, limit) for the Stay messages received; a count kept from an
-    /// earlier tick is reused while its neighbourhood has not changed.
-    fn stay_messages(&mut self, limit: u32) -> u32 {
-        match &mut self.source {
-            Source::World {
-                view,
-                i,
-                near,
-                count,
-            } => {
-                let Some(stamps) = view.stamps else {
-                    return view.stay_messages(*i, limit, near);
-                };
-                let kept = **count;
-                if (kept.exact || kept.n >= limit)
-                    && kept.holds(stamps, *i, view.tick, &mut near.around)
-                {
-                    return kept.n.min(limit);
-                }
-                let n = view.stay_messages(*i, limit, near);
-                **count = CountCache {
-                    at: view.tick,
-                    n,
-                    exact: n < limit,
-                };
-                n
-            }
-            Source::Script(script) => script.stay_messages.min(limit),
-        }
-    }
-
-    /// Whether a ground check confirmed last tick still holds for a robot
-    /// the world has not ungrounded since: in the world, unless stepping
-    /// for reference; never for a script, whose readings are arbitrary.
-    fn ground_persists(&self) -> bool {
-        match &self.source {
-            Source::World { view, .. } => !view.reference,
-            Source::Script(_) => false,
-        }
-    }
-
-    /// Whether to decide draws the straightforward way (count all, compare).
-    fn reference(&self) -> bool {
-        match &self.source {
-            Source::World { view, .. } => view.reference,
-            Source::Script(_) => false,
-        }
-    }
-}
-
 /// What a site test found under the robot.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Found {
@@ -281,7 +141,10 @@ enum Found {
 }
 
 /// One robot's controller state: the authors' variables, named.
-#[derive(Clone, Debug, PartialEq)]
+/// Equality compares what the robot does, not how far ahead it reads its
+/// stream (`quiet_since`, `quiet_for`, `ahead`: bookkeeping for the world's
+/// skipping, which a robot stepped every tick keeps differently).
+#[derive(Clone, Debug)]
 pub struct Brain {
     /// The robot's own random stream.
     pub rng: Pcg32,
@@ -316,12 +179,36 @@ pub struct Brain {
     /// still robot: only then may its waiting ticks be skipped (a walk-in
     /// can end, on an obstacle, over a site it does not accept).
     grounded: bool,
+    /// The tick it last promised quiet at ([`NOT_QUIET`]: it did not).
+    quiet_since: u64,
+    /// How long that quiet was to last, ticks.
+    quiet_for: u32,
+    /// How many coming draws it reads ahead when it settles: doubled each
+    /// time a quiet runs its course, none after the neighbourhood cut one
+    /// short (reading ahead pays only where the neighbourhood is stable).
+    ahead: u8,
 }
+
+impl PartialEq for Brain {
+    fn eq(&self, other: &Brain) -> bool {
+        fn behaviour(b: &Brain) -> impl PartialEq + '_ {
+            (
+                (&b.rng, b.state, b.wheels, b.avoid, b.counter, b.turn),
+                (b.over_site, b.since_draw, b.walked, b.budget, b.border),
+                (b.rejoined, b.waited, b.grounded),
+            )
+        }
+        behaviour(self) == behaviour(other)
+    }
+}
+
+/// [`Brain`]'s `quiet_since` when its last step promised nothing.
+const NOT_QUIET: u64 = u64::MAX;
 
 impl Brain {
     /// A robot at the start of a run: in random walk, at the start of a
     /// straight step.
-    pub fn new(rng: Pcg32, cfg: &ControllerConfig) -> Brain {
+    pub fn new(rng: Pcg32, cfg: &Aggregation) -> Brain {
         Brain {
             rng,
             state: State::RandomWalk,
@@ -337,6 +224,9 @@ impl Brain {
             rejoined: false,
             waited: 0,
             grounded: false,
+            quiet_since: NOT_QUIET,
+            quiet_for: 0,
+            ahead: 0,
         }
     }
 
@@ -346,8 +236,34 @@ impl Brain {
     }
 
     /// One tick of control for a robot that rests only on the kinds in
-    /// `accepts` ([`ALL_KINDS`] unless it is informed).
-    pub fn step(&mut self, s: &mut Senses, cfg: &ControllerConfig, accepts: KindMask) -> Motion {
+    /// `io.accepts()` ([`ALL_KINDS`] unless it is informed).
+    pub fn step(&mut self, s: &mut Io<Aggregation>, cfg: &Aggregation) -> Motion {
+        let p = &cfg.params;
+        // Standing on a floor confirmed at its last step, and not disturbed
+        // since: the floor is as it was, so only the P_leave draws matter
+        // (the general path below, shortened).
+        if self.grounded
+            && self.avoid == 0
+            && self.state == State::Stay
+            && self.walked >= self.budget
+            && !s.disturbed()
+            && !cfg.noisy_ground()
+        {
+            self.border = 0;
+            if self.waited + 1 < p.leave_period {
+                self.waited += 1;
+            } else {
+                self.waited = 0;
+                if self.leave_draw(s, cfg) {
+                    self.grounded = false;
+                    self.leave(s, cfg);
+                    return self.wheels;
+                }
+            }
+            self.wheels = Motion::Still;
+            return Motion::Still;
+        }
+        let accepts = s.accepts();
         let was_grounded = std::mem::replace(&mut self.grounded, false);
         if self.avoid > 0 {
             self.avoid -= 1;
@@ -367,8 +283,8 @@ impl Brain {
     #[inline(always)]
     fn find(
         &mut self,
-        s: &mut Senses,
-        cfg: &ControllerConfig,
+        s: &mut Io<Aggregation>,
+        cfg: &Aggregation,
         accepts: KindMask,
         rule: Perception,
     ) -> Found {
@@ -418,7 +334,7 @@ impl Brain {
 
     /// Random walk: the site test; off a site, the walk; over a site, the
     /// P_stay draws (and the walk, if the profile goes on walking).
-    fn walk_step(&mut self, s: &mut Senses, cfg: &ControllerConfig, accepts: KindMask) {
+    fn walk_step(&mut self, s: &mut Io<Aggregation>, cfg: &Aggregation, accepts: KindMask) {
         let p = &cfg.params;
         let over = match self.find(s, cfg, accepts, p.perception) {
             Found::Nothing => false,
@@ -449,12 +365,11 @@ impl Brain {
         }
     }
 
-    fn join_draw(&mut self, s: &mut Senses, cfg: &ControllerConfig) -> bool {
+    /// The P_stay draw, decided by the smallest count that joins: the same
+    /// outcome as comparing u with P_stay(n) (tested), with no more
+    /// messages counted than it needs.
+    fn join_draw(&mut self, s: &mut Io<Aggregation>, cfg: &Aggregation) -> bool {
         let u = self.rng.uniform();
-        if s.reference() {
-            let n = cfg.params.capped(s.stay_messages(u32::MAX));
-            return u < cfg.params.p_stay(n);
-        }
         match cfg.join_threshold(u) {
             None => false,
             Some(0) => true,
@@ -462,12 +377,9 @@ impl Brain {
         }
     }
 
-    fn leave_draw(&mut self, s: &mut Senses, cfg: &ControllerConfig) -> bool {
+    /// The P_leave draw, likewise.
+    fn leave_draw(&mut self, s: &mut Io<Aggregation>, cfg: &Aggregation) -> bool {
         let u = self.rng.uniform();
-        if s.reference() {
-            let n = cfg.params.capped(s.stay_messages(u32::MAX));
-            return u < cfg.params.p_leave(n);
-        }
         match cfg.leave_threshold(u) {
             None => true,
             Some(m) => s.stay_messages(m) < m,
@@ -477,7 +389,7 @@ impl Brain {
     /// The random walk's motion: a straight step of `step_ticks`, then a
     /// turn, then the next step.
     #[inline(always)]
-    fn walk_motion(&mut self, s: &mut Senses, cfg: &ControllerConfig) {
+    fn walk_motion(&mut self, s: &mut Io<Aggregation>, cfg: &Aggregation) {
         if self.turn.is_none() && self.counter < cfg.params.step_ticks {
             let avoiding = self.move_step(s, cfg);
             if avoiding && cfg.params.step_counter == StepCounter::Restart {
@@ -512,7 +424,7 @@ impl Brain {
     /// Forward with the obstacle test (the code's `MoveStep`). Returns
     /// whether it started an avoidance turn.
     #[inline(always)]
-    fn move_step(&mut self, s: &mut Senses, cfg: &ControllerConfig) -> bool {
+    fn move_step(&mut self, s: &mut Io<Aggregation>, cfg: &Aggregation) -> bool {
         if !s.obstacle() {
             self.wheels = Motion::Forward;
             return false;
@@ -553,8 +465,8 @@ impl Brain {
     /// P_leave draws.
     fn stay_step(
         &mut self,
-        s: &mut Senses,
-        cfg: &ControllerConfig,
+        s: &mut Io<Aggregation>,
+        cfg: &Aggregation,
         accepts: KindMask,
         was_grounded: bool,
     ) {
@@ -563,7 +475,7 @@ impl Brain {
             self.move_step(s, cfg);
             self.walked += 1;
             if self.walked > p.walk_in_min && !self.rejoined {
-                if s.any_grey() {
+                if s.ground().contains(&None) {
                     if self.border < p.border_turn_max {
                         self.wheels = Motion::TurnRight;
                         self.border += 1;
@@ -600,17 +512,16 @@ impl Brain {
     ///
     /// `was_grounded`: the previous step confirmed the ground. With
     /// noiseless sensors the check then reads what it read, unless the
-    /// robot was moved, turned or re-informed since, which the world tells
-    /// by [`Brain::unground`]: the check is skipped.
+    /// robot was disturbed since ([`Io::disturbed`]): the check is skipped.
     fn confirm_stay(
         &mut self,
-        s: &mut Senses,
-        cfg: &ControllerConfig,
+        s: &mut Io<Aggregation>,
+        cfg: &Aggregation,
         accepts: KindMask,
         was_grounded: bool,
     ) {
         self.state = State::Stay;
-        let known = was_grounded && !cfg.noisy_ground() && s.ground_persists();
+        let known = was_grounded && !cfg.noisy_ground() && !s.disturbed();
         if known || self.find(s, cfg, accepts, Perception::AnySensor) == Found::Acceptable {
             self.wheels = Motion::Still;
             self.grounded = true;
@@ -619,7 +530,7 @@ impl Brain {
         }
     }
 
-    fn leave(&mut self, s: &mut Senses, cfg: &ControllerConfig) {
+    fn leave(&mut self, s: &mut Io<Aggregation>, cfg: &Aggregation) {
         self.state = State::Leave;
         self.rejoined = true;
         self.move_step(s, cfg);
@@ -627,7 +538,7 @@ impl Brain {
 
     /// Leave: forward until the site is no longer perceived, then (with no
     /// new command that tick) random walk.
-    fn leave_step(&mut self, s: &mut Senses, cfg: &ControllerConfig, accepts: KindMask) {
+    fn leave_step(&mut self, s: &mut Io<Aggregation>, cfg: &Aggregation, accepts: KindMask) {
         if self.find(s, cfg, accepts, cfg.params.perception) == Found::Acceptable {
             self.move_step(s, cfg);
         } else {
@@ -636,61 +547,125 @@ impl Brain {
         }
     }
 
-    fn restart_step(&mut self, cfg: &ControllerConfig) {
+    fn restart_step(&mut self, cfg: &Aggregation) {
         if cfg.params.step_counter == StepCounter::Restart {
             self.counter = 0;
             self.turn = None;
         }
     }
 
-    /// For a robot standing between draws whose ground check cannot fail
-    /// unless it is moved: the number of coming ticks in which it will do
-    /// nothing but wait (its next step is then its draw).
-    pub fn standing_wait(&self, cfg: &ControllerConfig) -> Option<u32> {
-        (self.standing() && self.grounded && !cfg.noisy_ground())
-            .then(|| cfg.params.leave_period.saturating_sub(1 + self.waited))
+    /// Whether the robot stands on a floor it confirmed at this step, with
+    /// noiseless sensors: until it is disturbed, it then does nothing but
+    /// wait for its P_leave draws.
+    fn settled(&self, cfg: &Aggregation) -> bool {
+        self.standing() && self.grounded && !cfg.noisy_ground()
     }
 
-    /// Skips `ticks` waiting ticks of a standing robot at once: afterwards
-    /// the brain is as if it had been stepped that many times (without
-    /// being moved).
-    pub fn fast_forward_standing(&mut self, ticks: u32) {
-        debug_assert!(self.standing());
-        self.waited += ticks;
-    }
-
-    /// Forgets that the ground under the robot was confirmed: the world
-    /// calls this whenever it moves, turns or re-informs a robot other than
-    /// by the robot's own wheels.
-    pub fn unground(&mut self) {
-        self.grounded = false;
-    }
-
-    /// The P_leave draw of a standing robot fast-forwarded to it, made
-    /// without stepping when its outcome is certain: with `count` of its
-    /// Stay messages still exact, a draw that it survives. Then its stream
-    /// moves on and it is fast-forwarded to its next draw, as stepping
-    /// would leave it; otherwise (`false`) nothing changes and the robot
-    /// must be stepped.
-    pub fn certain_stay(&mut self, cfg: &ControllerConfig, count: CountCache) -> bool {
-        debug_assert!(self.standing() && self.grounded);
-        debug_assert_eq!(self.waited + 1, cfg.params.leave_period.max(1));
+    /// How many of its coming P_leave draws keep the robot whatever they
+    /// draw, given the Stay messages it hears now: its stream is read
+    /// ahead (on a copy) for up to [`LOOKAHEAD`] draws, the messages are
+    /// counted as far as the largest threshold among them needs, and the
+    /// draws that count reaches are certain stays while the neighbourhood
+    /// stays as it is.
+    fn certain_stays(&self, cfg: &Aggregation, io: &mut Io<Aggregation>) -> u32 {
         let mut rng = self.rng.clone();
-        // `count.n` is min(n, the limit it was made with): it reaches a
-        // threshold exactly when n does.
-        match cfg.leave_threshold(rng.uniform()) {
-            Some(m) if count.n >= m => {
-                self.rng = rng;
-                true
+        let mut needs = [0u32; LOOKAHEAD];
+        let mut drawn = 0;
+        for need in &mut needs[..usize::from(self.ahead)] {
+            match cfg.leave_threshold(rng.uniform()) {
+                Some(m) => *need = m,
+                // It leaves whatever it hears.
+                None => break,
             }
-            _ => false,
+            drawn += 1;
+        }
+        let Some(&most) = needs[..drawn].iter().max() else {
+            return 0;
+        };
+        let heard = io.stay_messages(most);
+        needs[..drawn].iter().take_while(|&&m| heard >= m).count() as u32
+    }
+
+    /// Brings a robot that promised quiet at tick `since` up to tick `now`
+    /// (before its step there), as if it had been stepped on every tick
+    /// between: each was a waiting tick, and each P_leave draw among them
+    /// one it survived (the world steps it by the first it might not).
+    fn catch_up(&mut self, cfg: &Aggregation, since: u64, now: u64) {
+        let period = u64::from(cfg.params.leave_period);
+        let gap = now - since - 1;
+        let to_draw = period - u64::from(self.waited);
+        if gap < to_draw {
+            self.waited += gap as u32;
+            return;
+        }
+        let after = gap - to_draw;
+        for _ in 0..=after / period {
+            self.rng.uniform();
+        }
+        self.waited = (after % period) as u32;
+    }
+}
+
+/// The most P_leave draws a settled robot reads ahead.
+const LOOKAHEAD: usize = 16;
+
+impl Controller for Aggregation {
+    type Robot = Brain;
+    const SENSORS: Sensors = Sensors::PROXIMITY.and(Sensors::GROUND).and(Sensors::RAB);
+
+    fn name(&self) -> &str {
+        "aggregation"
+    }
+
+    fn robot(&self, _id: u32, rng: Pcg32) -> Brain {
+        Brain::new(rng, self)
+    }
+
+    /// A settled robot promises quiet until the first of its coming
+    /// P_leave draws that is not a certain stay, with its neighbourhood
+    /// checked at each draw before (a change there may change the count).
+    #[inline(always)]
+    fn step(&self, robot: &mut Brain, io: &mut Io<'_, '_, Self>) -> Command {
+        let tick = io.tick();
+        if robot.quiet_since != NOT_QUIET {
+            robot.catch_up(self, robot.quiet_since, tick);
+            let ran_its_course = tick >= robot.quiet_since + u64::from(robot.quiet_for);
+            robot.quiet_since = NOT_QUIET;
+            robot.ahead = if ran_its_course {
+                (2 * robot.ahead).clamp(1, LOOKAHEAD as u8)
+            } else {
+                0
+            };
+        }
+        let wheels = robot.step(io, self);
+        if !robot.settled(self) {
+            return Command::drive(wheels);
+        }
+        debug_assert_eq!(wheels, Motion::Still);
+        let period = u64::from(self.params.leave_period);
+        let first_draw = tick + period - u64::from(robot.waited);
+        let certain = robot.certain_stays(self, io);
+        let until = first_draw + period * u64::from(certain);
+        if until <= tick + 1 {
+            return Command::drive(wheels);
+        }
+        robot.quiet_since = tick;
+        robot.quiet_for = u32::try_from(until - tick).unwrap_or(u32::MAX);
+        let quiet = Command::quiet_until(until);
+        if certain == 0 {
+            quiet
+        } else {
+            quiet.or_rab_change_at(first_draw, self.params.leave_period)
         }
     }
 
-    /// Undoes the last `ticks` of a fast-forward (the robot was moved
-    /// before its draw).
-    pub fn rewind_standing(&mut self, ticks: u32) {
-        self.waited -= ticks;
+    #[inline(always)]
+    fn broadcast(&self, robot: &Brain) -> State {
+        robot.state
+    }
+
+    fn longest_quiet(&self) -> Option<u32> {
+        Some(self.params.leave_period)
     }
 }
 
@@ -724,10 +699,13 @@ fn all_hit(miss: [f64; 5]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::control::Script;
+    use crate::scenario::KindId;
 
     /// Scripted ticks for the walk-in traces: two sites, 0 black and 1
     /// white.
     const KINDS: [KindId; 2] = [0, 1];
+    const READINGS: [f64; 2] = [0.0, 1.0];
     /// An informed robot of the paper: black only.
     const BLACK_ONLY: KindMask = 1;
     const ON_BLACK: [Option<u16>; 4] = [Some(0); 4];
@@ -738,16 +716,16 @@ mod tests {
 
     /// The authors' profile with certain joins (P_stay = 1) and a standing
     /// robot that never leaves while it hears one neighbour.
-    fn certain(mut params: Params) -> ControllerConfig {
+    fn certain(mut params: Params) -> Aggregation {
         params.controller.stay_base = 1.0;
         params.controller.stay_gain = 0.0;
         params.controller.b = 60.0;
-        ControllerConfig::new(&params, 20)
+        Aggregation::new(&params, 20)
     }
 
     fn tick(
         brain: &mut Brain,
-        cfg: &ControllerConfig,
+        cfg: &Aggregation,
         ground: [Option<u16>; 4],
         obstacle: bool,
     ) -> Motion {
@@ -756,7 +734,7 @@ mod tests {
 
     fn tick_as(
         brain: &mut Brain,
-        cfg: &ControllerConfig,
+        cfg: &Aggregation,
         ground: [Option<u16>; 4],
         obstacle: bool,
         accepts: KindMask,
@@ -765,13 +743,16 @@ mod tests {
             obstacle,
             ground,
             kinds: &KINDS,
+            readings: &READINGS,
             stay_messages: 1,
+            tick: 0,
+            disturbed: true,
         };
-        brain.step(&mut Senses::scripted(&script), cfg, accepts)
+        brain.step(&mut Io::scripted(&script, accepts), cfg)
     }
 
     /// A robot that has just joined the black site from the grey floor.
-    fn joined(cfg: &ControllerConfig) -> Brain {
+    fn joined(cfg: &Aggregation) -> Brain {
         let mut b = Brain::new(Pcg32::new(7, 7), cfg);
         assert_eq!(tick(&mut b, cfg, GREY, false), Motion::Forward);
         // The join tick: state S at once, wheels at 0.
@@ -893,59 +874,68 @@ mod tests {
         assert_eq!(b.state, State::RandomWalk);
     }
 
-    /// A standing robot's draw made without stepping (the world's fast
-    /// path) keeps it exactly when stepping it with that many messages does,
-    /// and leaves it as stepping and fast-forwarding to the next draw do.
+    /// The quiescence contract: a robot that promised quiet and is stepped
+    /// only when its quiet ends (or at any tick before) is, from then on,
+    /// the robot stepped every tick, stream and counters included.
     #[test]
-    fn a_certain_stay_is_a_draw_that_stepping_survives() {
+    fn a_quiet_robot_stepped_only_when_its_quiet_ends_is_the_robot_stepped_every_tick() {
         for (params, heard) in [
             (Params::argos_2018(), 1),
             (Params::argos_2018(), 2),
             (Params::paper(), 1),
+            (Params::paper(), 3),
         ] {
             let mut params = params;
             params.controller.stay_base = 1.0;
             params.controller.stay_gain = 0.0;
-            let cfg = ControllerConfig::new(&params, 20);
-            let script = Script {
+            params.controller.leave_period = 7;
+            let cfg = Aggregation::new(&params, 20);
+            let at = |tick: u64| Script {
                 obstacle: false,
                 ground: ON_BLACK,
                 kinds: &KINDS,
+                readings: &READINGS,
                 stay_messages: heard,
+                tick,
+                disturbed: false,
             };
-            let count = CountCache {
-                at: 0,
-                n: heard,
-                exact: true,
-            };
-            let (mut stayed, mut left) = (0, 0);
+            let (mut quiet_ticks, mut looks, mut longest) = (0, 0, 0);
             for seed in 0..40 {
                 let mut b = Brain::new(Pcg32::new(seed, 7), &cfg);
                 tick(&mut b, &cfg, GREY, false);
                 while !b.standing() || !b.grounded {
                     tick(&mut b, &cfg, ON_BLACK, false);
                 }
-                // Fast-forwarded to its draw, as the world leaves it.
-                b.fast_forward_standing(b.standing_wait(&cfg).unwrap());
-                for _ in 0..50 {
-                    let mut quick = b.clone();
-                    let certain = quick.certain_stay(&cfg, count);
-                    b.step(&mut Senses::scripted(&script), &cfg, ALL_KINDS);
-                    if b.state != State::Stay {
-                        assert!(!certain, "seed {seed}: a leaving draw taken as certain");
-                        left += 1;
+                let mut every = b.clone();
+                let mut t = 1_000;
+                let mut due = t + 1;
+                for _ in 0..200 {
+                    t += 1;
+                    let c = cfg.step(&mut every, &mut Io::scripted(&at(t), ALL_KINDS));
+                    // The quiet robot is stepped when due, and also on some
+                    // ticks before (the world may wake it early).
+                    if t == due || (seed % 2 == 1 && (t + seed) % 5 == 0) {
+                        let q = cfg.step(&mut b, &mut Io::scripted(&at(t), ALL_KINDS));
+                        assert_eq!(q.wheels, c.wheels, "seed {seed}, tick {t}");
+                        assert_eq!(b, every, "seed {seed}, tick {t}");
+                        looks += u64::from(t == due);
+                        longest = longest.max(q.until.saturating_sub(t));
+                        due = if q.until > 0 { q.until } else { t + 1 };
+                    } else {
+                        assert_eq!(c.wheels, Motion::Still, "seed {seed}, tick {t}: not quiet");
+                        quiet_ticks += 1;
+                    }
+                    if every.state != State::Stay {
                         break;
                     }
-                    assert!(
-                        certain,
-                        "seed {seed}: a surviving draw not taken as certain"
-                    );
-                    b.fast_forward_standing(b.standing_wait(&cfg).unwrap());
-                    assert_eq!(quick, b, "seed {seed}");
-                    stayed += 1;
                 }
             }
-            assert!(stayed > 40 && left > 5, "{stayed} stays, {left} leaves");
+            // Quiet through several draws at once: the certain stays.
+            let period = u64::from(params.controller.leave_period);
+            assert!(
+                quiet_ticks > 1000 && looks >= 40 && longest > 2 * period,
+                "{quiet_ticks} quiet ticks, {looks} looks, longest quiet {longest}"
+            );
         }
     }
 
@@ -982,7 +972,7 @@ mod tests {
         let mut params = Params::argos_2018();
         params.controller.stay_base = 0.0;
         params.controller.stay_gain = 0.0;
-        let cfg = ControllerConfig::new(&params, 20);
+        let cfg = Aggregation::new(&params, 20);
         let mut b = Brain::new(Pcg32::new(1, 1), &cfg);
         b.wheels = Motion::TurnLeft;
         b.counter = 17;
@@ -994,7 +984,7 @@ mod tests {
         let mut params = Params::paper();
         params.controller.stay_base = 0.0;
         params.controller.stay_gain = 0.0;
-        let cfg = ControllerConfig::new(&params, 20);
+        let cfg = Aggregation::new(&params, 20);
         let mut b = Brain::new(Pcg32::new(1, 1), &cfg);
         assert_eq!(tick(&mut b, &cfg, ON_BLACK, false), Motion::Forward);
         assert_ne!(tick(&mut b, &cfg, ON_BLACK, true), Motion::Forward);
@@ -1004,7 +994,7 @@ mod tests {
     fn the_authors_step_counts_forward_ticks_through_avoidance_and_turns_last_one_tick_more() {
         let mut params = Params::argos_2018();
         params.controller.step_ticks = 10;
-        let cfg = ControllerConfig::new(&params, 20);
+        let cfg = Aggregation::new(&params, 20);
         let mut b = Brain::new(Pcg32::new(3, 3), &cfg);
         let mut forward = 0;
         // Ticks 1-4 forward, an obstacle on tick 5 (it counts), then the
@@ -1062,7 +1052,7 @@ mod tests {
 
     #[test]
     fn thresholds_decide_exactly_like_the_probabilities() {
-        let cfg = ControllerConfig::new(&Params::paper(), 100);
+        let cfg = Aggregation::new(&Params::paper(), 100);
         let c = cfg.params();
         for k in 0..=1000 {
             let u = k as f64 / 1000.0;
@@ -1084,7 +1074,7 @@ mod tests {
 
     #[test]
     fn uncapped_tables_stay_short() {
-        let cfg = ControllerConfig::new(&Params::argos_2018(), 1_000_000);
+        let cfg = Aggregation::new(&Params::argos_2018(), 1_000_000);
         assert!(cfg.stay_table.len() < 400, "{}", cfg.stay_table.len());
         assert!(cfg.leave_table.len() < 400);
         assert_eq!(*cfg.leave_table.last().unwrap(), 0.0);
@@ -1092,11 +1082,11 @@ mod tests {
 
     #[test]
     fn argos_turns_are_about_1_82_times_the_angle() {
-        let cfg = ControllerConfig::new(&Params::argos_2018(), 20);
+        let cfg = Aggregation::new(&Params::argos_2018(), 20);
         let ticks = cfg.turn_ticks(1.0);
         // trunc(rint(40) / pi) = 12 ticks of 0.142857 rad = 1.714 rad.
         assert_eq!(ticks, 12);
-        let paper = ControllerConfig::new(&Params::paper(), 20);
+        let paper = Aggregation::new(&Params::paper(), 20);
         assert_eq!(paper.turn_ticks(1.0), 7);
         assert_eq!(paper.turn_ticks(-1.0), 7);
     }
@@ -1105,16 +1095,14 @@ mod tests {
     fn ground_noise_of_0_05_misses_a_site_under_one_sensor_seven_percent_of_the_time() {
         let mut params = Params::argos_2018();
         params.controller.ground_noise = 0.05;
-        let cfg = ControllerConfig::new(&params, 20);
+        let cfg = Aggregation::new(&params, 20);
         let miss = cfg.miss_all.unwrap();
         // P(|N(0, 0.05)| >= 0.09) = 2 (1 − Phi(1.8)) = 0.0718606.
         assert!((miss[1] - 0.071_860_6).abs() < 1e-6, "{miss:?}");
         assert!((miss[4] - 0.071_860_6f64.powi(4)).abs() < 1e-9);
         assert_eq!(miss[0], 1.0);
-        assert!(ControllerConfig::new(&Params::paper(), 20)
-            .miss_all
-            .is_none());
-        assert!(ControllerConfig::new(&Params::argos_2018(), 20)
+        assert!(Aggregation::new(&Params::paper(), 20).miss_all.is_none());
+        assert!(Aggregation::new(&Params::argos_2018(), 20)
             .miss_all
             .is_none());
     }
