@@ -128,6 +128,10 @@ pub enum ScenarioError {
         /// The operating system's error.
         cause: std::io::Error,
     },
+    /// A controller fault stopped the run: a sensor read but not
+    /// declared, or (a batched controller) a reply the world cannot use.
+    #[error("{0}")]
+    Controller(Box<crate::control::Fault>),
     /// Any of the above, in a file.
     #[error("{path}: {inner}")]
     InFile {

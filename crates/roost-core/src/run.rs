@@ -6,10 +6,12 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use crate::control::Controller;
 use crate::error::ScenarioError;
 use crate::metrics::{self, Series};
+use crate::registry;
 use crate::scenario::{KindId, Scenario};
-use crate::world::World;
+use crate::world::{Swarm, World};
 
 /// What one run produces.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -69,7 +71,7 @@ pub fn run_observed(
     scenario: &Scenario,
     seed: u64,
     stepping: Stepping,
-    mut observe: impl FnMut(&World),
+    mut observe: impl FnMut(&Swarm),
 ) -> Result<RunResult, ScenarioError> {
     let result = run_until(scenario, seed, stepping, |w| {
         observe(w);
@@ -79,14 +81,36 @@ pub fn run_observed(
 }
 
 /// [`run_observed`] that stops when `observe` breaks (Ctrl-C in Python):
-/// `None` then, else the same result, bit for bit.
+/// `None` then, else the same result, bit for bit. The scenario's
+/// `[controller]` decides what the robots run: the built-in aggregation
+/// controller directly, any other through [`crate::registry`].
 pub fn run_until(
     scenario: &Scenario,
     seed: u64,
     stepping: Stepping,
-    mut observe: impl FnMut(&World) -> ControlFlow<()>,
+    mut observe: impl FnMut(&Swarm) -> ControlFlow<()>,
 ) -> Result<Option<RunResult>, ScenarioError> {
-    let mut world = World::new(scenario, seed)?;
+    if scenario.controller.name == registry::AGGREGATION {
+        drive(
+            World::new(scenario, seed)?,
+            scenario,
+            stepping,
+            &mut observe,
+        )
+    } else {
+        registry::lookup(&scenario.controller.name)?.run(scenario, seed, stepping, &mut observe)
+    }
+}
+
+/// Steps `world`, made from `scenario`, to the scenario's end and samples
+/// the metrics: the body of every run, whatever its controller. A
+/// controller fault ends the run with [`ScenarioError::Controller`].
+pub fn drive<C: Controller>(
+    mut world: World<C>,
+    scenario: &Scenario,
+    stepping: Stepping,
+    observe: &mut registry::Observe<'_>,
+) -> Result<Option<RunResult>, ScenarioError> {
     let site_kinds = world.site_kinds();
     let sites = site_kinds.len();
     let mut series = Series::new(sites);
@@ -99,7 +123,10 @@ pub fn run_until(
             Stepping::Serial => world.step(),
             Stepping::Pool(pool) => world.step_in(pool),
         }
-        if observe(&world).is_break() {
+        if let Some(fault) = world.fault() {
+            return Err(ScenarioError::Controller(Box::new(fault.clone())));
+        }
+        if observe(world.swarm()).is_break() {
             return Ok(None);
         }
         if tick % k == 0 || tick == scenario.ticks {
@@ -111,17 +138,38 @@ pub fn run_until(
         }
     }
     let wall_seconds = start.elapsed().as_secs_f64();
+    Ok(Some(result(
+        scenario,
+        world.seed(),
+        &site_kinds,
+        counts,
+        first_over,
+        series,
+        wall_seconds,
+    )))
+}
+
+/// The run's result from its final counts and sampled series.
+pub fn result(
+    scenario: &Scenario,
+    seed: u64,
+    site_kinds: &[KindId],
+    counts: Vec<u32>,
+    first_over: Option<u64>,
+    series: Series,
+    wall_seconds: f64,
+) -> RunResult {
     let kinds = &scenario.arena.kinds;
-    let largest = metrics::largest_per_kind(&counts, &site_kinds, kinds.len());
+    let largest = metrics::largest_per_kind(&counts, site_kinds, kinds.len());
     let (phi_b, phi_w) = metrics::PaperKinds::of(kinds).phis(&largest, scenario.robots);
     let n = f64::from(scenario.robots);
-    Ok(Some(RunResult {
+    RunResult {
         seed,
         ticks: scenario.ticks,
         robots: scenario.robots,
         informed: scenario.informed_count(),
         group_counts: scenario.group_counts(),
-        winner: metrics::winner(&counts, &site_kinds, scenario.robots),
+        winner: metrics::winner(&counts, site_kinds, scenario.robots),
         final_counts: counts,
         phi_b,
         phi_w,
@@ -130,7 +178,7 @@ pub fn run_until(
         first_tick_over_90: first_over,
         series,
         wall_seconds,
-    }))
+    }
 }
 
 /// Runs `scenario` with `seed` on the calling thread.

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::ScenarioError;
 use crate::params::{Params, Profile, StartArea, StartLayout, WallLayout};
+use crate::registry::ControllerSpec;
 
 /// The scenario file format this build reads and writes.
 pub const SCENARIO_VERSION: u32 = 1;
@@ -588,6 +589,10 @@ pub struct Scenario {
     pub sample_every: u64,
     /// The paper's experiment this arena comes from, if any.
     pub experiment: Option<Experiment>,
+    /// The controller the robots run (default: the built-in aggregation
+    /// controller, left out of the canonical text).
+    #[serde(default, skip_serializing_if = "ControllerSpec::is_default")]
+    pub controller: ControllerSpec,
 }
 
 impl Scenario {
@@ -610,6 +615,7 @@ impl Scenario {
             ticks: DEFAULT_TICKS,
             sample_every: DEFAULT_SAMPLE_EVERY,
             experiment: Some(experiment),
+            controller: ControllerSpec::default(),
         };
         scenario.apply_layout();
         scenario.validate()?;
@@ -673,6 +679,7 @@ impl Scenario {
             ticks: DEFAULT_TICKS,
             sample_every: DEFAULT_SAMPLE_EVERY,
             experiment: None,
+            controller: ControllerSpec::default(),
         };
         scenario.apply_start_layout();
         scenario.validate()?;
@@ -1307,7 +1314,7 @@ impl Scenario {
                 ),
             );
         }
-        Ok(())
+        crate::registry::check(self)
     }
 
     /// The largest swarm that rejection sampling can place: robot discs may

@@ -233,6 +233,39 @@ pub struct World<C: Controller = Aggregation> {
     contacts: Contacts,
 }
 
+impl Swarm {
+    /// The swarm of `scenario` and `seed` at tick 0, before any controller
+    /// has stepped: the start that every run of them shares, whatever its
+    /// controller (a recording's first frame).
+    pub fn start(scenario: &Scenario, seed: u64) -> Result<Swarm, ScenarioError> {
+        let spatial = scenario.robots as usize >= SPATIAL_LAYOUT_THRESHOLD;
+        Ok(World::with_controller(scenario, seed, Idle, spatial)?.swarm)
+    }
+}
+
+/// A controller that never moves: the placement of [`Swarm::start`].
+#[derive(Clone)]
+struct Idle;
+
+impl Controller for Idle {
+    type Robot = ();
+    const SENSORS: crate::control::Sensors = crate::control::Sensors::NONE;
+    fn name(&self) -> &str {
+        "idle"
+    }
+    fn robot(&self, _: u32, _: crate::rng::Pcg32) {}
+    fn step(
+        &self,
+        _: &mut (),
+        _: &mut crate::control::Io<'_, '_, Self>,
+    ) -> crate::control::Command {
+        crate::control::Command::drive(Motion::Still)
+    }
+    fn broadcast(&self, _: &()) -> State {
+        State::RandomWalk
+    }
+}
+
 impl<C: Controller> Deref for World<C> {
     type Target = Swarm;
     fn deref(&self) -> &Swarm {
@@ -257,6 +290,13 @@ impl World {
         seed: u64,
         spatial: bool,
     ) -> Result<World, ScenarioError> {
+        if scenario.controller.name != crate::registry::AGGREGATION {
+            return Err(ScenarioError::Invalid {
+                field: "controller.name".into(),
+                value: format!("{:?}", scenario.controller.name),
+                expected: "aggregation for World::new (run another controller with roost_core::run, or build its World::with_controller)".into(),
+            });
+        }
         let controller = Aggregation::new(&scenario.params, scenario.robots);
         World::with_controller(scenario, seed, controller, spatial)
     }

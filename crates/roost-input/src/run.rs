@@ -188,6 +188,7 @@ pub fn result_json(scenario: &Scenario, result: &RunResult) -> serde_json::Value
         "informed": result.informed,
         "informed_fraction": scenario.informed,
         "profile": scenario.profile.name(),
+        "controller": serde_json::to_value(&scenario.controller).expect("a controller section is plain data"),
         "arena": scenario.experiment.map(|e| e.roman()),
         "arena_radius": scenario.arena.radius,
         "first_tick_over_90": result.first_tick_over_90,

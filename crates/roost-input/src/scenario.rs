@@ -11,7 +11,7 @@ use roost_core::scenario::{
     Arena, Experiment, Group, Kind, Scenario, SiteSpec, DEFAULT_SAMPLE_EVERY, DEFAULT_TICKS,
     SCENARIO_VERSION,
 };
-use roost_core::ScenarioError;
+use roost_core::{ControllerParam, ControllerSpec, ParamValue, ScenarioError};
 
 /// A TOML error as a [`ScenarioError`]: toml's message carries "TOML parse
 /// error at line L, column C" and the offending line; keep it whole.
@@ -117,6 +117,24 @@ pub fn set_parameter(
                 ))
             })?
         }
+        "controller.name" => {
+            let name = value
+                .as_str()
+                .ok_or_else(|| invalid("a controller name (a string)"))?;
+            scenario.controller.name = name.to_string();
+        }
+        _ if path.starts_with("controller.params.") => {
+            let name = &path["controller.params.".len()..];
+            let v =
+                param_value(&value).ok_or_else(|| invalid("a number, a boolean or a string"))?;
+            let mut params = std::mem::take(&mut scenario.controller.params);
+            params.retain(|p| p.name != name);
+            params.push(ControllerParam {
+                name: name.to_string(),
+                value: v,
+            });
+            scenario.controller = ControllerSpec::new(&scenario.controller.name, params);
+        }
         _ if path.starts_with("group.") => {
             let name = &path["group.".len()..];
             let p = as_float(&value).ok_or_else(|| invalid("a proportion in [0, 1]"))?;
@@ -181,6 +199,7 @@ pub fn scenario_to_toml(scenario: &Scenario) -> String {
         arena: &scenario.arena,
         start: scenario.start,
         params: &scenario.params,
+        controller: ControllerFileOut::of(&scenario.controller),
     };
     toml::to_string(&file).expect("a scenario always serialises to TOML")
 }
@@ -247,6 +266,46 @@ struct ScenarioFile {
     arena: Option<ArenaFile>,
     start: Option<StartArea>,
     params: Option<toml::Table>,
+    controller: Option<ControllerFile>,
+}
+
+/// A scenario file's `[controller]`: a registered name and the
+/// controller's own parameters under `[controller.params]`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ControllerFile {
+    name: String,
+    params: Option<toml::Table>,
+}
+
+impl ControllerFile {
+    fn resolve(self) -> Result<ControllerSpec, ScenarioError> {
+        let params = self
+            .params
+            .unwrap_or_default()
+            .into_iter()
+            .map(|(name, v)| {
+                let value = param_value(&v).ok_or_else(|| ScenarioError::Invalid {
+                    field: format!("controller.params.{name}"),
+                    value: v.to_string(),
+                    expected: "a number, a boolean or a string".into(),
+                })?;
+                Ok(ControllerParam { name, value })
+            })
+            .collect::<Result<Vec<_>, ScenarioError>>()?;
+        Ok(ControllerSpec::new(&self.name, params))
+    }
+}
+
+/// A TOML value as a controller parameter, if it is a plain one.
+fn param_value(v: &toml::Value) -> Option<ParamValue> {
+    match v {
+        toml::Value::Boolean(b) => Some(ParamValue::Bool(*b)),
+        toml::Value::Integer(i) => Some(ParamValue::Number(*i as f64)),
+        toml::Value::Float(f) => Some(ParamValue::Number(*f)),
+        toml::Value::String(s) => Some(ParamValue::Text(s.clone())),
+        _ => None,
+    }
 }
 
 /// A scenario file's `[params]` as typed parameters (the other sections
@@ -280,6 +339,35 @@ struct ScenarioFileOut<'a> {
     start: StartArea,
     arena: &'a Arena,
     params: &'a Params,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    controller: Option<ControllerFileOut<'a>>,
+}
+
+#[derive(Serialize)]
+struct ControllerFileOut<'a> {
+    name: &'a str,
+    #[serde(skip_serializing_if = "toml::Table::is_empty")]
+    params: toml::Table,
+}
+
+impl<'a> ControllerFileOut<'a> {
+    fn of(spec: &'a ControllerSpec) -> Option<ControllerFileOut<'a>> {
+        (!spec.is_default()).then(|| ControllerFileOut {
+            name: &spec.name,
+            params: spec
+                .params
+                .iter()
+                .map(|p| {
+                    let v = match &p.value {
+                        ParamValue::Bool(b) => toml::Value::Boolean(*b),
+                        ParamValue::Number(x) => toml::Value::Float(*x),
+                        ParamValue::Text(t) => toml::Value::String(t.clone()),
+                    };
+                    (p.name.clone(), v)
+                })
+                .collect(),
+        })
+    }
 }
 
 /// A preset arena: one of the paper's three, or a best-of-n ring.
@@ -395,6 +483,7 @@ impl ScenarioFile {
                 ticks: DEFAULT_TICKS,
                 sample_every: DEFAULT_SAMPLE_EVERY,
                 experiment: None,
+                controller: ControllerSpec::default(),
             },
         };
         // Parameters first: their layout rebuilds a preset arena, and what
@@ -438,6 +527,9 @@ impl ScenarioFile {
         scenario.sample_every = self.sample_every.unwrap_or(DEFAULT_SAMPLE_EVERY);
         if let Some(start) = self.start {
             scenario.start = start;
+        }
+        if let Some(controller) = self.controller {
+            scenario.controller = controller.resolve()?;
         }
         scenario.validate()?;
         Ok(scenario)

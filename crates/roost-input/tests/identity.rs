@@ -168,3 +168,73 @@ const GOLDEN_INLINE: &str = "435f6a74530464b8";
 const GOLDEN_INLINE_LEGACY: &str = "bf0906fde2ebd1d9";
 // The same as roost at 58651bb gave: a plan without scenario text kept its hash.
 const GOLDEN_AXIS: &str = "52d0dd80b6d1fcdd";
+
+/// A registered controller that accepts any parameters (identity only).
+#[derive(Clone)]
+struct Golden;
+
+impl roost_core::Controller for Golden {
+    type Robot = ();
+    const SENSORS: roost_core::Sensors = roost_core::Sensors::NONE;
+    fn name(&self) -> &str {
+        "golden"
+    }
+    fn robot(&self, _: u32, _: roost_core::rng::Pcg32) {}
+    fn step(&self, _: &mut (), _: &mut roost_core::Io<'_, '_, Self>) -> roost_core::Command {
+        roost_core::Command::drive(roost_core::Motion::Still)
+    }
+    fn broadcast(&self, _: &()) -> roost_core::State {
+        roost_core::State::RandomWalk
+    }
+}
+
+#[test]
+fn the_controller_is_part_of_the_canonical_scenario_and_the_default_is_left_out() {
+    roost_core::registry::register_native("golden", |_| Ok(Golden)).unwrap();
+    let base = "version = 1\nrobots = 20\narena = { preset = \"I\" }\n";
+    let plain = roost_input::scenario::parse_scenario(base).unwrap();
+    let text = roost_input::canonical::scenario(&plain);
+    assert!(
+        !text.lines().any(|l| l.starts_with("controller.")),
+        "{text}"
+    );
+    let named = format!(
+        "{base}[controller]\nname = \"golden\"\n[controller.params]\nwait = 20\nmode = \"fast\"\non = true\n"
+    );
+    let s = roost_input::scenario::parse_scenario(&named).unwrap();
+    let text = roost_input::canonical::scenario(&s);
+    let tail: Vec<&str> = text
+        .lines()
+        .filter(|l| l.starts_with("controller."))
+        .collect();
+    assert_eq!(
+        tail,
+        [
+            "controller.name = \"golden\"",
+            "controller.params = [{ name = \"mode\", value = \"fast\" }, { name = \"on\", value = true }, { name = \"wait\", value = 20.0 }]",
+        ]
+    );
+    // Written out and read back, the same scenario.
+    let again = roost_input::scenario::parse_scenario(&roost_input::scenario::scenario_to_toml(&s))
+        .unwrap();
+    assert_eq!(again.controller, s.controller);
+    // Two plans that differ only in the controller have different hashes,
+    // so their stores never merge; the default's hash is the one it had
+    // before controllers had names.
+    let plan = |scenario: &str| {
+        let text = format!(
+            "version = 1\nname = \"p\"\nmaster_seed = 1\nreplicates = 2\n[base]\nscenario_toml = '''\n{scenario}'''\n[axes]\ninformed = [0.0, 0.5]\n"
+        );
+        roost_input::plan::Plan::from_toml_str(&text).unwrap()
+    };
+    let (a, b) = (plan(base), plan(&named));
+    assert_ne!(a.hash(), b.hash());
+    assert_eq!(
+        a.runs()[0].key,
+        b.runs()[0].key,
+        "same keys: common random numbers"
+    );
+    assert_eq!(b.hash(), GOLDEN_CONTROLLER_PLAN);
+}
+/// The hash of the test plan above with controller `golden`.
+const GOLDEN_CONTROLLER_PLAN: &str = "b37a8c2c5ca723fe";

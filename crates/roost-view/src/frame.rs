@@ -41,7 +41,7 @@
 //! the `i16` columns stay aligned.
 
 use roost_core::scenario::Arena;
-use roost_core::{State, World};
+use roost_core::{State, Swarm};
 
 /// Bytes of the fixed part of a live frame's header, before the per-kind
 /// Phi list.
@@ -76,7 +76,7 @@ pub fn columns_len(n: usize) -> usize {
 
 /// Appends the robot columns of `world` to `out`. `driven[i]` marks
 /// tele-operated robots (the core does not expose its overrides).
-pub fn encode_columns(world: &World, scale: f64, driven: &[bool], out: &mut Vec<u8>) {
+pub fn encode_columns(world: &Swarm, scale: f64, driven: &[bool], out: &mut Vec<u8>) {
     let inv = 1.0 / scale;
     let q = |v: f64| (v * inv).round().clamp(-32767.0, 32767.0) as i16;
     out.reserve(columns_len(world.len()));
@@ -263,7 +263,7 @@ mod tests {
     #[test]
     fn columns_round_trip_within_quantisation() {
         let scenario = Scenario::preset(Experiment::I, 50, 0.2, Profile::Paper).unwrap();
-        let mut world = World::new(&scenario, 3).unwrap();
+        let mut world = roost_core::World::new(&scenario, 3).unwrap();
         for _ in 0..30 {
             world.step();
         }

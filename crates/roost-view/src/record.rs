@@ -31,7 +31,7 @@
 use std::io::{self, Read, Write};
 use std::path::{Path, PathBuf};
 
-use roost_core::{Scenario, ScenarioError, World};
+use roost_core::{Scenario, ScenarioError, Swarm};
 
 use crate::{frame, MAX_ROBOTS};
 
@@ -123,21 +123,21 @@ impl<W: Write> Recorder<W> {
             buf: Vec::new(),
             frames: 0,
         };
-        let world = World::new(scenario, seed)?;
-        rec.write_frame(&world).map_err(io_err)?;
+        let start = roost_core::Swarm::start(scenario, seed)?;
+        rec.write_frame(&start).map_err(io_err)?;
         Ok(rec)
     }
 
     /// Called after every tick: writes a frame when the tick is a multiple
     /// of K.
-    pub fn observe(&mut self, world: &World) -> io::Result<()> {
+    pub fn observe(&mut self, world: &Swarm) -> io::Result<()> {
         if world.tick() % self.every == 0 {
             self.write_frame(world)?;
         }
         Ok(())
     }
 
-    fn write_frame(&mut self, world: &World) -> io::Result<()> {
+    fn write_frame(&mut self, world: &Swarm) -> io::Result<()> {
         self.buf.clear();
         self.buf.extend_from_slice(&world.tick().to_le_bytes());
         frame::encode_columns(world, self.scale, &[], &mut self.buf);
@@ -351,12 +351,17 @@ mod tests {
         scenario.ticks = 95;
         let mut rec = Recorder::create(Vec::new(), &scenario, 11, 10).unwrap();
         let mut snapshots = Vec::new();
-        roost_core::run_observed(&scenario, 11, roost_core::Stepping::Serial, |w: &World| {
-            rec.observe(w).unwrap();
-            if w.tick() % 10 == 0 {
-                snapshots.push((w.tick(), w.xs().to_vec(), w.states().to_vec()));
-            }
-        })
+        roost_core::run_observed(
+            &scenario,
+            11,
+            roost_core::Stepping::Serial,
+            |w: &roost_core::Swarm| {
+                rec.observe(w).unwrap();
+                if w.tick() % 10 == 0 {
+                    snapshots.push((w.tick(), w.xs().to_vec(), w.states().to_vec()));
+                }
+            },
+        )
         .unwrap();
         assert_eq!(rec.frames(), 10);
         let bytes = rec.finish().unwrap();
@@ -364,7 +369,7 @@ mod tests {
         assert_eq!(replay.scenario, scenario);
         assert_eq!((replay.seed, replay.every, replay.len()), (11, 10, 10));
         assert_eq!(replay.frame(0).0, 0);
-        let start = World::new(&scenario, 11).unwrap();
+        let start = roost_core::World::new(&scenario, 11).unwrap();
         let d0 = frame::decode_columns(replay.frame(0).1, 20, replay.scale).unwrap();
         assert!((d0.x[5] - start.xs()[5]).abs() <= replay.scale);
         for (k, (tick, xs, states)) in snapshots.iter().enumerate() {

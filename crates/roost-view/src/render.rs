@@ -11,7 +11,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use roost_core::{Scenario, ScenarioError, State, World};
+use roost_core::{Scenario, ScenarioError, State, Swarm, World};
 
 /// Palette indices.
 mod ink {
@@ -246,7 +246,7 @@ fn background(scenario: &Scenario, size: usize) -> (Canvas, impl Fn(f64, f64) ->
 /// Draws robots, the progress bar and the Phi strip over `canvas`.
 fn draw_world(
     canvas: &mut Canvas,
-    world: &World,
+    world: &Swarm,
     to_px: &impl Fn(f64, f64) -> (f64, f64),
     ppm: f64,
 ) {

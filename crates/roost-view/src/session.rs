@@ -527,11 +527,16 @@ mod tests {
         );
 
         let mut rec = Recorder::create(Vec::new(), &scenario, 5, 500).unwrap();
-        roost_core::run_observed(&scenario, 5, roost_core::Stepping::Serial, |w: &World| {
-            if w.tick() <= 2000 {
-                rec.observe(w).unwrap();
-            }
-        })
+        roost_core::run_observed(
+            &scenario,
+            5,
+            roost_core::Stepping::Serial,
+            |w: &roost_core::Swarm| {
+                if w.tick() <= 2000 {
+                    rec.observe(w).unwrap();
+                }
+            },
+        )
         .unwrap();
         let replay = Session::replay(Arc::new(
             Replay::from_bytes(&rec.finish().unwrap()).unwrap(),

@@ -431,7 +431,7 @@ fn recording() -> &'static [u8] {
             &sc,
             3,
             roost_core::Stepping::Serial,
-            |w: &roost_core::World| rec.observe(w).unwrap(),
+            |w: &roost_core::Swarm| rec.observe(w).unwrap(),
         )
         .unwrap();
         rec.finish().unwrap()

@@ -272,7 +272,7 @@ async fn replay_plays_a_recording_read_only() {
         &sc,
         5,
         roost_core::Stepping::Serial,
-        |w: &roost_core::World| rec.observe(w).unwrap(),
+        |w: &roost_core::Swarm| rec.observe(w).unwrap(),
     )
     .unwrap();
     let replay = Replay::from_bytes(&rec.finish().unwrap()).unwrap();

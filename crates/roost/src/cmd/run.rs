@@ -8,7 +8,7 @@ use crate::error::{Context, Result};
 use clap::{Args, ValueEnum};
 use roost_core::metrics;
 use roost_core::run::{run_observed, RunResult, Stepping};
-use roost_core::{Profile, Scenario, World};
+use roost_core::{Profile, Scenario};
 use roost_input::run::{parse_override, result_json, RunOptions, ScenarioSource};
 use roost_view::record::Recorder;
 
@@ -172,7 +172,7 @@ pub fn main(args: RunArgs) -> Result<()> {
         &scenario,
         args.seed,
         Stepping::Pool(&pool),
-        |world: &World| {
+        |world: &roost_core::Swarm| {
             if let (Some(rec), None) = (recorder.as_mut(), &record_error) {
                 record_error = rec.observe(world).err();
             }
@@ -248,6 +248,20 @@ fn write_summary(
         scenario.profile,
         result.seed
     )?;
+    if !scenario.controller.is_default() {
+        let params: Vec<String> = scenario
+            .controller
+            .params
+            .iter()
+            .map(|p| format!("{} = {}", p.name, p.value))
+            .collect();
+        writeln!(
+            out,
+            "controller {} ({})",
+            scenario.controller.name,
+            params.join(", ")
+        )?;
+    }
     writeln!(
         out,
         "after {} ticks ({} s): Phi_b = {:.3}, Phi_w = {:.3}",
