@@ -69,6 +69,11 @@ class World:
     step does not change them (copying a column of 10⁶ robots takes about a
     millisecond; see the README). Stepping does not depend on how steps are
     split: ``step(10)`` gives the same bits as ten ``step(1)``.
+
+    With ``controller``, a Python object decides for every robot each tick
+    in place of the aggregation controller (docs/guide/controllers.md): it
+    has a ``name``, the ``sensors`` it reads and optional ``params``, and
+    ``controller(observations)`` returns the wheel speeds of all robots.
     """
 
     def __new__(
@@ -84,6 +89,7 @@ class World:
         sample_every: Optional[int] = None,
         params: Optional[Mapping[str, Any]] = None,
         threads: int = 0,
+        controller: Optional[Any] = None,
     ) -> World: ...
     def step(self, n: int = 1) -> None:
         """Advances ``n`` ticks of 0.1 s, with the GIL released. Ctrl-C
@@ -173,6 +179,7 @@ def _run(
     sample_every: Optional[int] = None,
     params: Optional[Mapping[str, Any]] = None,
     threads: int = 0,
+    controller: Optional[Any] = None,
 ) -> Dict[str, Any]: ...
 def _scenario_toml(
     *,
@@ -197,6 +204,7 @@ def _sweep(
     shard: Optional[Tuple[int, int]] = None,
     observer: Optional[_Observer] = None,
     command: Optional[str] = None,
+    controller: Optional[Any] = None,
 ) -> Dict[str, Any]: ...
 def _plan_info(plan: Any, *, profile: Optional[str] = None, quick: bool = False) -> Dict[str, Any]: ...
 def _store_info(path: _Path) -> Dict[str, Any]: ...

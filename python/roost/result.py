@@ -151,6 +151,7 @@ def run(
     sample_every: Optional[int] = None,
     params: Optional[Mapping[str, Any]] = None,
     threads: int = 0,
+    controller: Optional[Any] = None,
 ) -> RunResult:
     """Simulates one run, exactly as ``roost run`` with the same options.
 
@@ -175,6 +176,11 @@ def run(
             roost-core's params.rs).
         threads: threads stepping the run (only swarms of 8,192 robots or
             more use more than one); 0 = all cores.
+        controller: a Python controller object in place of the built-in
+            aggregation controller (docs/guide/controllers.md): called once
+            per tick with every robot's observations, it returns every
+            robot's wheel speeds. Its ``name`` and ``params`` become the
+            scenario's ``[controller]`` (``python:<name>``).
 
     The GIL is released while the run steps; Ctrl-C raises
     KeyboardInterrupt within a few tens of milliseconds.
@@ -190,6 +196,7 @@ def run(
         sample_every=sample_every,
         params=params,
         threads=threads,
+        controller=controller,
     )
     j = json.loads(raw["json"])
     return RunResult(

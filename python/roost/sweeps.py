@@ -224,6 +224,7 @@ def sweep(
     jobs: int = 0,
     shard: Union[None, str, Tuple[int, int]] = None,
     progress: Union[bool, Callable[[ProgressInfo], Any]] = True,
+    controller: Optional[Any] = None,
 ) -> SweepSummary:
     """Runs the runs of ``plan`` that ``store`` lacks, into that SQLite
     store, exactly as ``roost sweep`` does: the same rows, the same values,
@@ -246,6 +247,13 @@ def sweep(
             line), False for none, or a callable that receives a dict
             (total, done_before, done_now, robot_ticks, elapsed in s,
             finished) on the calling thread.
+        controller: a Python controller object (as for :func:`roost.run`)
+            that every run of the plan runs. A plan given as a dict gets it
+            as its ``[base]`` controller; a plan file must name it
+            (``controller.name = "python:<name>"`` in its ``[base]``). With
+            ``jobs`` > 1 its calls come from several runs at a time, one at
+            a time (the GIL): keep per-run state keyed by
+            ``observations["seed"]``.
 
     Ctrl-C finishes the runs in flight, stores them and raises
     KeyboardInterrupt (``roost sweep`` exits with 130); a second Ctrl-C
@@ -280,6 +288,7 @@ def sweep(
             shard=_shard(shard),
             observer=observer,
             command=command,
+            controller=controller,
         )
     finally:
         observer.close()

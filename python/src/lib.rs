@@ -17,6 +17,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 mod args;
+mod controller;
 mod ode;
 mod pipeline;
 mod run;

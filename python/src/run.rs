@@ -14,7 +14,7 @@ use crate::args;
 /// --json`), `counts` (samples × sites, uint32), `ticks` (the sampled
 /// ticks, uint64), `colours` (per site) and `scenario_toml`.
 #[pyfunction]
-#[pyo3(signature = (*, arena=None, robots=None, informed=None, profile=None, scenario=None, seed=None, ticks=None, sample_every=None, params=None, threads=0))]
+#[pyo3(signature = (*, arena=None, robots=None, informed=None, profile=None, scenario=None, seed=None, ticks=None, sample_every=None, params=None, threads=0, controller=None))]
 #[allow(clippy::too_many_arguments)]
 fn _run<'py>(
     py: Python<'py>,
@@ -28,6 +28,7 @@ fn _run<'py>(
     sample_every: Option<&Bound<'py, PyAny>>,
     params: Option<&Bound<'py, PyAny>>,
     threads: usize,
+    controller: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let opts = args::run_options(
         arena,
@@ -40,7 +41,11 @@ fn _run<'py>(
         params,
     )?;
     let seed = seed.filter(|s| !s.is_none()).map_or(Ok(1), args::seed)?;
-    let scenario = py.detach(|| opts.scenario()).map_err(crate::scenario_err)?;
+    let controller = crate::controller::registered(controller)?;
+    let mut scenario = py.detach(|| opts.scenario()).map_err(crate::scenario_err)?;
+    if let Some(c) = &controller {
+        scenario.controller = c.spec();
+    }
     crate::check_limits(threads, &scenario)?;
     let pool = crate::pool(threads)?;
     // Ctrl-C: the run checks for a signal every few tens of milliseconds

@@ -66,7 +66,7 @@ pub(crate) fn summary_dict<'py>(py: Python<'py>, s: &SweepSummary) -> PyResult<B
 /// as `roost sweep`). `observer` is called on the calling thread with
 /// `(kind, payload)` (see `pipeline::drive`). Returns the summary dict.
 #[pyfunction]
-#[pyo3(signature = (plan, *, store, profile=None, quick=false, jobs=0, shard=None, observer=None, command=None))]
+#[pyo3(signature = (plan, *, store, profile=None, quick=false, jobs=0, shard=None, observer=None, command=None, controller=None))]
 #[allow(clippy::too_many_arguments)]
 fn _sweep<'py>(
     py: Python<'py>,
@@ -78,13 +78,21 @@ fn _sweep<'py>(
     shard: Option<(u32, u32)>,
     observer: Option<Bound<'py, PyAny>>,
     command: Option<String>,
+    controller: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let source = plan_source(plan)?;
+    let controller = crate::controller::registered(controller)?;
+    let mut source = plan_source(plan)?;
+    if let (Some(c), PlanSource::Toml(text)) = (&controller, &source) {
+        source = PlanSource::Toml(crate::controller::with_controller(text, c)?);
+    }
     let profile = args::profile(profile)?;
     let store = args::path("store", store)?;
     let plan = py
         .detach(|| source.load(profile, quick))
         .map_err(plan_err)?;
+    if let Some(c) = &controller {
+        crate::controller::check_plan(&plan, c)?;
+    }
     let req = roost_pipeline::SweepRequest {
         jobs,
         shard,

@@ -8,23 +8,56 @@ use pyo3::exceptions::{PyIndexError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyList, PyTuple, PyType};
+use roost_core::batch::{Batched, Observations};
 use roost_core::world::{onto_floor, PARALLEL_THRESHOLD};
-use roost_core::{metrics, Motion, World};
+use roost_core::{metrics, Meddle, Motion, Swarm, World};
 
 use crate::args;
+use crate::controller::PyController;
 
 /// A simulation that Python steps and steers. See roost/_roost.pyi.
 #[pyclass(module = "roost._roost", name = "World")]
 pub struct PyWorld {
-    world: World,
+    sim: Sim,
     /// The pool large swarms step on (None: on the calling thread).
     pool: Option<Arc<rayon::ThreadPool>>,
+}
+
+/// The world and its controller: the built-in aggregation controller, or
+/// a Python object deciding for all robots each tick.
+#[derive(Clone)]
+enum Sim {
+    Aggregation(World),
+    Python(Box<PythonSim>),
+}
+
+#[derive(Clone)]
+struct PythonSim {
+    world: World<Batched>,
+    controller: Arc<PyController>,
+    obs: Observations,
+}
+
+impl Sim {
+    fn swarm(&self) -> &Swarm {
+        match self {
+            Sim::Aggregation(w) => w,
+            Sim::Python(p) => &p.world,
+        }
+    }
+
+    fn meddle(&mut self, i: usize, change: Meddle) {
+        match self {
+            Sim::Aggregation(w) => w.meddle(i, change),
+            Sim::Python(p) => p.world.meddle(i, change),
+        }
+    }
 }
 
 /// A saved state of a World, for branching runs.
 #[pyclass(module = "roost._roost", name = "Snapshot", frozen)]
 pub struct Snapshot {
-    world: World,
+    sim: Sim,
 }
 
 #[pymethods]
@@ -32,27 +65,27 @@ impl Snapshot {
     /// Ticks stepped when the snapshot was taken.
     #[getter]
     fn tick(&self) -> u64 {
-        self.world.tick()
+        self.sim.swarm().tick()
     }
 
     /// Number of robots.
     #[getter]
     fn robots(&self) -> usize {
-        self.world.len()
+        self.sim.swarm().len()
     }
 
     fn __repr__(&self) -> String {
         format!(
             "<roost.Snapshot tick={} robots={}>",
-            self.world.tick(),
-            self.world.len()
+            self.sim.swarm().tick(),
+            self.sim.swarm().len()
         )
     }
 }
 
 impl PyWorld {
     fn index(&self, i: &Bound<'_, PyAny>) -> PyResult<usize> {
-        let n = self.world.len() as i128;
+        let n = self.sim.swarm().len() as i128;
         let v = args::int_in("robot", i, i128::MIN, i128::MAX, "an index")?;
         // Negative indices count from the end, as for a list.
         let k = if v < 0 { v + n } else { v };
@@ -66,23 +99,47 @@ impl PyWorld {
     }
 
     fn step_n(&mut self, py: Python<'_>, n: u64) -> PyResult<()> {
-        let every = crate::ticks_per_check(self.world.len());
-        let mut left = n;
-        while left > 0 {
-            let chunk = left.min(every);
-            let world = &mut self.world;
-            let pool = self.pool.as_deref();
-            py.detach(|| {
-                for _ in 0..chunk {
-                    match pool {
-                        Some(p) => world.step_in(p),
-                        None => world.step(),
+        let every = crate::ticks_per_check(self.sim.swarm().len());
+        let pool = self.pool.as_deref();
+        match &mut self.sim {
+            Sim::Aggregation(world) => {
+                let mut left = n;
+                while left > 0 {
+                    let chunk = left.min(every);
+                    py.detach(|| {
+                        for _ in 0..chunk {
+                            match pool {
+                                Some(p) => world.step_in(p),
+                                None => world.step(),
+                            }
+                        }
+                    });
+                    left -= chunk;
+                    if left > 0 {
+                        py.check_signals()?;
                     }
                 }
-            });
-            left -= chunk;
-            if left > 0 {
-                py.check_signals()?;
+            }
+            // One call of the Python object per tick, with the GIL held;
+            // the tick itself steps with it released.
+            Sim::Python(p) => {
+                for done in 1..=n {
+                    let PythonSim {
+                        world,
+                        controller,
+                        obs,
+                    } = &mut **p;
+                    controller
+                        .decide(py, world, obs)
+                        .map_err(|f| crate::scenario_err(roost_core::ScenarioError::Controller(Box::new(f))))?;
+                    py.detach(|| match pool {
+                        Some(pool) => world.step_in(pool),
+                        None => world.step(),
+                    });
+                    if done % every == 0 {
+                        py.check_signals()?;
+                    }
+                }
             }
         }
         Ok(())
@@ -122,7 +179,7 @@ fn make_robot_index_error(py: Python<'_>) -> PyResult<Bound<'_, PyType>> {
 #[pymethods]
 impl PyWorld {
     #[new]
-    #[pyo3(signature = (*, arena=None, robots=None, informed=None, profile=None, scenario=None, seed=None, ticks=None, sample_every=None, params=None, threads=0))]
+    #[pyo3(signature = (*, arena=None, robots=None, informed=None, profile=None, scenario=None, seed=None, ticks=None, sample_every=None, params=None, threads=0, controller=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -136,6 +193,7 @@ impl PyWorld {
         sample_every: Option<&Bound<'_, PyAny>>,
         params: Option<&Bound<'_, PyAny>>,
         threads: usize,
+        controller: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyWorld> {
         let opts = args::run_options(
             arena,
@@ -148,17 +206,32 @@ impl PyWorld {
             params,
         )?;
         let seed = seed.filter(|s| !s.is_none()).map_or(Ok(1), args::seed)?;
-        let scenario = py.detach(|| opts.scenario()).map_err(crate::scenario_err)?;
+        let controller = crate::controller::registered(controller)?;
+        let mut scenario = py.detach(|| opts.scenario()).map_err(crate::scenario_err)?;
         crate::check_limits(threads, &scenario)?;
-        let world = py
-            .detach(|| World::new(&scenario, seed))
-            .map_err(crate::scenario_err)?;
-        let pool = if world.len() >= PARALLEL_THRESHOLD && threads != 1 {
+        let sim = match controller {
+            None => Sim::Aggregation(
+                py.detach(|| World::new(&scenario, seed))
+                    .map_err(crate::scenario_err)?,
+            ),
+            Some(controller) => {
+                scenario.controller = controller.spec();
+                let world = py
+                    .detach(|| controller.world(&scenario, seed))
+                    .map_err(crate::scenario_err)?;
+                Sim::Python(Box::new(PythonSim {
+                    world,
+                    controller,
+                    obs: Observations::default(),
+                }))
+            }
+        };
+        let pool = if sim.swarm().len() >= PARALLEL_THRESHOLD && threads != 1 {
             Some(crate::pool(threads)?)
         } else {
             None
         };
-        Ok(PyWorld { world, pool })
+        Ok(PyWorld { sim, pool })
     }
 
     /// Advances `n` ticks (0.1 s each) with the GIL released.
@@ -171,54 +244,54 @@ impl PyWorld {
     /// Ticks stepped so far.
     #[getter]
     fn tick(&self) -> u64 {
-        self.world.tick()
+        self.sim.swarm().tick()
     }
 
     /// Simulated time, s.
     #[getter]
     fn time(&self) -> f64 {
-        self.world.tick() as f64 * roost_core::params::TICK_SECONDS
+        self.sim.swarm().tick() as f64 * roost_core::params::TICK_SECONDS
     }
 
     /// Number of robots N.
     #[getter]
     fn robots(&self) -> usize {
-        self.world.len()
+        self.sim.swarm().len()
     }
 
     fn __len__(&self) -> usize {
-        self.world.len()
+        self.sim.swarm().len()
     }
 
     /// The run's seed.
     #[getter]
     fn seed(&self) -> u64 {
-        self.world.seed()
+        self.sim.swarm().seed()
     }
 
     /// The scenario being simulated, as scenario-file TOML.
     #[getter]
     fn scenario_toml(&self) -> String {
-        roost_input::scenario_to_toml(self.world.scenario())
+        roost_input::scenario_to_toml(self.sim.swarm().scenario())
     }
 
     /// Wall radius, m.
     #[getter]
     fn arena_radius(&self) -> f64 {
-        self.world.scenario().arena.radius
+        self.sim.swarm().scenario().arena.radius
     }
 
     /// The cruise wheel speed, m/s (what `drive` accepts).
     #[getter]
     fn wheel_speed(&self) -> f64 {
-        self.world.scenario().params.robot.wheel_speed
+        self.sim.swarm().scenario().params.robot.wheel_speed
     }
 
     /// The sites: a list of dicts {colour, x, y, radius} (m).
     #[getter]
     fn sites<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         let list = PyList::empty(py);
-        let scenario = self.world.scenario();
+        let scenario = self.sim.swarm().scenario();
         for s in &scenario.arena.sites {
             let d = PyDict::new(py);
             d.set_item("colour", &scenario.arena.kinds[usize::from(s.kind)].name)?;
@@ -233,7 +306,7 @@ impl PyWorld {
     /// Robot centres, m: a new (N, 2) float64 array (a copy).
     #[getter]
     fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let (x, y) = (self.world.xs(), self.world.ys());
+        let (x, y) = (self.sim.swarm().xs(), self.sim.swarm().ys());
         let mut v = Vec::with_capacity(2 * x.len());
         for (a, b) in x.iter().zip(y) {
             v.push(*a);
@@ -245,8 +318,8 @@ impl PyWorld {
     /// Headings, rad in (−π, π]: a new float64 array (a copy).
     #[getter]
     fn headings<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let v: Vec<f64> = (0..self.world.len())
-            .map(|i| self.world.heading(i))
+        let v: Vec<f64> = (0..self.sim.swarm().len())
+            .map(|i| self.sim.swarm().heading(i))
             .collect();
         PyArray1::from_vec(py, v)
     }
@@ -255,14 +328,14 @@ impl PyWorld {
     /// (walk-in included), 2 leave.
     #[getter]
     fn states<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u8>> {
-        let v: Vec<u8> = self.world.states().iter().map(|s| *s as u8).collect();
+        let v: Vec<u8> = self.sim.swarm().states().iter().map(|s| *s as u8).collect();
         PyArray1::from_vec(py, v)
     }
 
     /// Which robots are informed, a new bool array (a copy).
     #[getter]
     fn informed<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
-        PyArray1::from_slice(py, self.world.informed())
+        PyArray1::from_slice(py, self.sim.swarm().informed())
     }
 
     /// The identity of the robot in each slot, a new uint32 array (a copy):
@@ -270,15 +343,15 @@ impl PyWorld {
     /// spatial order.
     #[getter]
     fn ids<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u32>> {
-        PyArray1::from_slice(py, self.world.ids())
+        PyArray1::from_slice(py, self.sim.swarm().ids())
     }
 
     /// Moves robot i to (x, y), m; a point outside the wall goes onto it.
     fn place(&mut self, i: &Bound<'_, PyAny>, x: f64, y: f64) -> PyResult<()> {
         let i = self.index(i)?;
         let (x, y) =
-            onto_floor(x, y, self.world.scenario().arena.radius).map_err(PyValueError::new_err)?;
-        self.world.place(i, x, y);
+            onto_floor(x, y, self.sim.swarm().scenario().arena.radius).map_err(PyValueError::new_err)?;
+        self.sim.meddle(i, Meddle::Place { x, y });
         Ok(())
     }
 
@@ -288,14 +361,14 @@ impl PyWorld {
         if !theta.is_finite() {
             return Err(args::value_error("theta", theta, "a finite angle in rad"));
         }
-        self.world.set_heading(i, theta);
+        self.sim.meddle(i, Meddle::Heading(theta));
         Ok(())
     }
 
     /// Makes robot i informed or not.
     fn set_informed(&mut self, i: &Bound<'_, PyAny>, informed: bool) -> PyResult<()> {
         let i = self.index(i)?;
-        self.world.set_informed(i, informed);
+        self.sim.meddle(i, Meddle::Informed(informed));
         Ok(())
     }
 
@@ -304,7 +377,7 @@ impl PyWorld {
     /// cruise speed; anything else is a ValueError.
     fn drive(&mut self, i: &Bound<'_, PyAny>, left: f64, right: f64) -> PyResult<()> {
         let i = self.index(i)?;
-        let s = self.world.scenario().params.robot.wheel_speed;
+        let s = self.sim.swarm().scenario().params.robot.wheel_speed;
         let level = |v: f64| -> Option<i8> {
             let tol = 1e-9 * s;
             if v.abs() <= tol {
@@ -330,33 +403,33 @@ impl PyWorld {
                 )))
             }
         };
-        self.world.drive(i, Some(motion));
+        self.sim.meddle(i, Meddle::Drive(Some(motion)));
         Ok(())
     }
 
     /// Hands robot i back to its controller.
     fn release(&mut self, i: &Bound<'_, PyAny>) -> PyResult<()> {
         let i = self.index(i)?;
-        self.world.drive(i, None);
+        self.sim.meddle(i, Meddle::Drive(None));
         Ok(())
     }
 
     /// Robots aggregated on each site (in Stay with the centre on the
     /// site), a new uint32 array.
     fn site_counts<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u32>> {
-        let mut counts = vec![0u32; self.world.scenario().arena.sites.len()];
-        self.world.site_counts(&mut counts);
+        let mut counts = vec![0u32; self.sim.swarm().scenario().arena.sites.len()];
+        self.sim.swarm().site_counts(&mut counts);
         PyArray1::from_vec(py, counts)
     }
 
     /// (Φ_b, Φ_w): the largest black and white aggregates as fractions of N.
     fn phi(&self) -> (f64, f64) {
-        let mut counts = vec![0u32; self.world.scenario().arena.sites.len()];
-        self.world.site_counts(&mut counts);
-        let scenario = self.world.scenario();
+        let mut counts = vec![0u32; self.sim.swarm().scenario().arena.sites.len()];
+        self.sim.swarm().site_counts(&mut counts);
+        let scenario = self.sim.swarm().scenario();
         metrics::phis(
             &counts,
-            &self.world.site_kinds(),
+            &self.sim.swarm().site_kinds(),
             &scenario.arena.kinds,
             scenario.robots,
         )
@@ -365,20 +438,20 @@ impl PyWorld {
     /// Saves the whole state (a copy).
     fn snapshot(&self) -> Snapshot {
         Snapshot {
-            world: self.world.clone(),
+            sim: self.sim.clone(),
         }
     }
 
     /// Goes back to a saved state: stepping on gives the same bits as
     /// stepping on from where the snapshot was taken.
     fn restore(&mut self, snapshot: &Snapshot) {
-        self.world = snapshot.world.clone();
+        self.sim = snapshot.sim.clone();
     }
 
     /// An independent copy of this world.
     fn copy(&self) -> PyWorld {
         PyWorld {
-            world: self.world.clone(),
+            sim: self.sim.clone(),
             pool: self.pool.clone(),
         }
     }
@@ -393,15 +466,15 @@ impl PyWorld {
     }
 
     fn __repr__(&self) -> String {
-        let s = self.world.scenario();
+        let s = self.sim.swarm().scenario();
         format!(
             "<roost.World arena={} robots={} informed={} profile={} seed={} tick={}>",
             s.experiment.map_or("custom", |e| e.roman()),
             s.robots,
             s.informed,
             s.profile.name(),
-            self.world.seed(),
-            self.world.tick()
+            self.sim.swarm().seed(),
+            self.sim.swarm().tick()
         )
     }
 }

@@ -15,6 +15,7 @@
 #![forbid(unsafe_code)]
 
 pub mod aggregation;
+pub mod batch;
 pub(crate) mod calendar;
 pub mod control;
 pub mod error;
@@ -34,6 +35,7 @@ pub mod state;
 pub mod world;
 
 pub use aggregation::Aggregation;
+pub use batch::{Batched, Observations};
 pub use control::{Command, Controller, Fault, Io, Sensors};
 pub use error::{Classify, ErrorClass, ScenarioError};
 pub use fastpath::{Counters, FastPath, FastPaths};

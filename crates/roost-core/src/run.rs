@@ -106,9 +106,22 @@ pub fn run_until(
 /// the metrics: the body of every run, whatever its controller. A
 /// controller fault ends the run with [`ScenarioError::Controller`].
 pub fn drive<C: Controller>(
+    world: World<C>,
+    scenario: &Scenario,
+    stepping: Stepping,
+    observe: &mut registry::Observe<'_>,
+) -> Result<Option<RunResult>, ScenarioError> {
+    drive_with(world, scenario, stepping, |_| Ok(()), observe)
+}
+
+/// [`drive`] that calls `before` ahead of every tick: where a batched
+/// controller ([`crate::batch`]) observes and commands the swarm. A fault
+/// from `before` ends the run as a fault of the world does.
+pub fn drive_with<C: Controller>(
     mut world: World<C>,
     scenario: &Scenario,
     stepping: Stepping,
+    mut before: impl FnMut(&mut World<C>) -> Result<(), crate::control::Fault>,
     observe: &mut registry::Observe<'_>,
 ) -> Result<Option<RunResult>, ScenarioError> {
     let site_kinds = world.site_kinds();
@@ -119,6 +132,7 @@ pub fn drive<C: Controller>(
     let k = scenario.sample_every;
     let start = Instant::now();
     for tick in 1..=scenario.ticks {
+        before(&mut world).map_err(|f| ScenarioError::Controller(Box::new(f)))?;
         match stepping {
             Stepping::Serial => world.step(),
             Stepping::Pool(pool) => world.step_in(pool),

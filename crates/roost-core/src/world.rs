@@ -534,6 +534,23 @@ impl<C: Controller> World<C> {
         self.view().ground_sites(i, &mut Counters::default())
     }
 
+    /// Robot i's 24 proximity readings in the current snapshot.
+    pub fn proximity_readings(&self, i: usize) -> [f64; crate::sensors::PROXIMITY_RAYS] {
+        self.view().proximity(i)
+    }
+
+    /// Robot i's four ground readings in the current snapshot.
+    pub fn ground_readings(&self, i: usize) -> [f64; 4] {
+        self.view().ground_readings(i, &mut Counters::default())
+    }
+
+    /// The controller, to change: for the batched controller's commands
+    /// only (a controller's parameters must not change under a quiet
+    /// robot's promise).
+    pub(crate) fn controller_mut(&mut self) -> &mut C {
+        &mut self.controller
+    }
+
     /// The Stay messages robot i hears in the current snapshot, every
     /// message counted.
     pub fn stay_messages_heard(&self, i: usize) -> u32 {

@@ -226,3 +226,8 @@ mod tests {
         assert_eq!(c.broadcast(&bee), State::RandomWalk);
     }
 }
+
+/// The tutorial docs/guide/controllers.md, whose Rust blocks run here as
+/// doc tests.
+#[doc = include_str!("../../../docs/guide/controllers.md")]
+pub mod tutorial {}

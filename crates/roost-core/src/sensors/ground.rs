@@ -6,7 +6,6 @@ use super::View;
 use crate::fastpath::{Counters, FastPath};
 #[cfg(test)]
 use crate::params::Perception;
-#[cfg(test)]
 use crate::scenario::GREY_READING;
 
 /// What the ground sensors of a robot report, under the sensing
@@ -79,7 +78,6 @@ impl View<'_> {
 
     /// Ground-sensor readings of robot i: the reading of the kind of the
     /// site under each sensor (0 black, 1 white), 0.498 on grey.
-    #[cfg(test)]
     pub fn ground_readings(&self, i: usize, counters: &mut Counters) -> [f64; 4] {
         self.ground_sites(i, counters).map(|s| match s {
             Some(k) => self.kinds[usize::from(self.sites[k as usize].kind)].reading,

@@ -1,0 +1,156 @@
+"""Python controllers: the tutorial's code runs (docs/guide/controllers.md),
+one object serves roost.World, roost.run and roost.sweep, its name and
+parameters are the run's identity, and every bad reply stops the run with
+a ValueError naming the controller and the field, keeping stored runs."""
+
+from __future__ import annotations
+
+import pathlib
+import re
+import sqlite3
+
+import numpy as np
+import pytest
+
+import roost
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+def tutorial_blocks() -> list:
+    text = (ROOT / "docs" / "guide" / "controllers.md").read_text()
+    return re.findall(r"```python\n(.*?)```", text, re.S)
+
+
+def test_the_tutorials_python_runs(tmp_path, monkeypatch) -> None:
+    blocks = tutorial_blocks()
+    assert blocks, "the tutorial has Python blocks"
+    monkeypatch.chdir(tmp_path)
+    scope: dict = {}
+    for block in blocks:
+        exec(compile(block, "controllers.md", "exec"), scope)
+    assert scope["summary"].done_now == 4
+    # The runs it stored record the controller.
+    con = sqlite3.connect(tmp_path / "roost-out" / "settle.sqlite")
+    (plan,) = con.execute("SELECT plan_toml FROM sweep").fetchone()
+    assert "python:settle" in plan
+
+
+class Forward:
+    name = "forward"
+    sensors = ("proximity",)
+
+    def __init__(self, reply=None):
+        self.reply = reply
+        self.calls = 0
+
+    def __call__(self, obs):
+        self.calls += 1
+        if self.reply is not None:
+            return self.reply(obs)
+        s = obs["wheel_speed"]
+        wheels = np.tile(np.array([s, s]), (len(obs["informed"]), 1))
+        wheels[obs["obstacle"]] = (s, -s)
+        return wheels
+
+
+def test_one_call_per_tick_and_the_same_bits_in_world_and_run() -> None:
+    c = Forward()
+    w = roost.World(arena=1, robots=30, seed=5, controller=c)
+    w.step(300)
+    assert c.calls == 300
+    assert "python:forward" in w.scenario_toml
+    r = roost.run(arena=1, robots=30, seed=5, ticks=300, controller=Forward())
+    assert r.final_counts == list(w.site_counts())
+    again = roost.run(arena=1, robots=30, seed=5, ticks=300, controller=Forward())
+    assert again.to_dict()["sites"] == r.to_dict()["sites"]
+    # It moved the robots (a controller that did nothing would not).
+    still = roost.World(arena=1, robots=30, seed=5)
+    assert not np.allclose(w.positions, still.positions)
+
+
+def test_observations_carry_the_declared_sensors_only() -> None:
+    seen = {}
+
+    class Look:
+        name = "look"
+        sensors = ("ground", "rab")
+
+        def __call__(self, obs):
+            seen.update(obs)
+            return np.zeros((len(obs["informed"]), 2))
+
+    roost.World(arena=1, robots=12, seed=1, controller=Look()).step(1)
+    assert seen["ground"].shape == (12, 4) and seen["ground"].dtype == np.float64
+    assert seen["on_site"].shape == (12, 4) and seen["on_site"].dtype == np.bool_
+    assert seen["stay_messages"].shape == (12,)
+    assert "proximity" not in seen and "obstacle" not in seen
+    assert seen["tick"] == 0
+
+
+@pytest.mark.parametrize(
+    "reply, field, words",
+    [
+        (lambda o: np.zeros((len(o["informed"]) - 1, 2)), "wheels", "shape [11, 2]: expected (12, 2)"),
+        (lambda o: np.zeros((len(o["informed"]), 2), dtype=np.int64), "wheels", "dtype int64: expected float64"),
+        (lambda o: np.full((len(o["informed"]), 2), np.nan), "wheels", "row 0 = (NaN, NaN): expected finite"),
+        (lambda o: np.full((len(o["informed"]), 2), 0.05), "wheels", "expected one of the foot-bot's four motions"),
+        (lambda o: [[0.0, 0.0]] * len(o["informed"]), "wheels", "a list: expected a numpy float64 array"),
+        (lambda o: 1 / 0, "__call__", "raised ZeroDivisionError"),
+        (lambda o: (np.zeros((len(o["informed"]), 2)), np.ones(3, dtype=bool)), "resting", "shape [3]"),
+    ],
+)
+def test_a_bad_reply_is_a_value_error_naming_controller_and_field(reply, field, words) -> None:
+    with pytest.raises(ValueError) as e:
+        roost.run(arena=1, robots=12, ticks=50, controller=Forward(reply))
+    msg = str(e.value)
+    assert msg.startswith(f"controller python:forward: {field}: "), msg
+    assert words in msg, msg
+    w = roost.World(arena=1, robots=12, controller=Forward(reply))
+    with pytest.raises(ValueError, match=f"controller python:forward: {re.escape(field)}"):
+        w.step(5)
+
+
+def test_bad_objects_are_refused_naming_the_attribute() -> None:
+    class NoName:
+        def __call__(self, obs):
+            return None
+
+    with pytest.raises(ValueError, match="controller.name = \\(missing\\)"):
+        roost.run(ticks=10, controller=NoName())
+
+    class BadSensor(Forward):
+        sensors = ("sonar",)
+
+    with pytest.raises(ValueError, match="controller.sensors = \"sonar\": expected sensor names among proximity, ground, rab"):
+        roost.run(ticks=10, controller=BadSensor())
+    with pytest.raises(ValueError, match="controller.object"):
+        roost.run(ticks=10, controller=42)
+
+
+def test_a_failing_sweep_keeps_its_stored_runs_and_parameters_are_identity(tmp_path) -> None:
+    plan = {"version": 1, "name": "fwd", "master_seed": 1, "replicates": 3,
+            "base": {"robots": 12, "ticks": 200}, "axes": {"informed": [0.0, 0.5]}}
+    store = tmp_path / "s.sqlite"
+    s = roost.sweep(plan, store=store, controller=Forward(), progress=False, jobs=1)
+    assert s.done_now == 6
+
+    def late(o):
+        if o["tick"] == 150 and o["informed"].any():
+            raise RuntimeError("late")
+        return np.zeros((len(o["informed"]), 2))
+
+    failing = tmp_path / "t.sqlite"
+    with pytest.raises(ValueError, match="controller python:forward: __call__: raised RuntimeError: late"):
+        roost.sweep(plan, store=failing, controller=Forward(late), progress=False, jobs=1)
+    # The runs of rho_I = 0 that finished before the failure stay stored.
+    kept = sqlite3.connect(failing).execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+    assert kept >= 1
+    # A controller with other parameters is another plan: refused, not merged.
+    class Other(Forward):
+        params = {"gain": 2.0}
+
+    with pytest.raises(ValueError, match="another plan"):
+        roost.sweep(plan, store=store, controller=Other(), progress=False, jobs=1)
+    con = sqlite3.connect(store)
+    assert con.execute("SELECT COUNT(*) FROM runs").fetchone() == (6,)
