@@ -26,7 +26,7 @@
 use crate::control::{Command, Controller, Io, Sensors};
 use crate::params::{
     ControllerParams, ObstacleReaction, OverSiteWalk, Params, Perception, RejectedSite,
-    StepCounter, TurnEnd, TurnExecution, WalkInLimit,
+    StepCounter, TurnEnd, TurnExecution, Walk, WalkInLimit,
 };
 use crate::rng::{wrapped_cauchy, Pcg32};
 use crate::scenario::{KindMask, ALL_KINDS};
@@ -96,6 +96,36 @@ impl Aggregation {
             .map(|m| m as u32)
     }
 
+    /// The random walk's next turn angle, rad in (−π, π].
+    #[inline]
+    fn walk_turn(&self, rng: &mut Pcg32) -> f64 {
+        let p = &self.params;
+        match p.walk {
+            Walk::WrappedCauchy => wrapped_cauchy(rng, p.cauchy_rho),
+            Walk::Correlated => {
+                let theta = p.walk_sigma * rng.normal();
+                // Wrapped onto (−π, π].
+                let w = theta.rem_euclid(std::f64::consts::TAU);
+                if w > std::f64::consts::PI {
+                    w - std::f64::consts::TAU
+                } else {
+                    w
+                }
+            }
+            Walk::Levy => std::f64::consts::PI * (2.0 * rng.uniform() - 1.0),
+        }
+    }
+
+    /// A Lévy step's length, ticks: the Pareto quantile l = l₀ u^(−1/(μ−1))
+    /// of the density ∝ l^(−μ) on l ≥ l₀ = `step_ticks`, capped at
+    /// `levy_max_ticks`.
+    fn levy_step(&self, rng: &mut Pcg32) -> u32 {
+        let p = &self.params;
+        let u = 1.0 - rng.uniform(); // in (0, 1]
+        let l = f64::from(p.step_ticks) * libm::pow(u, -1.0 / (p.levy_mu - 1.0));
+        l.min(f64::from(p.levy_max_ticks)).floor() as u32
+    }
+
     fn turn_ticks(&self, theta: f64) -> u32 {
         let a = theta.abs();
         match self.params.turn_execution {
@@ -157,6 +187,9 @@ pub struct Brain {
     avoid: u32,
     /// Ticks of the current straight step done, or of the current turn.
     counter: u32,
+    /// Ticks of the current straight step (`step_ticks` but in a Lévy
+    /// walk).
+    step_len: u32,
     /// The random-walk turn in progress: counter-clockwise?, its ticks.
     turn: Option<(bool, u32)>,
     /// Over an acceptable site on the previous random-walk tick (for the
@@ -193,7 +226,7 @@ impl PartialEq for Brain {
     fn eq(&self, other: &Brain) -> bool {
         fn behaviour(b: &Brain) -> impl PartialEq + '_ {
             (
-                (&b.rng, b.state, b.wheels, b.avoid, b.counter, b.turn),
+                (&b.rng, b.state, b.wheels, b.avoid, b.counter, b.turn, b.step_len),
                 (b.over_site, b.since_draw, b.walked, b.budget, b.border),
                 (b.rejoined, b.waited, b.grounded),
             )
@@ -215,6 +248,7 @@ impl Brain {
             wheels: Motion::Still,
             avoid: 0,
             counter: 0,
+            step_len: cfg.params.step_ticks,
             turn: None,
             over_site: false,
             since_draw: 0,
@@ -390,7 +424,7 @@ impl Brain {
     /// turn, then the next step.
     #[inline(always)]
     fn walk_motion(&mut self, s: &mut Io<Aggregation>, cfg: &Aggregation) {
-        if self.turn.is_none() && self.counter < cfg.params.step_ticks {
+        if self.turn.is_none() && self.counter < self.step_len {
             let avoiding = self.move_step(s, cfg);
             if avoiding && cfg.params.step_counter == StepCounter::Restart {
                 self.counter = 0;
@@ -403,7 +437,7 @@ impl Brain {
             Some(turn) => turn,
             None => {
                 self.counter = 0;
-                let theta = wrapped_cauchy(&mut self.rng, cfg.params.cauchy_rho);
+                let theta = cfg.walk_turn(&mut self.rng);
                 let turn = (theta > 0.0, cfg.turn_ticks(theta));
                 self.turn = Some(turn);
                 turn
@@ -416,6 +450,9 @@ impl Brain {
         }
         self.counter = 0;
         self.turn = None;
+        if cfg.params.walk == Walk::Levy {
+            self.step_len = cfg.levy_step(&mut self.rng);
+        }
         if cfg.params.turn_end == TurnEnd::Immediate {
             self.walk_motion(s, cfg);
         }
@@ -988,6 +1025,46 @@ mod tests {
         let mut b = Brain::new(Pcg32::new(1, 1), &cfg);
         assert_eq!(tick(&mut b, &cfg, ON_BLACK, false), Motion::Forward);
         assert_ne!(tick(&mut b, &cfg, ON_BLACK, true), Motion::Forward);
+    }
+
+    #[test]
+    fn levy_steps_follow_their_power_law_and_correlated_turns_their_sigma() {
+        let mut params = Params::paper();
+        params.controller.walk = Walk::Levy;
+        let cfg = Aggregation::new(&params, 20);
+        let mut rng = Pcg32::new(9, 9);
+        let l0 = f64::from(params.controller.step_ticks);
+        let n = 100_000;
+        let steps: Vec<u32> = (0..n).map(|_| cfg.levy_step(&mut rng)).collect();
+        assert!(steps.iter().all(|&l| (50..=10_000).contains(&l)));
+        // P(l ≥ k l0) = k^(1 − μ) = 1/k for μ = 2 (below the cap).
+        for k in [2.0, 4.0, 10.0] {
+            let share = steps.iter().filter(|&&l| f64::from(l) >= k * l0).count() as f64 / n as f64;
+            // ±4 binomial standard errors.
+            let sd = ((1.0 / k) * (1.0 - 1.0 / k) / n as f64).sqrt();
+            assert!((share - 1.0 / k).abs() < 4.0 * sd, "k = {k}: {share}");
+        }
+        // Turns uniform on (−π, π]: the mean |θ| is π/2.
+        let mean_abs = (0..n).map(|_| cfg.walk_turn(&mut rng).abs()).sum::<f64>() / n as f64;
+        assert!((mean_abs - std::f64::consts::FRAC_PI_2).abs() < 0.02, "{mean_abs}");
+
+        params.controller.walk = Walk::Correlated;
+        params.controller.walk_sigma = 0.3;
+        let cfg = Aggregation::new(&params, 20);
+        let turns: Vec<f64> = (0..n).map(|_| cfg.walk_turn(&mut rng)).collect();
+        let sd = (turns.iter().map(|t| t * t).sum::<f64>() / n as f64).sqrt();
+        assert!((sd - 0.3).abs() < 0.005, "{sd}");
+        // A walk's step then lasts its drawn length: a Lévy robot's steps
+        // differ from one to the next.
+        params.controller.walk = Walk::Levy;
+        let cfg = Aggregation::new(&params, 20);
+        let mut b = Brain::new(Pcg32::new(4, 4), &cfg);
+        let mut lengths = std::collections::BTreeSet::new();
+        for _ in 0..20_000 {
+            tick(&mut b, &cfg, GREY, false);
+            lengths.insert(b.step_len);
+        }
+        assert!(lengths.len() > 5, "{lengths:?}");
     }
 
     #[test]

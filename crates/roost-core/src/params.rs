@@ -208,6 +208,50 @@ pub enum WalkInLimit {
     StepLength,
 }
 
+/// The random walk's exploration strategy (docs/MODEL.md §3.1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Walk {
+    /// Straight steps of `step_ticks`, turns from a wrapped Cauchy
+    /// distribution of `cauchy_rho` (the paper).
+    #[default]
+    #[serde(rename = "wrapped-cauchy")]
+    WrappedCauchy,
+    /// Straight steps of `step_ticks`, turns from a wrapped normal
+    /// distribution of standard deviation `walk_sigma`.
+    #[serde(rename = "correlated")]
+    Correlated,
+    /// Straight steps of power-law length, P(l) ∝ l^(−`levy_mu`) for
+    /// `step_ticks` ≤ l ≤ `levy_max_ticks`, turns uniform.
+    #[serde(rename = "levy")]
+    Levy,
+}
+
+impl Walk {
+    /// Whether it is the default (left out of the canonical text).
+    pub fn is_default(&self) -> bool {
+        *self == Walk::default()
+    }
+}
+
+/// The default of [`ControllerParams::walk_sigma`].
+pub const DEFAULT_WALK_SIGMA: f64 = 0.5;
+/// The default of [`ControllerParams::levy_mu`].
+pub const DEFAULT_LEVY_MU: f64 = 2.0;
+/// The default of [`ControllerParams::levy_max_ticks`].
+pub const DEFAULT_LEVY_MAX_TICKS: u32 = 10_000;
+
+fn is_default_walk_sigma(v: &f64) -> bool {
+    v.to_bits() == DEFAULT_WALK_SIGMA.to_bits()
+}
+
+fn is_default_levy_mu(v: &f64) -> bool {
+    v.to_bits() == DEFAULT_LEVY_MU.to_bits()
+}
+
+fn is_default_levy_max_ticks(v: &u32) -> bool {
+    *v == DEFAULT_LEVY_MAX_TICKS
+}
+
 /// What restarts the random walk's straight step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum StepCounter {
@@ -313,6 +357,22 @@ pub struct ControllerParams {
     /// site; in (0, 0.5] (0.5 would make grey a site). Default 0.09, the
     /// authors' threshold.
     pub ground_tolerance: f64,
+    /// The random walk's exploration strategy. Default `wrapped-cauchy`.
+    /// (This and the walk parameters below are left out of a scenario's
+    /// canonical text at their defaults, so hashes made before they
+    /// existed hold.)
+    #[serde(skip_serializing_if = "Walk::is_default")]
+    pub walk: Walk,
+    /// Standard deviation of the correlated walk's turn, rad, in (0, 10].
+    /// Default 0.5.
+    #[serde(skip_serializing_if = "is_default_walk_sigma")]
+    pub walk_sigma: f64,
+    /// Exponent μ of the Lévy walk's step lengths, in (1, 3]. Default 2.
+    #[serde(skip_serializing_if = "is_default_levy_mu")]
+    pub levy_mu: f64,
+    /// Longest Lévy step, ticks, in step_ticks..=10^7. Default 10,000.
+    #[serde(skip_serializing_if = "is_default_levy_max_ticks")]
+    pub levy_max_ticks: u32,
 }
 
 impl Default for ControllerParams {
@@ -320,6 +380,10 @@ impl Default for ControllerParams {
         ControllerParams {
             step_ticks: 50,
             cauchy_rho: 0.5,
+            walk: Walk::WrappedCauchy,
+            walk_sigma: DEFAULT_WALK_SIGMA,
+            levy_mu: DEFAULT_LEVY_MU,
+            levy_max_ticks: DEFAULT_LEVY_MAX_TICKS,
             turn_execution: TurnExecution::Exact,
             obstacle: ObstacleReaction::RandomTurn,
             perception: Perception::AllSensors,

@@ -1140,6 +1140,30 @@ impl Scenario {
                 "a number in [0, 1)",
             );
         }
+        real(
+            "params.controller.walk_sigma",
+            c.walk_sigma,
+            true,
+            0.0,
+            10.0,
+            "a standard deviation in (0, 10] rad",
+        )?;
+        real(
+            "params.controller.levy_mu",
+            c.levy_mu,
+            true,
+            1.0,
+            3.0,
+            "an exponent in (1, 3]",
+        )?;
+        if c.walk == crate::params::Walk::Levy {
+            ticks(
+                "params.controller.levy_max_ticks",
+                c.levy_max_ticks.into(),
+                c.step_ticks.into(),
+                10_000_000,
+            )?;
+        }
         probability("params.controller.stay_base", c.stay_base)?;
         if !(c.stay_gain >= 0.0 && c.stay_base + c.stay_gain <= 1.0) {
             return fail(

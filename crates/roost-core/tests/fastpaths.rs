@@ -177,6 +177,15 @@ fn draw(case_seed: u64) -> Case {
     if rng.chance(0.25) {
         c.ground_noise = 0.02 + 0.06 * rng.uniform();
     }
+    // The exploration strategies.
+    c.walk = pick(
+        &mut rng,
+        &[c.walk, roost_core::params::Walk::Correlated, roost_core::params::Walk::Levy],
+    );
+    if c.walk == roost_core::params::Walk::Levy {
+        c.levy_mu = 1.2 + 1.8 * rng.uniform();
+        c.levy_max_ticks = c.step_ticks.max(2_000);
+    }
     if rng.chance(0.15) {
         s.params.rab.distance_noise = 0.1;
     }
