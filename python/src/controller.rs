@@ -15,7 +15,9 @@ use roost_core::batch::{Batched, Observations};
 use roost_core::control::{Fault, Sensors};
 use roost_core::registry::{self, Observe, Runner};
 use roost_core::run::{RunResult, Stepping};
-use roost_core::{ControllerParam, ControllerSpec, Motion, ParamValue, Scenario, ScenarioError, State, World};
+use roost_core::{
+    ControllerParam, ControllerSpec, Motion, ParamValue, Scenario, ScenarioError, State, World,
+};
 
 /// The prefix of a Python controller's registered name.
 pub const PREFIX: &str = "python:";
@@ -48,18 +50,36 @@ impl PyController {
         let name: String = match object.getattr("name") {
             Ok(n) => n
                 .cast::<PyString>()
-                .map_err(|_| bad("name", n.repr().map_or_else(|_| "?".into(), |r| r.to_string()), "a string"))?
+                .map_err(|_| {
+                    bad(
+                        "name",
+                        n.repr().map_or_else(|_| "?".into(), |r| r.to_string()),
+                        "a string",
+                    )
+                })?
                 .to_string(),
-            Err(_) => return Err(bad("name", "(missing)".into(), "a `name` attribute: the controller's name in scenarios and stores")),
+            Err(_) => {
+                return Err(bad(
+                    "name",
+                    "(missing)".into(),
+                    "a `name` attribute: the controller's name in scenarios and stores",
+                ))
+            }
         };
         let full = format!("{PREFIX}{name}");
         let mut sensors = Sensors::NONE;
         if let Ok(list) = object.getattr("sensors") {
             for item in list.try_iter()? {
                 let item = item?;
-                let s: String = item.extract().map_err(|_| bad("sensors", item.to_string(), "sensor names"))?;
+                let s: String = item
+                    .extract()
+                    .map_err(|_| bad("sensors", item.to_string(), "sensor names"))?;
                 let sensor = Sensors::from_name(&s).ok_or_else(|| {
-                    bad("sensors", format!("{s:?}"), &format!("sensor names among {}", Sensors::ALL.names().join(", ")))
+                    bad(
+                        "sensors",
+                        format!("{s:?}"),
+                        &format!("sensor names among {}", Sensors::ALL.names().join(", ")),
+                    )
                 })?;
                 sensors = sensors.and(sensor);
             }
@@ -67,11 +87,17 @@ impl PyController {
         let mut params = Vec::new();
         if let Ok(p) = object.getattr("params") {
             if !p.is_none() {
-                let d = p
-                    .cast::<PyDict>()
-                    .map_err(|_| bad("params", p.to_string(), "a dict of numbers, booleans and strings"))?;
+                let d = p.cast::<PyDict>().map_err(|_| {
+                    bad(
+                        "params",
+                        p.to_string(),
+                        "a dict of numbers, booleans and strings",
+                    )
+                })?;
                 for (k, v) in d.iter() {
-                    let key: String = k.extract().map_err(|_| bad("params", k.to_string(), "string keys"))?;
+                    let key: String = k
+                        .extract()
+                        .map_err(|_| bad("params", k.to_string(), "string keys"))?;
                     let value = if let Ok(b) = v.extract::<bool>() {
                         ParamValue::Bool(b)
                     } else if let Ok(x) = v.extract::<f64>() {
@@ -79,7 +105,11 @@ impl PyController {
                     } else if let Ok(s) = v.extract::<String>() {
                         ParamValue::Text(s)
                     } else {
-                        return Err(bad(&format!("params.{key}"), v.to_string(), "a number, a boolean or a string"));
+                        return Err(bad(
+                            &format!("params.{key}"),
+                            v.to_string(),
+                            "a number, a boolean or a string",
+                        ));
                     };
                     params.push(ControllerParam { name: key, value });
                 }
@@ -115,7 +145,12 @@ impl PyController {
     /// One control tick: observe every robot, call the object once, check
     /// its answer and command the swarm. Anything wrong is a fault naming
     /// the controller and the field.
-    pub fn decide(&self, py: Python<'_>, world: &mut World<Batched>, obs: &mut Observations) -> Result<(), Fault> {
+    pub fn decide(
+        &self,
+        py: Python<'_>,
+        world: &mut World<Batched>,
+        obs: &mut Observations,
+    ) -> Result<(), Fault> {
         world.observe(self.sensors, obs);
         let fault = |field: &str, problem: String| Fault {
             controller: self.name.clone(),
@@ -123,14 +158,18 @@ impl PyController {
             problem,
         };
         let n = obs.robots;
-        let dict = observations(py, world, obs).map_err(|e| fault("observations", e.to_string()))?;
+        let dict =
+            observations(py, world, obs).map_err(|e| fault("observations", e.to_string()))?;
         let reply = self
             .object
             .bind(py)
             .call1((dict,))
             .map_err(|e| fault("__call__", format!("raised {}", describe(py, &e))))?;
         let (wheels, resting) = match reply.cast::<pyo3::types::PyTuple>() {
-            Ok(t) if t.len() == 2 => (t.get_item(0).expect("len 2"), Some(t.get_item(1).expect("len 2"))),
+            Ok(t) if t.len() == 2 => (
+                t.get_item(0).expect("len 2"),
+                Some(t.get_item(1).expect("len 2")),
+            ),
             _ => (reply, None),
         };
         let speed = world.scenario().params.robot.wheel_speed;
@@ -145,13 +184,20 @@ impl PyController {
 
 /// An exception as "Type: message".
 fn describe(py: Python<'_>, e: &PyErr) -> String {
-    let t = e.get_type(py).name().map_or_else(|_| "an exception".into(), |n| n.to_string());
+    let t = e
+        .get_type(py)
+        .name()
+        .map_or_else(|_| "an exception".into(), |n| n.to_string());
     format!("{t}: {}", e.value(py))
 }
 
 /// The observation dict of one tick: `tick`, `seed`, `informed` always;
 /// the declared sensors' arrays.
-fn observations<'py>(py: Python<'py>, world: &World<Batched>, obs: &Observations) -> PyResult<Bound<'py, PyDict>> {
+fn observations<'py>(
+    py: Python<'py>,
+    world: &World<Batched>,
+    obs: &Observations,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let n = obs.robots;
     d.set_item("tick", obs.tick)?;
@@ -161,14 +207,26 @@ fn observations<'py>(py: Python<'py>, world: &World<Batched>, obs: &Observations
     let sensors = world.controller().sensors();
     if sensors.contains(Sensors::PROXIMITY) {
         d.set_item("obstacle", PyArray1::from_slice(py, &obs.obstacle))?;
-        d.set_item("proximity", PyArray1::from_slice(py, &obs.proximity).reshape([n, 24])?)?;
+        d.set_item(
+            "proximity",
+            PyArray1::from_slice(py, &obs.proximity).reshape([n, 24])?,
+        )?;
     }
     if sensors.contains(Sensors::GROUND) {
-        d.set_item("ground", PyArray1::from_slice(py, &obs.ground).reshape([n, 4])?)?;
-        d.set_item("on_site", PyArray1::from_slice(py, &obs.on_accepted).reshape([n, 4])?)?;
+        d.set_item(
+            "ground",
+            PyArray1::from_slice(py, &obs.ground).reshape([n, 4])?,
+        )?;
+        d.set_item(
+            "on_site",
+            PyArray1::from_slice(py, &obs.on_accepted).reshape([n, 4])?,
+        )?;
     }
     if sensors.contains(Sensors::RAB) {
-        d.set_item("stay_messages", PyArray1::from_slice(py, &obs.stay_messages))?;
+        d.set_item(
+            "stay_messages",
+            PyArray1::from_slice(py, &obs.stay_messages),
+        )?;
     }
     Ok(d)
 }
@@ -176,13 +234,18 @@ fn observations<'py>(py: Python<'py>, world: &World<Batched>, obs: &Observations
 /// The checked wheel speeds: a float64 array of shape (N, 2), each row
 /// one of the foot-bot's four motions (s the cruise speed).
 fn wheels_of(reply: &Bound<'_, PyAny>, n: usize, s: f64) -> Result<Vec<Motion>, String> {
-    let array = reply
-        .cast::<PyUntypedArray>()
-        .map_err(|_| format!("a {}: expected a numpy float64 array of shape ({n}, 2)", type_name(reply)))?;
+    let array = reply.cast::<PyUntypedArray>().map_err(|_| {
+        format!(
+            "a {}: expected a numpy float64 array of shape ({n}, 2)",
+            type_name(reply)
+        )
+    })?;
     let dtype = array.dtype().to_string();
     let shape = array.shape().to_vec();
     if shape != [n, 2] {
-        return Err(format!("shape {shape:?}: expected ({n}, 2), one row (left, right) per robot"));
+        return Err(format!(
+            "shape {shape:?}: expected ({n}, 2), one row (left, right) per robot"
+        ));
     }
     let typed = array
         .cast::<numpy::PyArray2<f64>>()
@@ -205,7 +268,9 @@ fn wheels_of(reply: &Bound<'_, PyAny>, n: usize, s: f64) -> Result<Vec<Motion>, 
     for i in 0..n {
         let (l, r) = (v[[i, 0]], v[[i, 1]]);
         if !l.is_finite() || !r.is_finite() {
-            return Err(format!("row {i} = ({l}, {r}): expected finite wheel speeds"));
+            return Err(format!(
+                "row {i} = ({l}, {r}): expected finite wheel speeds"
+            ));
         }
         out.push(match (level(l), level(r)) {
             (Some(0), Some(0)) => Motion::Still,
@@ -226,9 +291,12 @@ fn wheels_of(reply: &Bound<'_, PyAny>, n: usize, s: f64) -> Result<Vec<Motion>, 
 /// The checked resting flags: a bool array of shape (N,); a resting robot
 /// broadcasts Stay, and the metrics count it on its site.
 fn resting_of(reply: &Bound<'_, PyAny>, n: usize) -> Result<Vec<State>, String> {
-    let array = reply
-        .cast::<PyUntypedArray>()
-        .map_err(|_| format!("a {}: expected a numpy bool array of shape ({n},)", type_name(reply)))?;
+    let array = reply.cast::<PyUntypedArray>().map_err(|_| {
+        format!(
+            "a {}: expected a numpy bool array of shape ({n},)",
+            type_name(reply)
+        )
+    })?;
     let dtype = array.dtype().to_string();
     if array.shape() != [n] {
         return Err(format!("shape {:?}: expected ({n},)", array.shape()));
@@ -245,7 +313,9 @@ fn resting_of(reply: &Bound<'_, PyAny>, n: usize) -> Result<Vec<State>, String> 
 }
 
 fn type_name(v: &Bound<'_, PyAny>) -> String {
-    v.get_type().name().map_or_else(|_| "value".into(), |n| n.to_string())
+    v.get_type()
+        .name()
+        .map_or_else(|_| "value".into(), |n| n.to_string())
 }
 
 /// The registry's side: runs of the controller (`roost.run`, `roost.sweep`).
@@ -260,8 +330,19 @@ impl Runner for PyRunner {
         if scenario.controller.params != self.0.params {
             return Err(ScenarioError::Invalid {
                 field: "controller.params".into(),
-                value: format!("{:?}", scenario.controller.params.iter().map(|p| format!("{} = {}", p.name, p.value)).collect::<Vec<_>>()),
-                expected: format!("the registered object's params ({} controller)", self.0.name),
+                value: format!(
+                    "{:?}",
+                    scenario
+                        .controller
+                        .params
+                        .iter()
+                        .map(|p| format!("{} = {}", p.name, p.value))
+                        .collect::<Vec<_>>()
+                ),
+                expected: format!(
+                    "the registered object's params ({} controller)",
+                    self.0.name
+                ),
             });
         }
         Ok(())

@@ -129,9 +129,9 @@ impl PyWorld {
                         controller,
                         obs,
                     } = &mut **p;
-                    controller
-                        .decide(py, world, obs)
-                        .map_err(|f| crate::scenario_err(roost_core::ScenarioError::Controller(Box::new(f))))?;
+                    controller.decide(py, world, obs).map_err(|f| {
+                        crate::scenario_err(roost_core::ScenarioError::Controller(Box::new(f)))
+                    })?;
                     py.detach(|| match pool {
                         Some(pool) => world.step_in(pool),
                         None => world.step(),
@@ -349,8 +349,8 @@ impl PyWorld {
     /// Moves robot i to (x, y), m; a point outside the wall goes onto it.
     fn place(&mut self, i: &Bound<'_, PyAny>, x: f64, y: f64) -> PyResult<()> {
         let i = self.index(i)?;
-        let (x, y) =
-            onto_floor(x, y, self.sim.swarm().scenario().arena.radius).map_err(PyValueError::new_err)?;
+        let (x, y) = onto_floor(x, y, self.sim.swarm().scenario().arena.radius)
+            .map_err(PyValueError::new_err)?;
         self.sim.meddle(i, Meddle::Place { x, y });
         Ok(())
     }

@@ -226,7 +226,9 @@ impl PartialEq for Brain {
     fn eq(&self, other: &Brain) -> bool {
         fn behaviour(b: &Brain) -> impl PartialEq + '_ {
             (
-                (&b.rng, b.state, b.wheels, b.avoid, b.counter, b.turn, b.step_len),
+                (
+                    &b.rng, b.state, b.wheels, b.avoid, b.counter, b.turn, b.step_len,
+                ),
                 (b.over_site, b.since_draw, b.walked, b.budget, b.border),
                 (b.rejoined, b.waited, b.grounded),
             )
@@ -1046,7 +1048,10 @@ mod tests {
         }
         // Turns uniform on (−π, π]: the mean |θ| is π/2.
         let mean_abs = (0..n).map(|_| cfg.walk_turn(&mut rng).abs()).sum::<f64>() / n as f64;
-        assert!((mean_abs - std::f64::consts::FRAC_PI_2).abs() < 0.02, "{mean_abs}");
+        assert!(
+            (mean_abs - std::f64::consts::FRAC_PI_2).abs() < 0.02,
+            "{mean_abs}"
+        );
 
         params.controller.walk = Walk::Correlated;
         params.controller.walk_sigma = 0.3;

@@ -103,7 +103,8 @@ impl<C: Controller> World<C> {
         out.on_accepted.clear();
         out.stay_messages.clear();
         out.obstacle.reserve(fill(Sensors::PROXIMITY, n));
-        out.proximity.reserve(fill(Sensors::PROXIMITY, n * PROXIMITY_RAYS));
+        out.proximity
+            .reserve(fill(Sensors::PROXIMITY, n * PROXIMITY_RAYS));
         out.ground.reserve(fill(Sensors::GROUND, n * 4));
         out.on_accepted.reserve(fill(Sensors::GROUND, n * 4));
         out.stay_messages.reserve(fill(Sensors::RAB, n));
@@ -117,9 +118,8 @@ impl<C: Controller> World<C> {
             if sensors.contains(Sensors::GROUND) {
                 out.ground.extend_from_slice(&self.ground_readings(i));
                 for site in self.ground_under(i) {
-                    out.on_accepted.push(site.is_some_and(|s| {
-                        accepts[i] & (1 << kinds[usize::from(s)]) != 0
-                    }));
+                    out.on_accepted
+                        .push(site.is_some_and(|s| accepts[i] & (1 << kinds[usize::from(s)]) != 0));
                 }
             }
             if sensors.contains(Sensors::RAB) {

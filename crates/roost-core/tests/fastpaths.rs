@@ -180,7 +180,11 @@ fn draw(case_seed: u64) -> Case {
     // The exploration strategies.
     c.walk = pick(
         &mut rng,
-        &[c.walk, roost_core::params::Walk::Correlated, roost_core::params::Walk::Levy],
+        &[
+            c.walk,
+            roost_core::params::Walk::Correlated,
+            roost_core::params::Walk::Levy,
+        ],
     );
     if c.walk == roost_core::params::Walk::Levy {
         c.levy_mu = 1.2 + 1.8 * rng.uniform();
