@@ -27,7 +27,7 @@ pub struct PyWorld {
 /// a Python object deciding for all robots each tick.
 #[derive(Clone)]
 enum Sim {
-    Aggregation(World),
+    Aggregation(Box<World>),
     Python(Box<PythonSim>),
 }
 
@@ -210,10 +210,10 @@ impl PyWorld {
         let mut scenario = py.detach(|| opts.scenario()).map_err(crate::scenario_err)?;
         crate::check_limits(threads, &scenario)?;
         let sim = match controller {
-            None => Sim::Aggregation(
+            None => Sim::Aggregation(Box::new(
                 py.detach(|| World::new(&scenario, seed))
                     .map_err(crate::scenario_err)?,
-            ),
+            )),
             Some(controller) => {
                 scenario.controller = controller.spec();
                 let world = py

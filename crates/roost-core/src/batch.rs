@@ -110,7 +110,7 @@ impl<C: Controller> World<C> {
         out.stay_messages.reserve(fill(Sensors::RAB, n));
         let accepts = self.accepts();
         let kinds = self.site_kinds();
-        for i in 0..n {
+        for (i, &accepts) in accepts.iter().enumerate() {
             if sensors.contains(Sensors::PROXIMITY) {
                 out.obstacle.push(self.obstacle_ahead(i));
                 out.proximity.extend_from_slice(&self.proximity_readings(i));
@@ -119,7 +119,7 @@ impl<C: Controller> World<C> {
                 out.ground.extend_from_slice(&self.ground_readings(i));
                 for site in self.ground_under(i) {
                     out.on_accepted
-                        .push(site.is_some_and(|s| accepts[i] & (1 << kinds[usize::from(s)]) != 0));
+                        .push(site.is_some_and(|s| accepts & (1 << kinds[usize::from(s)]) != 0));
                 }
             }
             if sensors.contains(Sensors::RAB) {
