@@ -479,7 +479,7 @@ fn sizes_beyond_the_bounds_are_refused_before_allocating() {
 #[test]
 fn a_sweep_whose_workers_together_need_more_memory_than_the_machine_is_refused() {
     // Each worker steps its own world: 49,000,000 robots need about
-    // 11.7 GiB each, so enough workers exceed any machine's memory while
+    // 12.4 GiB each, so enough workers exceed any machine's memory while
     // one world alone is within the fixed bound. The sweep used to start
     // them and abort in the allocator.
     let Some(available) = std::fs::read_to_string("/proc/meminfo").ok().and_then(|m| {
@@ -491,7 +491,7 @@ fn a_sweep_whose_workers_together_need_more_memory_than_the_machine_is_refused()
         eprintln!("no MemAvailable in /proc/meminfo: skipped");
         return;
     };
-    let world = 49_000_000u64 * 256;
+    let world = 49_000_000u64 * roost_core::scenario::BYTES_PER_ROBOT;
     let jobs = available / world + 1;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as u64;
     if jobs > 4 * cores || jobs < 2 {
