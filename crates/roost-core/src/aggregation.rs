@@ -97,10 +97,22 @@ impl Aggregation {
     }
 
     /// The random walk's next turn angle, rad in (−π, π].
-    #[inline]
+    #[inline(always)]
     fn walk_turn(&self, rng: &mut Pcg32) -> f64 {
         let p = &self.params;
         match p.walk {
+            Walk::WrappedCauchy => wrapped_cauchy(rng, p.cauchy_rho),
+            other => self.other_walk_turn(other, rng),
+        }
+    }
+
+    /// [`Aggregation::walk_turn`] of the walks other than the paper's, out
+    /// of the line of the hot loop (they are drawn once per step).
+    #[cold]
+    #[inline(never)]
+    fn other_walk_turn(&self, walk: Walk, rng: &mut Pcg32) -> f64 {
+        let p = &self.params;
+        match walk {
             Walk::WrappedCauchy => wrapped_cauchy(rng, p.cauchy_rho),
             Walk::Correlated => {
                 let theta = p.walk_sigma * rng.normal();
@@ -119,6 +131,8 @@ impl Aggregation {
     /// A Lévy step's length, ticks: the Pareto quantile l = l₀ u^(−1/(μ−1))
     /// of the density ∝ l^(−μ) on l ≥ l₀ = `step_ticks`, capped at
     /// `levy_max_ticks`.
+    #[cold]
+    #[inline(never)]
     fn levy_step(&self, rng: &mut Pcg32) -> u32 {
         let p = &self.params;
         let u = 1.0 - rng.uniform(); // in (0, 1]
