@@ -60,6 +60,10 @@ class RunResult:
     """ρ_I, the proportion of informed robots."""
     profile: str
     """Parameter profile: "paper" or "argos-2018"."""
+    controller: Dict[str, Any]
+    """The controller the robots ran: ``{"name": ...}``, with ``params`` (a
+    list of ``{name, value}``) for one that has them; ``aggregation`` is
+    the built-in one."""
     arena: Optional[str]
     """The paper's arena "I", "II", "III", or None for a custom one."""
     arena_radius: float
@@ -107,6 +111,7 @@ class RunResult:
             "informed": self.informed,
             "informed_fraction": self.informed_fraction,
             "profile": self.profile,
+            "controller": json.loads(json.dumps(self.controller)),
             "arena": self.arena,
             "arena_radius": self.arena_radius,
             "first_tick_over_90": self.first_tick_over_90,
@@ -213,6 +218,7 @@ def run(
         informed=j["informed"],
         informed_fraction=j["informed_fraction"],
         profile=j["profile"],
+        controller=j["controller"],
         arena=j["arena"],
         arena_radius=j["arena_radius"],
         first_tick_over_90=j["first_tick_over_90"],

@@ -96,23 +96,10 @@ impl Aggregation {
             .map(|m| m as u32)
     }
 
-    /// The random walk's next turn angle, rad in (−π, π].
-    #[inline(always)]
+    /// The turn angle of a walk other than the paper's, rad in (−π, π].
     fn walk_turn(&self, rng: &mut Pcg32) -> f64 {
         let p = &self.params;
         match p.walk {
-            Walk::WrappedCauchy => wrapped_cauchy(rng, p.cauchy_rho),
-            other => self.other_walk_turn(other, rng),
-        }
-    }
-
-    /// [`Aggregation::walk_turn`] of the walks other than the paper's, out
-    /// of the line of the hot loop (they are drawn once per step).
-    #[cold]
-    #[inline(never)]
-    fn other_walk_turn(&self, walk: Walk, rng: &mut Pcg32) -> f64 {
-        let p = &self.params;
-        match walk {
             Walk::WrappedCauchy => wrapped_cauchy(rng, p.cauchy_rho),
             Walk::Correlated => {
                 let theta = p.walk_sigma * rng.normal();
@@ -131,8 +118,6 @@ impl Aggregation {
     /// A Lévy step's length, ticks: the Pareto quantile l = l₀ u^(−1/(μ−1))
     /// of the density ∝ l^(−μ) on l ≥ l₀ = `step_ticks`, capped at
     /// `levy_max_ticks`.
-    #[cold]
-    #[inline(never)]
     fn levy_step(&self, rng: &mut Pcg32) -> u32 {
         let p = &self.params;
         let u = 1.0 - rng.uniform(); // in (0, 1]
@@ -436,7 +421,20 @@ impl Brain {
         }
     }
 
-    /// The random walk's motion: a straight step of `step_ticks`, then a
+    /// The turn of a walk other than the paper's, out of the hot loop's
+    /// line (drawn once per step); a Lévy walk draws the length of the
+    /// step after the turn with it.
+    #[cold]
+    #[inline(never)]
+    fn other_walk_turn(&mut self, cfg: &Aggregation) -> f64 {
+        let theta = cfg.walk_turn(&mut self.rng);
+        if cfg.params.walk == Walk::Levy {
+            self.step_len = cfg.levy_step(&mut self.rng);
+        }
+        theta
+    }
+
+    /// The random walk's motion: a straight step of `step_len`, then a
     /// turn, then the next step.
     #[inline(always)]
     fn walk_motion(&mut self, s: &mut Io<Aggregation>, cfg: &Aggregation) {
@@ -453,7 +451,11 @@ impl Brain {
             Some(turn) => turn,
             None => {
                 self.counter = 0;
-                let theta = cfg.walk_turn(&mut self.rng);
+                let theta = if cfg.params.walk == Walk::WrappedCauchy {
+                    wrapped_cauchy(&mut self.rng, cfg.params.cauchy_rho)
+                } else {
+                    self.other_walk_turn(cfg)
+                };
                 let turn = (theta > 0.0, cfg.turn_ticks(theta));
                 self.turn = Some(turn);
                 turn
@@ -466,9 +468,6 @@ impl Brain {
         }
         self.counter = 0;
         self.turn = None;
-        if cfg.params.walk == Walk::Levy {
-            self.step_len = cfg.levy_step(&mut self.rng);
-        }
         if cfg.params.turn_end == TurnEnd::Immediate {
             self.walk_motion(s, cfg);
         }

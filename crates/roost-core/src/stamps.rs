@@ -124,7 +124,7 @@ impl Stamps {
 
     /// Robot i is now at (x, y): its cell, and the one it left, changed as
     /// of control tick `tick`.
-    #[inline]
+    #[inline(always)]
     pub fn moved(&mut self, i: usize, x: f64, y: f64, tick: u64) {
         let c = self.cell_at(x, y);
         let old = self.cell_of[i];
