@@ -160,6 +160,8 @@ impl PyController {
         let n = obs.robots;
         let dict =
             observations(py, world, obs).map_err(|e| fault("observations", e.to_string()))?;
+        // Ctrl-C during the call ends the run too: the caller raises
+        // KeyboardInterrupt for it (`raised`).
         let reply = self
             .object
             .bind(py)
@@ -425,5 +427,20 @@ pub fn check_plan(plan: &roost_input::plan::Plan, c: &PyController) -> PyResult<
                 c.name, c.name
             ),
         )),
+    }
+}
+
+/// The exception for a run that stopped with `err`: KeyboardInterrupt if
+/// Ctrl-C reached a Python controller's call (its fault says so), else
+/// `err` itself.
+pub fn raised(py: Python<'_>, err: PyErr) -> PyErr {
+    let interrupted = err
+        .value(py)
+        .to_string()
+        .contains(": __call__: raised KeyboardInterrupt");
+    if interrupted {
+        pyo3::exceptions::PyKeyboardInterrupt::new_err("run interrupted")
+    } else {
+        err
     }
 }

@@ -69,7 +69,7 @@ fn _run<'py>(
             }
         })
     });
-    let result = match outcome.map_err(crate::scenario_err)? {
+    let result = match outcome.map_err(|e| crate::controller::raised(py, crate::scenario_err(e)))? {
         Some(r) => r,
         None => {
             return Err(interrupt.unwrap_or_else(|| {

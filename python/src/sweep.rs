@@ -101,7 +101,10 @@ fn _sweep<'py>(
     let outcome = crate::pipeline::drive(py, observer, move |observe, stop| {
         roost_pipeline::sweep(&plan, &store, &req, observe, stop)
     })?;
-    summary_dict(py, &outcome.map_err(crate::pipeline::pipeline_err)?)
+    summary_dict(
+        py,
+        &outcome.map_err(|e| crate::controller::raised(py, crate::pipeline::pipeline_err(e)))?,
+    )
 }
 
 /// The canonical TOML and the run count of a plan (what `roost.sweep`

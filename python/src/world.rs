@@ -130,7 +130,8 @@ impl PyWorld {
                         obs,
                     } = &mut **p;
                     controller.decide(py, world, obs).map_err(|f| {
-                        crate::scenario_err(roost_core::ScenarioError::Controller(Box::new(f)))
+                        let e = roost_core::ScenarioError::Controller(Box::new(f));
+                        crate::controller::raised(py, crate::scenario_err(e))
                     })?;
                     py.detach(|| match pool {
                         Some(pool) => world.step_in(pool),

@@ -154,3 +154,25 @@ def test_a_failing_sweep_keeps_its_stored_runs_and_parameters_are_identity(tmp_p
         roost.sweep(plan, store=store, controller=Other(), progress=False, jobs=1)
     con = sqlite3.connect(store)
     assert con.execute("SELECT COUNT(*) FROM runs").fetchone() == (6,)
+
+
+def test_ctrl_c_during_a_python_controller_raises_keyboard_interrupt() -> None:
+    import time
+
+    from conftest import interrupt_after
+
+    class Slow(Forward):
+        def __call__(self, obs):
+            time.sleep(0.001)
+            return super().__call__(obs)
+
+    interrupt_after(0.3)
+    t = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        roost.run(arena=1, robots=10, ticks=10**9, controller=Slow())
+    assert time.monotonic() - t < 5.0
+    interrupt_after(0.3)
+    w = roost.World(arena=1, robots=10, controller=Slow())
+    with pytest.raises(KeyboardInterrupt):
+        w.step(10**9)
+    assert w.tick > 0

@@ -110,20 +110,27 @@ impl<C: Controller> World<C> {
         out.stay_messages.reserve(fill(Sensors::RAB, n));
         let accepts = self.accepts();
         let kinds = self.site_kinds();
+        let view = self.view();
+        let mut near = crate::sensors::Near::new();
+        let mut around = Vec::new();
+        let mut counters = crate::fastpath::Counters::default();
         for (i, &accepts) in accepts.iter().enumerate() {
             if sensors.contains(Sensors::PROXIMITY) {
-                out.obstacle.push(self.obstacle_ahead(i));
-                out.proximity.extend_from_slice(&self.proximity_readings(i));
+                out.obstacle.push(view.scan(i, &mut near).obstacle);
+                out.proximity
+                    .extend_from_slice(&view.proximity_with(i, &mut around));
             }
             if sensors.contains(Sensors::GROUND) {
-                out.ground.extend_from_slice(&self.ground_readings(i));
-                for site in self.ground_under(i) {
+                out.ground
+                    .extend_from_slice(&view.ground_readings(i, &mut counters));
+                for site in view.ground_sites(i, &mut counters) {
                     out.on_accepted
                         .push(site.is_some_and(|s| accepts & (1 << kinds[usize::from(s)]) != 0));
                 }
             }
             if sensors.contains(Sensors::RAB) {
-                out.stay_messages.push(self.stay_messages_heard(i));
+                out.stay_messages
+                    .push(view.stay_messages(i, u32::MAX, &mut near));
             }
         }
     }

@@ -121,8 +121,37 @@ impl View<'_> {
 
     /// All 24 proximity readings of robot i (ARGoS's formula).
     pub fn proximity(&self, i: usize) -> [f64; PROXIMITY_RAYS] {
+        self.proximity_with(i, &mut Vec::new())
+    }
+
+    /// [`View::proximity`] with a scratch list for the robots within
+    /// reach, gathered once for all 24 rays (each ray's query is the same
+    /// disc around the robot): the same readings, bit for bit.
+    pub fn proximity_with(&self, i: usize, around: &mut Vec<u32>) -> [f64; PROXIMITY_RAYS] {
         let range = self.cfg.proximity_range;
-        std::array::from_fn(|k| proximity_reading(self.ray_hit(i, k, range)))
+        if !self.fast(FastPath::ScanGrid) {
+            return std::array::from_fn(|k| proximity_reading(self.ray_hit(i, k, range)));
+        }
+        let r = self.cfg.body_radius;
+        around.clear();
+        self.grid
+            .for_each_near(self.x[i], self.y[i], 2.0 * r + range, |j| {
+                if j as usize != i {
+                    around.push(j);
+                }
+                true
+            });
+        std::array::from_fn(|k| {
+            let (ox, oy, ux, uy) = self.ray(i, k);
+            let mut best = ray_wall(ox, oy, ux, uy, self.arena_radius);
+            for &j in around.iter() {
+                let j = j as usize;
+                if let Some(t) = ray_disc(ox, oy, ux, uy, self.x[j], self.y[j], r) {
+                    best = best.min(t);
+                }
+            }
+            proximity_reading((best <= range).then_some(best))
+        })
     }
 
     /// One pass over robot i's neighbourhood: the obstacle test (a
@@ -273,6 +302,12 @@ mod tests {
                     );
                     // Crowding may only be reported where it can happen.
                     assert!(a.crowded || !b.crowded, "trial {trial}, robot {i}");
+                    // The 24 readings, gathered once or ray by ray.
+                    assert_eq!(
+                        v.proximity_with(i, &mut Vec::new()).map(f64::to_bits),
+                        plain.proximity(i).map(f64::to_bits),
+                        "trial {trial}, paths {mask:b}, robot {i}"
+                    );
                 }
                 taken.absorb(&near.counters);
             }
