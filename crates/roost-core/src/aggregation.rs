@@ -651,9 +651,7 @@ impl Brain {
             return;
         }
         let after = gap - to_draw;
-        for _ in 0..=after / period {
-            self.rng.uniform();
-        }
+        self.rng.skip_uniforms(after / period + 1);
         self.waited = (after % period) as u32;
     }
 }

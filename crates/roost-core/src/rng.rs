@@ -47,6 +47,30 @@ impl Pcg32 {
         Pcg32::new(mix64(seed.wrapping_add(purpose)), (1u64 << 62) + purpose)
     }
 
+    /// Skips `delta` outputs of [`Pcg32::next_u32`] in O(log delta) steps
+    /// (Brown's jump-ahead for linear congruential generators, as the PCG
+    /// reference's `pcg32_advance_r`): the same state as drawing them.
+    pub fn advance(&mut self, delta: u64) {
+        let (mut acc_mult, mut acc_plus) = (1u64, 0u64);
+        let (mut cur_mult, mut cur_plus) = (PCG_MULTIPLIER, self.increment);
+        let mut d = delta;
+        while d > 0 {
+            if d & 1 == 1 {
+                acc_mult = acc_mult.wrapping_mul(cur_mult);
+                acc_plus = acc_plus.wrapping_mul(cur_mult).wrapping_add(cur_plus);
+            }
+            cur_plus = cur_mult.wrapping_add(1).wrapping_mul(cur_plus);
+            cur_mult = cur_mult.wrapping_mul(cur_mult);
+            d >>= 1;
+        }
+        self.state = acc_mult.wrapping_mul(self.state).wrapping_add(acc_plus);
+    }
+
+    /// Skips `n` draws of [`Pcg32::uniform`] (two outputs each).
+    pub fn skip_uniforms(&mut self, n: u64) {
+        self.advance(2 * n);
+    }
+
     /// Next 32 random bits.
     #[inline]
     pub fn next_u32(&mut self) -> u32 {
@@ -137,6 +161,26 @@ pub fn wrapped_cauchy_cdf(theta: f64, rho: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn advancing_is_drawing() {
+        for delta in [0u64, 1, 2, 3, 31, 32, 33, 1000, 123_457] {
+            let mut drawn = Pcg32::for_robot(7, 3);
+            let mut jumped = drawn.clone();
+            for _ in 0..delta {
+                drawn.next_u32();
+            }
+            jumped.advance(delta);
+            assert_eq!(drawn, jumped, "delta {delta}");
+        }
+        let mut a = Pcg32::new(1, 2);
+        let mut b = a.clone();
+        for _ in 0..5 {
+            a.uniform();
+        }
+        b.skip_uniforms(5);
+        assert_eq!(a, b);
+    }
 
     #[test]
     fn pcg32_matches_reference_output() {
