@@ -157,22 +157,27 @@ def test_a_failing_sweep_keeps_its_stored_runs_and_parameters_are_identity(tmp_p
 
 
 def test_ctrl_c_during_a_python_controller_raises_keyboard_interrupt() -> None:
+    import signal
     import time
 
     from conftest import interrupt_after
+
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        pytest.skip("SIGINT is ignored in this process (started in the background)")
 
     class Slow(Forward):
         def __call__(self, obs):
             time.sleep(0.001)
             return super().__call__(obs)
 
+    # 20,000 ticks of at least 1 ms: the run would take 20 s uninterrupted.
     interrupt_after(0.3)
     t = time.monotonic()
     with pytest.raises(KeyboardInterrupt):
-        roost.run(arena=1, robots=10, ticks=10**9, controller=Slow())
+        roost.run(arena=1, robots=10, ticks=20_000, controller=Slow())
     assert time.monotonic() - t < 5.0
     interrupt_after(0.3)
     w = roost.World(arena=1, robots=10, controller=Slow())
     with pytest.raises(KeyboardInterrupt):
-        w.step(10**9)
-    assert w.tick > 0
+        w.step(20_000)
+    assert 0 < w.tick < 20_000
