@@ -4,7 +4,7 @@
 //! its flags into a validated settings value and hands it to a library crate.
 //! Errors are printed once, as a chain, and end the process with the code
 //! of ARCHITECTURE.md's error policy, which each error's class decides
-//! ([`error::Error::code`]); nothing here panics on bad input or on a
+//! (`error::Error::code`); nothing here panics on bad input or on a
 //! failed stderr.
 #![forbid(unsafe_code)]
 // The doc comments of the flag structs are clap's `--help` text, written
