@@ -3,7 +3,7 @@
 //! The pipeline of a tick, one module per stage: [`scenario`] (what is
 //! simulated) → [`world`] (robot columns) → `sensors` (proximity, ground,
 //! range-and-bearing) → a [`control::Controller`] (the probabilistic
-//! finite-state machine of [`aggregation`], or another) → `physics` (drive and contacts) → [`metrics`] (aggregates, Φ
+//! finite-state machine of [`aggregation`], or another) → [`wheels`] (the drive) → `physics` (contacts) → [`metrics`] (aggregates, Φ
 //! per kind, Phi_b, Phi_w) → [`run()`] (one run from start to end).
 //! [`params`] holds every constant and the two profiles; [`rng`] the
 //! version-stable random streams. The hot loop's own structures are
@@ -32,6 +32,7 @@ pub(crate) mod sensors;
 pub(crate) mod spatial;
 pub(crate) mod stamps;
 pub mod state;
+pub mod wheels;
 pub mod world;
 
 pub use aggregation::Aggregation;

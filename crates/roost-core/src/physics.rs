@@ -1,18 +1,12 @@
-//! Actuation and physics: the kinematic differential drive and rigid-disc
-//! contacts with the other robots and the circular wall.
-//!
-//! The controller only ever drives straight at cruise speed or turns in
-//! place, so the kinematics are exact without sub-steps: a straight tick
-//! moves the centre 1 cm along the heading; a turning tick rotates the
-//! heading by 0.142857 rad and leaves the centre (and so the footprint) in
-//! place. Only robots that moved can create an overlap, so contact
+//! Physics: rigid-disc contacts with the other robots and the circular
+//! wall (the wheels, which move robots, are [`crate::wheels`]). Only
+//! robots that moved can create an overlap, so contact
 //! resolution starts from them; contacts push both discs apart along their
 //! normal by half the overlap each — no bounce, sliding allowed, and a
 //! standing robot can be pushed.
 
 use crate::poses::Poses;
 use crate::spatial::Grid;
-use crate::state::Motion;
 
 /// Largest overlap left after contact resolution, m (docs/MODEL.md §4 asks ≤ 1 mm).
 pub const OVERLAP_TOLERANCE: f64 = 1e-4;
@@ -21,63 +15,6 @@ pub const OVERLAP_TOLERANCE: f64 = 1e-4;
 /// only guards pathological input, and hitting it is counted
 /// ([`Contacts::cap_hits`]).
 pub const MAX_CONTACT_SWEEPS: usize = 256;
-
-/// Constants of the drive.
-#[derive(Clone, Copy, Debug)]
-pub struct Drive {
-    /// Distance per straight tick, m.
-    pub step: f64,
-    /// cos of the heading change per turning tick.
-    pub turn_cos: f64,
-    /// sin of the heading change per turning tick.
-    pub turn_sin: f64,
-}
-
-impl Drive {
-    /// From the step length (m) and the turn per tick (rad).
-    pub fn new(step: f64, turn: f64) -> Drive {
-        Drive {
-            step,
-            turn_cos: libm::cos(turn),
-            turn_sin: libm::sin(turn),
-        }
-    }
-}
-
-/// Applies one tick of `motion` to a robot's pose. Returns whether the
-/// footprint moved.
-#[inline]
-pub fn actuate(
-    drive: &Drive,
-    motion: Motion,
-    x: &mut f64,
-    y: &mut f64,
-    hx: &mut f64,
-    hy: &mut f64,
-) -> bool {
-    match motion {
-        Motion::Still => false,
-        Motion::Forward => {
-            *x += drive.step * *hx;
-            *y += drive.step * *hy;
-            true
-        }
-        Motion::TurnLeft | Motion::TurnRight => {
-            let s = if motion == Motion::TurnLeft {
-                drive.turn_sin
-            } else {
-                -drive.turn_sin
-            };
-            let nx = *hx * drive.turn_cos - *hy * s;
-            let ny = *hx * s + *hy * drive.turn_cos;
-            // Renormalise so that headings never drift off the unit circle.
-            let inv = 1.0 / (nx * nx + ny * ny).sqrt();
-            *hx = nx * inv;
-            *hy = ny * inv;
-            false
-        }
-    }
-}
 
 /// Keeps a centre within `limit` of the arena centre (the wall's inner face
 /// minus a body radius), sliding along the wall.
@@ -317,29 +254,5 @@ mod tests {
             max_overlap(x, y, r)
         );
         assert!(x.iter().zip(y).all(|(a, b)| a.hypot(*b) <= 1.0 + 1e-12));
-    }
-
-    #[test]
-    fn turning_keeps_headings_unit_and_position_fixed() {
-        let drive = Drive::new(0.01, 0.142857142857);
-        let (mut x, mut y, mut hx, mut hy) = (1.0, 2.0, 1.0, 0.0);
-        for _ in 0..100_000 {
-            assert!(!actuate(
-                &drive,
-                Motion::TurnLeft,
-                &mut x,
-                &mut y,
-                &mut hx,
-                &mut hy
-            ));
-        }
-        assert_eq!((x, y), (1.0, 2.0));
-        assert!((hx * hx + hy * hy - 1.0).abs() < 1e-12);
-        // 44 turning ticks ≈ 2 pi (44 × 0.142857 = 6.2857).
-        let (mut hx, mut hy) = (1.0, 0.0);
-        for _ in 0..44 {
-            actuate(&drive, Motion::TurnRight, &mut x, &mut y, &mut hx, &mut hy);
-        }
-        assert!((libm::atan2(hy, hx) + (6.2857142857 - 2.0 * std::f64::consts::PI)).abs() < 1e-6);
     }
 }

@@ -26,7 +26,7 @@ use crate::control::{rab_changed, Controller, Fault, Io};
 use crate::error::ScenarioError;
 use crate::fastpath::{Counters, FastPath, FastPaths};
 use crate::params::StartArea;
-use crate::physics::{self, Contacts, Drive};
+use crate::physics::{self, Contacts};
 use crate::poses::{PoseMut, Poses, PosesMut};
 use crate::rng::Pcg32;
 use crate::scenario::{KindId, KindMask, Scenario, ALL_KINDS};
@@ -34,6 +34,7 @@ use crate::sensors::{Near, SensorConfig, View};
 use crate::spatial::Grid;
 use crate::stamps::{CountCache, Stamps};
 use crate::state::{Motion, State};
+use crate::wheels::{self, Drive};
 
 /// The thread pool large swarms step on: rayon's, or (without the
 /// `parallel` feature) a type with no values.
@@ -1192,7 +1193,7 @@ impl Actuation {
         }
         *broadcast = state;
         let PoseMut { x, y, hx, hy } = pose;
-        if physics::actuate(&self.drive, slot.motion, x, y, hx, hy) {
+        if wheels::actuate(&self.drive, slot.motion, x, y, hx, hy) {
             physics::clamp_to_wall(x, y, self.wall_limit);
             lists.moved.push(i as u32);
             if slot.crowded || !self.crowded_only {

@@ -1,0 +1,158 @@
+//! The wheels: the foot-bot's differential drive, as the actuator every
+//! controller commands ([`Motion`]).
+//!
+//! The commands are the foot-bot's four: still, both wheels forward at
+//! cruise speed, or turning in place either way. Their kinematics are
+//! exact without sub-steps: a straight tick moves the centre one step
+//! (wheel speed × 0.1 s, 1 cm) along the heading; a turning tick rotates
+//! the heading by 2 × wheel speed / wheel distance × 0.1 s (0.142857 rad)
+//! and leaves the centre, and so the footprint, in place. The heading is
+//! kept as a unit vector rotated by a precomputed cos and sin; the twin
+//! in the tests is the differential drive's closed form in angles.
+
+use crate::state::Motion;
+
+/// Constants of the drive.
+#[derive(Clone, Copy, Debug)]
+pub struct Drive {
+    /// Distance per straight tick, m.
+    pub step: f64,
+    /// cos of the heading change per turning tick.
+    pub turn_cos: f64,
+    /// sin of the heading change per turning tick.
+    pub turn_sin: f64,
+}
+
+impl Drive {
+    /// From the step length (m) and the turn per tick (rad).
+    pub fn new(step: f64, turn: f64) -> Drive {
+        Drive {
+            step,
+            turn_cos: libm::cos(turn),
+            turn_sin: libm::sin(turn),
+        }
+    }
+}
+
+/// Applies one tick of `motion` to a robot's pose. Returns whether the
+/// footprint moved.
+#[inline]
+pub fn actuate(
+    drive: &Drive,
+    motion: Motion,
+    x: &mut f64,
+    y: &mut f64,
+    hx: &mut f64,
+    hy: &mut f64,
+) -> bool {
+    match motion {
+        Motion::Still => false,
+        Motion::Forward => {
+            *x += drive.step * *hx;
+            *y += drive.step * *hy;
+            true
+        }
+        Motion::TurnLeft | Motion::TurnRight => {
+            let s = if motion == Motion::TurnLeft {
+                drive.turn_sin
+            } else {
+                -drive.turn_sin
+            };
+            let nx = *hx * drive.turn_cos - *hy * s;
+            let ny = *hx * s + *hy * drive.turn_cos;
+            // Renormalise so that headings never drift off the unit circle.
+            let inv = 1.0 / (nx * nx + ny * ny).sqrt();
+            *hx = nx * inv;
+            *hy = ny * inv;
+            false
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Pcg32;
+
+    /// The twin: one tick (0.1 s) of the differential drive's kinematics
+    /// in closed form, from wheel speeds (m/s), the wheel distance (m) and
+    /// a heading angle.
+    fn closed_form(
+        distance: f64,
+        (left, right): (f64, f64),
+        (x, y, theta): (f64, f64, f64),
+    ) -> (f64, f64, f64) {
+        let dt = crate::params::TICK_SECONDS;
+        let v = (left + right) / 2.0;
+        let omega = (right - left) / distance;
+        (
+            x + v * dt * theta.cos(),
+            y + v * dt * theta.sin(),
+            theta + omega * dt,
+        )
+    }
+
+    #[test]
+    fn every_motion_is_the_differential_drive_in_closed_form() {
+        let (speed, distance) = (0.10, 0.14);
+        let dt = crate::params::TICK_SECONDS;
+        let drive = Drive::new(speed * dt, 2.0 * speed / distance * dt);
+        let mut rng = Pcg32::new(3, 7);
+        for trial in 0..200 {
+            let theta0 = std::f64::consts::TAU * rng.uniform();
+            let (mut x, mut y) = (rng.uniform() - 0.5, rng.uniform() - 0.5);
+            let (mut hx, mut hy) = (theta0.cos(), theta0.sin());
+            let mut twin = (x, y, theta0);
+            for tick in 0..500 {
+                let (motion, wheels) = match rng.range_inclusive(0, 3) {
+                    0 => (Motion::Still, (0.0, 0.0)),
+                    1 => (Motion::Forward, (speed, speed)),
+                    2 => (Motion::TurnLeft, (-speed, speed)),
+                    _ => (Motion::TurnRight, (speed, -speed)),
+                };
+                let moved = actuate(&drive, motion, &mut x, &mut y, &mut hx, &mut hy);
+                assert_eq!(
+                    moved,
+                    motion == Motion::Forward,
+                    "trial {trial}, tick {tick}"
+                );
+                twin = closed_form(distance, wheels, twin);
+            }
+            let (tx, ty, ttheta) = twin;
+            assert!(
+                (x - tx).abs() < 1e-9 && (y - ty).abs() < 1e-9,
+                "trial {trial}: ({x}, {y}) against ({tx}, {ty})"
+            );
+            let dtheta = (hy.atan2(hx) - ttheta).rem_euclid(std::f64::consts::TAU);
+            assert!(
+                dtheta.min(std::f64::consts::TAU - dtheta) < 1e-9,
+                "trial {trial}: heading off by {dtheta}"
+            );
+            assert!((hx * hx + hy * hy - 1.0).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn turning_keeps_headings_unit_and_position_fixed() {
+        let drive = Drive::new(0.01, 0.142857142857);
+        let (mut x, mut y, mut hx, mut hy) = (1.0, 2.0, 1.0, 0.0);
+        for _ in 0..100_000 {
+            assert!(!actuate(
+                &drive,
+                Motion::TurnLeft,
+                &mut x,
+                &mut y,
+                &mut hx,
+                &mut hy
+            ));
+        }
+        assert_eq!((x, y), (1.0, 2.0));
+        assert!((hx * hx + hy * hy - 1.0).abs() < 1e-12);
+        // 44 turning ticks ≈ 2 pi (44 × 0.142857 = 6.2857).
+        let (mut hx, mut hy) = (1.0, 0.0);
+        for _ in 0..44 {
+            actuate(&drive, Motion::TurnRight, &mut x, &mut y, &mut hx, &mut hy);
+        }
+        assert!((libm::atan2(hy, hx) + (6.2857142857 - 2.0 * std::f64::consts::PI)).abs() < 1e-6);
+    }
+}
