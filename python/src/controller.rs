@@ -254,18 +254,6 @@ fn wheels_of(reply: &Bound<'_, PyAny>, n: usize, s: f64) -> Result<Vec<Motion>, 
         .map_err(|_| format!("dtype {dtype}: expected float64 wheel speeds in m/s"))?;
     let ro = typed.readonly();
     let v = ro.as_array();
-    let tol = 1e-9 * s;
-    let level = |x: f64| {
-        if x.abs() <= tol {
-            Some(0)
-        } else if (x - s).abs() <= tol {
-            Some(1)
-        } else if (x + s).abs() <= tol {
-            Some(-1)
-        } else {
-            None
-        }
-    };
     let mut out = Vec::with_capacity(n);
     for i in 0..n {
         let (l, r) = (v[[i, 0]], v[[i, 1]]);
@@ -274,18 +262,12 @@ fn wheels_of(reply: &Bound<'_, PyAny>, n: usize, s: f64) -> Result<Vec<Motion>, 
                 "row {i} = ({l}, {r}): expected finite wheel speeds"
             ));
         }
-        out.push(match (level(l), level(r)) {
-            (Some(0), Some(0)) => Motion::Still,
-            (Some(1), Some(1)) => Motion::Forward,
-            (Some(-1), Some(1)) => Motion::TurnLeft,
-            (Some(1), Some(-1)) => Motion::TurnRight,
-            _ => {
-                return Err(format!(
-                    "row {i} = ({l}, {r}) m/s: expected one of the foot-bot's four motions, s = {s} m/s: \
-                     (0, 0) still, (s, s) forward, (-s, s) turn left, (s, -s) turn right"
-                ))
-            }
-        });
+        out.push(roost_core::wheels::motion_of(l, r, s).ok_or_else(|| {
+            format!(
+                "row {i} = ({l}, {r}) m/s: expected one of the foot-bot's four motions, s = {s} m/s: \
+                 (0, 0) still, (s, s) forward, (-s, s) turn left, (s, -s) turn right"
+            )
+        })?);
     }
     Ok(out)
 }

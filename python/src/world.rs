@@ -10,7 +10,7 @@ use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyList, PyTuple, PyType};
 use roost_core::batch::{Batched, Observations};
 use roost_core::world::{onto_floor, PARALLEL_THRESHOLD};
-use roost_core::{metrics, Meddle, Motion, Swarm, World};
+use roost_core::{metrics, Meddle, Swarm, World};
 
 use crate::args;
 use crate::controller::PyController;
@@ -379,31 +379,12 @@ impl PyWorld {
     fn drive(&mut self, i: &Bound<'_, PyAny>, left: f64, right: f64) -> PyResult<()> {
         let i = self.index(i)?;
         let s = self.sim.swarm().scenario().params.robot.wheel_speed;
-        let level = |v: f64| -> Option<i8> {
-            let tol = 1e-9 * s;
-            if v.abs() <= tol {
-                Some(0)
-            } else if (v - s).abs() <= tol {
-                Some(1)
-            } else if (v + s).abs() <= tol {
-                Some(-1)
-            } else {
-                None
-            }
-        };
-        let motion = match (level(left), level(right)) {
-            (Some(0), Some(0)) => Motion::Still,
-            (Some(1), Some(1)) => Motion::Forward,
-            (Some(-1), Some(1)) => Motion::TurnLeft,
-            (Some(1), Some(-1)) => Motion::TurnRight,
-            _ => {
-                return Err(PyValueError::new_err(format!(
+        let motion = roost_core::wheels::motion_of(left, right, s)
+            .ok_or_else(|| PyValueError::new_err(format!(
                     "drive left = {left}, right = {right} m/s: expected one of the foot-bot's four \
                      motions, with s = {s} m/s the cruise wheel speed: (0, 0) still, (s, s) forward, \
                      (-s, s) turn left, (s, -s) turn right"
-                )))
-            }
-        };
+                )))?;
         self.sim.meddle(i, Meddle::Drive(Some(motion)));
         Ok(())
     }

@@ -69,6 +69,33 @@ pub fn actuate(
     }
 }
 
+/// The foot-bot motion that wheel speeds `(left, right)` (m/s) command,
+/// with `cruise` the cruise wheel speed s: (0, 0) still, (s, s) forward,
+/// (−s, s) turn left, (s, −s) turn right, each to within 10⁻⁹ s; `None`
+/// for any other pair (a tele-operation or a Python controller's reply
+/// names it in its error).
+pub fn motion_of(left: f64, right: f64, cruise: f64) -> Option<Motion> {
+    let tol = 1e-9 * cruise;
+    let level = |v: f64| {
+        if v.abs() <= tol {
+            Some(0)
+        } else if (v - cruise).abs() <= tol {
+            Some(1)
+        } else if (v + cruise).abs() <= tol {
+            Some(-1)
+        } else {
+            None
+        }
+    };
+    match (level(left)?, level(right)?) {
+        (0, 0) => Some(Motion::Still),
+        (1, 1) => Some(Motion::Forward),
+        (-1, 1) => Some(Motion::TurnLeft),
+        (1, -1) => Some(Motion::TurnRight),
+        _ => None,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -90,6 +117,24 @@ mod tests {
             y + v * dt * theta.sin(),
             theta + omega * dt,
         )
+    }
+
+    #[test]
+    fn wheel_speeds_name_the_four_motions_and_nothing_else() {
+        let s = 0.1;
+        assert_eq!(motion_of(0.0, 0.0, s), Some(Motion::Still));
+        assert_eq!(motion_of(s, s, s), Some(Motion::Forward));
+        assert_eq!(motion_of(-s, s, s), Some(Motion::TurnLeft));
+        assert_eq!(motion_of(s, -s, s), Some(Motion::TurnRight));
+        for (l, r) in [
+            (s, 0.0),
+            (-s, -s),
+            (0.05, 0.05),
+            (s * 1.01, s),
+            (f64::NAN, s),
+        ] {
+            assert_eq!(motion_of(l, r, s), None, "({l}, {r})");
+        }
     }
 
     #[test]
