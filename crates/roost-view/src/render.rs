@@ -9,9 +9,10 @@
 //! right), and a thin bar along the top the progress of the run.
 
 use std::io::Write;
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
-use roost_core::{Scenario, ScenarioError, State, Swarm, World};
+use roost_core::{Scenario, ScenarioError, State, Swarm};
 
 /// Palette indices.
 mod ink {
@@ -313,7 +314,6 @@ pub fn render_gif<W: Write>(
     out: W,
 ) -> Result<u64, RenderError> {
     opts.check()?;
-    let mut world = World::new(scenario, seed)?;
     let (bg, to_px, ppm) = background(scenario, opts.size);
     let palette: Vec<u8> = PALETTE.iter().flatten().copied().collect();
     let side = opts.size as u16;
@@ -321,9 +321,9 @@ pub fn render_gif<W: Write>(
     enc.set_repeat(gif::Repeat::Infinite)?;
     let mut canvas = bg.clone();
     let mut frames = 0u64;
-    loop {
+    let mut draw = |swarm: &Swarm| -> Result<(), RenderError> {
         canvas.pixels.copy_from_slice(&bg.pixels);
-        draw_world(&mut canvas, &world, &to_px, ppm);
+        draw_world(&mut canvas, swarm, &to_px, ppm);
         let mut frame = gif::Frame::from_indexed_pixels(side, side, canvas.pixels.as_slice(), None);
         frame.delay = opts.delay_cs;
         enc.write_frame(&frame)?;
@@ -332,15 +332,33 @@ pub fn render_gif<W: Write>(
             write_png(&path, &canvas)?;
         }
         frames += 1;
-        let next = world.tick() + opts.every;
-        if next > scenario.ticks {
-            break;
-        }
-        while world.tick() < next {
-            world.step();
-        }
+        Ok(())
+    };
+    // Tick 0, then every `every` ticks up to the run's end, whatever the
+    // scenario's controller: the run stops stepping after the last frame.
+    draw(&Swarm::start(scenario, seed)?)?;
+    let last = scenario.ticks / opts.every * opts.every;
+    let mut failure = None;
+    if last > 0 {
+        roost_core::run_until(scenario, seed, roost_core::Stepping::Serial, |swarm| {
+            let tick = swarm.tick();
+            if tick % opts.every == 0 {
+                if let Err(e) = draw(swarm) {
+                    failure = Some(e);
+                    return ControlFlow::Break(());
+                }
+            }
+            if tick >= last {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        })?;
     }
-    Ok(frames)
+    match failure {
+        Some(e) => Err(e),
+        None => Ok(frames),
+    }
 }
 
 /// Writes `canvas` as an indexed PNG, through the output guard.

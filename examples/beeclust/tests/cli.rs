@@ -222,3 +222,47 @@ fn bad_parameters_and_unregistered_controllers_exit_2_naming_the_field() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_run_of_it_renders_and_records() {
+    let dir = scratch("render");
+    let scenario = here("beeclust.toml");
+    let gif = dir.join("bee.gif");
+    let out = roost(&[
+        "render",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--set",
+        "ticks=300",
+        "--out",
+        gif.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let bytes = std::fs::read(&gif).unwrap();
+    assert!(
+        bytes.starts_with(b"GIF89a") && bytes.len() > 1000,
+        "{} bytes",
+        bytes.len()
+    );
+    let rec = dir.join("bee.rec");
+    let out = roost(&[
+        "run",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--set",
+        "ticks=300",
+        "--record",
+        rec.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(std::fs::metadata(&rec).unwrap().len() > 1000);
+    let _ = std::fs::remove_dir_all(&dir);
+}
