@@ -272,6 +272,7 @@ impl Brain {
 
     /// One tick of control for a robot that rests only on the kinds in
     /// `io.accepts()` ([`ALL_KINDS`] unless it is informed).
+    #[inline(always)]
     pub fn step(&mut self, s: &mut Io<Aggregation>, cfg: &Aggregation) -> Motion {
         let p = &cfg.params;
         // Standing on a floor confirmed at its last step, and not disturbed
