@@ -376,22 +376,7 @@ pub fn with_controller(text: &str, c: &PyController) -> PyResult<String> {
     let toml::Value::Table(base) = base else {
         return Err(bad("plan.base", base.to_string(), "a table"));
     };
-    let mut params = toml::Table::new();
-    for p in &c.params {
-        params.insert(
-            p.name.clone(),
-            match &p.value {
-                ParamValue::Bool(b) => toml::Value::Boolean(*b),
-                ParamValue::Number(x) => toml::Value::Float(*x),
-                ParamValue::Text(t) => toml::Value::String(t.clone()),
-            },
-        );
-    }
-    let mut section = toml::Table::new();
-    section.insert("name".into(), toml::Value::String(c.name.clone()));
-    if !params.is_empty() {
-        section.insert("params".into(), toml::Value::Table(params));
-    }
+    let section = roost_input::scenario::controller_table(&c.spec());
     base.insert("controller".into(), toml::Value::Table(section));
     Ok(toml::to_string(&table).expect("a TOML table serialises"))
 }

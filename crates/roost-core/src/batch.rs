@@ -141,20 +141,16 @@ impl World<Batched> {
     /// for the next step. `wheels` and `states` have one entry per robot.
     pub fn command(&mut self, wheels: &[Motion], states: &[State]) -> Result<(), Fault> {
         let n = self.len();
-        let name = self.controller().name().to_string();
-        let wrong = |field: &str, len: usize| Fault {
-            controller: name.clone(),
-            field: field.into(),
-            problem: format!("{len} rows for {n} robots"),
-        };
-        if wheels.len() != n {
-            return Err(wrong("wheels", wheels.len()));
+        for (field, len) in [("wheels", wheels.len()), ("states", states.len())] {
+            if len != n {
+                return Err(Fault {
+                    controller: self.controller().name().to_string(),
+                    field: field.into(),
+                    problem: format!("{len} rows for {n} robots"),
+                });
+            }
         }
-        if states.len() != n {
-            return Err(wrong("states", states.len()));
-        }
-        let ids = self.ids().to_vec();
-        let c = self.controller_mut();
+        let (ids, c) = self.ids_and_controller_mut();
         for (i, &id) in ids.iter().enumerate() {
             c.wheels[id as usize] = wheels[i];
             c.states[id as usize] = states[i];

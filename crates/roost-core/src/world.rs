@@ -545,11 +545,11 @@ impl<C: Controller> World<C> {
         self.view().ground_readings(i, &mut Counters::default())
     }
 
-    /// The controller, to change: for the batched controller's commands
-    /// only (a controller's parameters must not change under a quiet
-    /// robot's promise).
-    pub(crate) fn controller_mut(&mut self) -> &mut C {
-        &mut self.controller
+    /// The slots' identities and the controller, to change: for the
+    /// batched controller's commands only (a controller's parameters must
+    /// not change under a quiet robot's promise).
+    pub(crate) fn ids_and_controller_mut(&mut self) -> (&[u32], &mut C) {
+        (&self.swarm.ids, &mut self.controller)
     }
 
     /// The Stay messages robot i hears in the current snapshot, every

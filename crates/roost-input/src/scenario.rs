@@ -199,7 +199,8 @@ pub fn scenario_to_toml(scenario: &Scenario) -> String {
         arena: &scenario.arena,
         start: scenario.start,
         params: &scenario.params,
-        controller: ControllerFileOut::of(&scenario.controller),
+        controller: (!scenario.controller.is_default())
+            .then(|| controller_table(&scenario.controller)),
     };
     toml::to_string(&file).expect("a scenario always serialises to TOML")
 }
@@ -340,34 +341,30 @@ struct ScenarioFileOut<'a> {
     arena: &'a Arena,
     params: &'a Params,
     #[serde(skip_serializing_if = "Option::is_none")]
-    controller: Option<ControllerFileOut<'a>>,
+    controller: Option<toml::Table>,
 }
 
-#[derive(Serialize)]
-struct ControllerFileOut<'a> {
-    name: &'a str,
-    #[serde(skip_serializing_if = "toml::Table::is_empty")]
-    params: toml::Table,
-}
-
-impl<'a> ControllerFileOut<'a> {
-    fn of(spec: &'a ControllerSpec) -> Option<ControllerFileOut<'a>> {
-        (!spec.is_default()).then(|| ControllerFileOut {
-            name: &spec.name,
-            params: spec
-                .params
-                .iter()
-                .map(|p| {
-                    let v = match &p.value {
-                        ParamValue::Bool(b) => toml::Value::Boolean(*b),
-                        ParamValue::Number(x) => toml::Value::Float(*x),
-                        ParamValue::Text(t) => toml::Value::String(t.clone()),
-                    };
-                    (p.name.clone(), v)
-                })
-                .collect(),
+/// A controller section as a TOML table: `name`, and `params` if it has
+/// any (what a scenario file's `[controller]` holds).
+pub fn controller_table(spec: &ControllerSpec) -> toml::Table {
+    let params: toml::Table = spec
+        .params
+        .iter()
+        .map(|p| {
+            let v = match &p.value {
+                ParamValue::Bool(b) => toml::Value::Boolean(*b),
+                ParamValue::Number(x) => toml::Value::Float(*x),
+                ParamValue::Text(t) => toml::Value::String(t.clone()),
+            };
+            (p.name.clone(), v)
         })
+        .collect();
+    let mut table = toml::Table::new();
+    table.insert("name".into(), toml::Value::String(spec.name.clone()));
+    if !params.is_empty() {
+        table.insert("params".into(), toml::Value::Table(params));
     }
+    table
 }
 
 /// A preset arena: one of the paper's three, or a best-of-n ring.

@@ -18,6 +18,17 @@ fn roost(args: &[&str]) -> Output {
         .expect("the binary starts")
 }
 
+/// `roost(args)`, asserting that it succeeded (its stderr otherwise).
+fn roost_ok(args: &[&str]) -> Output {
+    let out = roost(args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("roost-beeclust-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -29,7 +40,7 @@ fn scratch(name: &str) -> PathBuf {
 fn a_run_names_the_controller_and_is_a_pure_function_of_the_seed() {
     let scenario = here("beeclust.toml");
     let run = |seed: &str| {
-        let out = roost(&[
+        let out = roost_ok(&[
             "run",
             "--scenario",
             scenario.to_str().unwrap(),
@@ -37,11 +48,6 @@ fn a_run_names_the_controller_and_is_a_pure_function_of_the_seed() {
             seed,
             "--json",
         ]);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
         let mut v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         v.as_object_mut().unwrap().remove("wall_seconds");
         v.as_object_mut().unwrap().remove("robot_ticks_per_second");
@@ -57,7 +63,7 @@ fn a_run_names_the_controller_and_is_a_pure_function_of_the_seed() {
     // black gathers some over five seeds.
     let mut black = 0;
     for seed in 1..=5 {
-        let out = roost(&[
+        let out = roost_ok(&[
             "run",
             "--scenario",
             scenario.to_str().unwrap(),
@@ -67,11 +73,6 @@ fn a_run_names_the_controller_and_is_a_pure_function_of_the_seed() {
             "informed=1.0",
             "--json",
         ]);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
         let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         assert_eq!(v["sites"][1]["count"], 0, "{v}");
         black += v["sites"][0]["count"].as_u64().unwrap();
@@ -84,7 +85,7 @@ fn a_sweep_stores_its_runs_and_roost_report_reads_them() {
     let dir = scratch("sweep");
     let store = dir.join("s.sqlite");
     let plan = here("plan.toml");
-    let out = roost(&[
+    roost_ok(&[
         "sweep",
         "--plan",
         plan.to_str().unwrap(),
@@ -92,11 +93,6 @@ fn a_sweep_stores_its_runs_and_roost_report_reads_them() {
         "--store",
         store.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let db = rusqlite::Connection::open(&store).unwrap();
     let runs: i64 = db
         .query_row("SELECT COUNT(*) FROM runs", [], |r| r.get(0))
@@ -158,7 +154,7 @@ fn a_store_of_another_controller_is_another_plan() {
     let dir = scratch("identity");
     let store = dir.join("s.sqlite");
     let plan = here("plan.toml");
-    let out = roost(&[
+    roost_ok(&[
         "sweep",
         "--plan",
         plan.to_str().unwrap(),
@@ -166,7 +162,6 @@ fn a_store_of_another_controller_is_another_plan() {
         "--store",
         store.to_str().unwrap(),
     ]);
-    assert!(out.status.success());
     let scenario = std::fs::read_to_string(here("beeclust.toml")).unwrap();
     let plain = scenario.split("[controller]").next().unwrap();
     std::fs::write(dir.join("beeclust.toml"), plain).unwrap();
@@ -228,7 +223,7 @@ fn a_run_of_it_renders_and_records() {
     let dir = scratch("render");
     let scenario = here("beeclust.toml");
     let gif = dir.join("bee.gif");
-    let out = roost(&[
+    roost_ok(&[
         "render",
         "--scenario",
         scenario.to_str().unwrap(),
@@ -237,11 +232,6 @@ fn a_run_of_it_renders_and_records() {
         "--out",
         gif.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let bytes = std::fs::read(&gif).unwrap();
     assert!(
         bytes.starts_with(b"GIF89a") && bytes.len() > 1000,
@@ -249,7 +239,7 @@ fn a_run_of_it_renders_and_records() {
         bytes.len()
     );
     let rec = dir.join("bee.rec");
-    let out = roost(&[
+    roost_ok(&[
         "run",
         "--scenario",
         scenario.to_str().unwrap(),
@@ -258,11 +248,6 @@ fn a_run_of_it_renders_and_records() {
         "--record",
         rec.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     assert!(std::fs::metadata(&rec).unwrap().len() > 1000);
     let _ = std::fs::remove_dir_all(&dir);
 }
