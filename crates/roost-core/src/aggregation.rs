@@ -621,22 +621,28 @@ impl Brain {
     /// draws that count reaches are certain stays while the neighbourhood
     /// stays as it is.
     fn certain_stays(&self, cfg: &Aggregation, io: &mut Io<Aggregation>) -> u32 {
-        let mut rng = self.rng.clone();
-        let mut needs = [0u32; LOOKAHEAD];
-        let mut drawn = 0;
-        for need in &mut needs[..usize::from(self.ahead)] {
-            match cfg.leave_threshold(rng.uniform()) {
-                Some(m) => *need = m,
-                // It leaves whatever it hears.
-                None => break,
-            }
-            drawn += 1;
-        }
-        let Some(&most) = needs[..drawn].iter().max() else {
+        let ahead = usize::from(self.ahead);
+        if ahead == 0 {
             return 0;
-        };
-        let heard = io.stay_messages(most);
-        needs[..drawn].iter().take_while(|&&m| heard >= m).count() as u32
+        }
+        let mut rng = self.rng.clone();
+        let mut draws = [0.0f64; LOOKAHEAD];
+        let mut lowest = 1.0f64;
+        for u in &mut draws[..ahead] {
+            *u = rng.uniform();
+            lowest = lowest.min(*u);
+        }
+        // P_leave(n) does not increase with n (b >= 0), so a draw u is a
+        // stay at the count heard exactly when u >= P_leave(heard), and the
+        // lowest draw needs the most messages: one table search, not one a
+        // draw. A draw below every entry leaves whatever it hears.
+        let table = &cfg.leave_table;
+        let most = cfg
+            .leave_threshold(lowest)
+            .unwrap_or(table.len() as u32 - 1);
+        let heard = (io.stay_messages(most) as usize).min(table.len() - 1);
+        let p = table[heard];
+        draws[..ahead].iter().take_while(|&&u| u >= p).count() as u32
     }
 
     /// Brings a robot that promised quiet at tick `since` up to tick `now`
