@@ -145,8 +145,10 @@ def compare(
     out: Optional[PathLike] = None,
 ) -> Dict[str, Any]:
     """A store's runs against reference runs (ARGoS), condition by
-    condition, as ``roost compare``: returns a dict with table (the text of
-    compare.txt), csv (compare.csv) and files (written under ``out``)."""
+    condition and pooled, as ``roost compare``: returns a dict with table
+    (the text of compare.txt: the per-condition table, the pooled one and
+    the family-wise line), csv (compare.csv, per condition) and files
+    (written under ``out``, compare-pooled.csv among them)."""
     if isinstance(references, (str, os.PathLike)):
         references = [references]
     observer = _Observer(False)

@@ -236,7 +236,7 @@ fn _compare<'py>(
     })?
     .map_err(pipeline_err)?;
     let d = PyDict::new(py);
-    d.set_item("table", c.table.to_text())?;
+    d.set_item("table", &c.text)?;
     d.set_item("csv", c.table.to_csv())?;
     d.set_item("files", paths(&c.files))?;
     Ok(d)

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use roost_report::compare::{comparison_table, write_comparison, Comparison};
+use roost_report::compare::{comparison_table, comparison_text, write_comparison, Comparison};
 use roost_report::Table;
 
 use crate::{check_writable, Observer, Result};
@@ -24,8 +24,10 @@ pub struct CompareOptions {
 pub struct Comparisons {
     /// One comparison per reference file and matching cell.
     pub comparisons: Vec<Comparison>,
-    /// Their table (compare.txt).
+    /// Their per-condition table.
     pub table: Table,
+    /// The per-condition and pooled tables as text (compare.txt).
+    pub text: String,
     /// The files written under `out`.
     pub files: Vec<PathBuf>,
 }
@@ -37,6 +39,7 @@ pub fn compare(opts: &CompareOptions, _observe: Observer) -> Result<Comparisons>
     }
     let comparisons = roost_report::compare::compare(&opts.store, &opts.references)?;
     let table = comparison_table(&comparisons);
+    let text = comparison_text(&comparisons);
     let files = match &opts.out {
         Some(out) => write_comparison(&comparisons, out)?,
         None => Vec::new(),
@@ -44,6 +47,7 @@ pub fn compare(opts: &CompareOptions, _observe: Observer) -> Result<Comparisons>
     Ok(Comparisons {
         comparisons,
         table,
+        text,
         files,
     })
 }

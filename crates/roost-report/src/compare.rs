@@ -1,17 +1,24 @@
 //! roost set against reference runs of another simulator, condition by
-//! condition: for each reference file, the store's cell with the same
-//! set-up, and four two-sample tests on what a run ends with and how fast
-//! it gets there.
+//! condition and pooled: for each reference file, the store's cell with
+//! the same set-up, the differences in what a run ends with and how fast
+//! it gets there, with their intervals, and tests (see [`crate::equivalence`]).
 //!
-//! - Fisher's exact test on the share of runs ending with a > 90 %
-//!   aggregate, and on the share ending with > 90 % on black;
-//! - Kolmogorov–Smirnov on the first tick with a > 90 % aggregate (a run
-//!   that never gets one counts as one sample period after the end), and
-//!   on the final largest aggregate max(Phi_b, Phi_w).
+//! For each condition:
+//! - the share of runs ending with a > 90 % aggregate, and with > 90 % on
+//!   black: the difference with its 90 % Newcombe interval, Fisher's
+//!   exact test, and the smallest difference the sample sizes detect with
+//!   80 % power;
+//! - the time to a > 90 % aggregate (censored at the run's end: a run that
+//!   never gets one): Kaplan–Meier, the restricted mean over the run with
+//!   its 90 % interval, and the permutation Kolmogorov–Smirnov test;
+//! - the final largest aggregate max(Phi_b, Phi_w): the permutation KS test.
 //!
-//! A condition is *consistent* when every p-value is at least
-//! [`SIGNIFICANCE`]: at that level each test wrongly flags one identical
-//! pair of simulators in a hundred.
+//! A condition's verdict is *different* when a test has p < [`SIGNIFICANCE`],
+//! *equivalent* when the two share differences lie within ±[`SHARE_MARGIN`]
+//! and the restricted mean within ±[`TIME_MARGIN`] of the run by two
+//! one-sided tests, and *undecided* otherwise. Pooled over the conditions
+//! of one profile, the Mantel–Haenszel difference of each share is set
+//! against ±[`POOLED_MARGIN`], with the Cochran–Mantel–Haenszel test.
 
 use std::path::{Path, PathBuf};
 
@@ -19,10 +26,15 @@ use crate::study::StudyCell;
 use roost_core::params::StartArea;
 use roost_core::scenario::Scenario;
 
+use crate::equivalence::{
+    detectable_difference, ks_permutation, mantel_haenszel, restricted_mean_difference,
+    share_difference, Interval, Permutation, Pooled, Stratum, Survival, Verdict, PERMUTATIONS,
+    POOLED_MARGIN, SHARE_MARGIN, TIME_MARGIN, Z90,
+};
 use crate::figures::ecdf_figure;
 use crate::markup::Table;
 use crate::reference::{Reference, ReferenceSetup};
-use crate::stats::{fisher_exact, ks_two_sample, KsTest, Proportion};
+use crate::stats::{fisher_exact, Proportion, Z95};
 use crate::tables::above;
 use crate::ReportError;
 
@@ -80,31 +92,73 @@ pub struct Comparison {
     pub reference_seconds: Option<f64>,
 }
 
-/// The four tests of a comparison.
+/// The power a comparison's sample sizes are judged at.
+pub const POWER: f64 = 0.8;
+
+/// The seed of the permutation tests' stream: fixed, so that a comparison
+/// gives the same p-values every time.
+const PERMUTATION_SEED: u64 = 0x7065_726d;
+
+/// What a comparison measured and tested.
 #[derive(Clone, Copy, Debug)]
 pub struct Tests {
     /// Fisher's exact test on the > 90 % share.
     pub consensus: f64,
     /// Fisher's exact test on the > 90 %-on-black share.
     pub black: f64,
-    /// KS on the time to a > 90 % aggregate.
-    pub time: KsTest,
-    /// KS on the final largest aggregate.
-    pub largest: KsTest,
+    /// Permutation KS on the time to a > 90 % aggregate ("never" is one
+    /// tied value after the end: censored there).
+    pub time: Permutation,
+    /// Permutation KS on the final largest aggregate.
+    pub largest: Permutation,
+    /// roost's > 90 % share minus the reference's, 90 % interval.
+    pub consensus_difference: Option<Interval>,
+    /// The same for > 90 % on black.
+    pub black_difference: Option<Interval>,
+    /// roost's restricted mean time to a > 90 % aggregate over the run
+    /// minus the reference's, ticks, 90 % interval; and its z test's p.
+    pub restricted_mean: (Interval, f64),
+    /// The restricted means, ticks: roost, reference.
+    pub restricted_means: (f64, f64),
+    /// The smallest difference in the > 90 % share that Fisher's test at
+    /// [`SIGNIFICANCE`] detects with [`POWER`] at these sample sizes,
+    /// around the pooled share (`None`: not even 100 pp).
+    pub detectable: Option<f64>,
+    /// The window of the restricted means, ticks (the run length).
+    pub window: f64,
 }
 
 impl Tests {
-    /// The smallest p-value.
-    pub fn min_p(&self) -> f64 {
-        self.consensus
-            .min(self.black)
-            .min(self.time.p)
-            .min(self.largest.p)
+    /// The p-values of the tests of no difference: Fisher on the two
+    /// shares, the restricted mean's z test, the two permutation KS tests.
+    pub fn p_values(&self) -> [f64; 5] {
+        [
+            self.consensus,
+            self.black,
+            self.restricted_mean.1,
+            self.time.p,
+            self.largest.p,
+        ]
     }
 
-    /// Whether no test flags a difference.
-    pub fn consistent(&self) -> bool {
-        self.min_p() >= SIGNIFICANCE
+    /// The smallest of them.
+    pub fn min_p(&self) -> f64 {
+        self.p_values().into_iter().fold(1.0, f64::min)
+    }
+
+    /// Different, equivalent or undecided (see the module docs).
+    pub fn verdict(&self) -> Verdict {
+        if self.min_p() < SIGNIFICANCE {
+            return Verdict::Different;
+        }
+        let shares = [self.consensus_difference, self.black_difference]
+            .map(|d| d.is_some_and(|d| d.within(SHARE_MARGIN)));
+        let time = self.restricted_mean.0.within(TIME_MARGIN * self.window);
+        if shares.iter().all(|&s| s) && time {
+            Verdict::Equivalent
+        } else {
+            Verdict::Undecided
+        }
     }
 }
 
@@ -149,38 +203,168 @@ impl Comparison {
     /// Times to a > 90 % aggregate, ticks; "never" is one sample period
     /// after the end.
     pub fn times(&self, reference: bool) -> Vec<f64> {
-        let runs = if reference {
+        let never = (self.ticks + self.sample_every) as f64;
+        self.runs(reference)
+            .iter()
+            .map(|o| o.first_over_90.map_or(never, |t| t as f64))
+            .collect()
+    }
+
+    fn runs(&self, reference: bool) -> &[Outcome] {
+        if reference {
             &self.reference
         } else {
             &self.roost
-        };
-        let never = (self.ticks + self.sample_every) as f64;
-        runs.iter()
-            .map(|o| o.first_over_90.map_or(never, |t| t as f64))
-            .collect()
+        }
+    }
+
+    /// The Kaplan–Meier curve of the time to a > 90 % aggregate, ticks,
+    /// censored at the run's end.
+    pub fn survival(&self, reference: bool) -> Survival {
+        let times: Vec<Option<f64>> = self
+            .runs(reference)
+            .iter()
+            .map(|o| o.first_over_90.map(|t| t as f64))
+            .collect();
+        Survival::new(&times, self.ticks as f64)
+    }
+
+    /// The > 90 % shares as a stratum of a pooled analysis (roost first).
+    pub fn stratum(&self, f: fn(&Outcome) -> bool) -> Stratum {
+        let (a, n1) = count(&self.roost, f);
+        let (c, n2) = count(&self.reference, f);
+        Stratum { a, n1, c, n2 }
     }
 
     /// The tests.
     pub fn tests(&self) -> Tests {
         let fisher = |f: fn(&Outcome) -> bool| {
-            let (a, n1) = count(&self.roost, f);
-            let (c, n2) = count(&self.reference, f);
-            fisher_exact(a, n1 - a, c, n2 - c)
+            let s = self.stratum(f);
+            fisher_exact(s.a, s.n1 - s.a, s.c, s.n2 - s.c)
+        };
+        let difference = |f: fn(&Outcome) -> bool| {
+            let s = self.stratum(f);
+            share_difference(s.a, s.n1, s.c, s.n2, Z90)
         };
         let largest = |v: &[Outcome]| v.iter().map(|o| o.largest).collect::<Vec<_>>();
-        let none = KsTest {
-            d: 0.0,
+        let none = Permutation {
+            statistic: 0.0,
             p: 1.0,
-            exact: true,
+            permutations: 0,
         };
+        let permutation = |x: &[f64], y: &[f64]| {
+            ks_permutation(x, y, PERMUTATIONS, PERMUTATION_SEED).unwrap_or(none)
+        };
+        let window = self.ticks as f64;
+        let (roost, reference) = (self.survival(false), self.survival(true));
+        let consensus = self.stratum(|o| o.consensus);
+        let pooled_share =
+            (consensus.a + consensus.c) as f64 / (consensus.n1 + consensus.n2).max(1) as f64;
         Tests {
             consensus: fisher(|o| o.consensus),
             black: fisher(|o| o.black),
-            time: ks_two_sample(&self.times(false), &self.times(true)).unwrap_or(none),
-            largest: ks_two_sample(&largest(&self.roost), &largest(&self.reference))
-                .unwrap_or(none),
+            time: permutation(&self.times(false), &self.times(true)),
+            largest: permutation(&largest(&self.roost), &largest(&self.reference)),
+            consensus_difference: difference(|o| o.consensus),
+            black_difference: difference(|o| o.black),
+            restricted_mean: restricted_mean_difference(&roost, &reference, window, Z90),
+            restricted_means: (
+                roost.restricted_mean(window).0,
+                reference.restricted_mean(window).0,
+            ),
+            detectable: detectable_difference(
+                pooled_share,
+                consensus.n1,
+                consensus.n2,
+                SIGNIFICANCE,
+                POWER,
+            ),
+            window,
         }
     }
+}
+
+/// The conditions of one profile against one simulator, pooled.
+#[derive(Clone, Debug)]
+pub struct PooledEvidence {
+    /// The profile.
+    pub profile: String,
+    /// The reference simulator.
+    pub simulator: String,
+    /// The conditions pooled.
+    pub conditions: Vec<String>,
+    /// The > 90 % share, 90 % interval.
+    pub consensus: Pooled,
+    /// The same with a 95 % interval.
+    pub consensus_95: Interval,
+    /// The > 90 %-on-black share, 90 % interval.
+    pub black: Pooled,
+}
+
+impl PooledEvidence {
+    /// Equivalent within ±[`POOLED_MARGIN`], different (CMH p <
+    /// [`SIGNIFICANCE`]), or undecided, both shares taken together.
+    pub fn verdict(&self) -> Verdict {
+        Verdict::all(
+            [&self.consensus, &self.black]
+                .map(|s| s.difference.verdict(POOLED_MARGIN, s.p, SIGNIFICANCE)),
+        )
+    }
+}
+
+/// Every test of a set of comparisons taken as one family: the smallest
+/// p-value after Bonferroni's correction (at most 1), and how many tests
+/// there are (five per condition, two per pooled group). Below
+/// [`SIGNIFICANCE`], the set differs at that family-wise level: a pair
+/// of identical simulators is flagged in at most one set in a hundred,
+/// however many conditions it holds.
+pub fn family_p(comparisons: &[Comparison]) -> (f64, usize) {
+    let mut ps: Vec<f64> = comparisons
+        .iter()
+        .flat_map(|c| c.tests().p_values())
+        .collect();
+    ps.extend(
+        pooled(comparisons)
+            .iter()
+            .flat_map(|e| [e.consensus.p, e.black.p]),
+    );
+    let k = ps.len();
+    let min = ps.into_iter().fold(1.0, f64::min);
+    ((min * k as f64).min(1.0), k)
+}
+
+/// The comparisons pooled by profile and simulator (in order of first
+/// appearance), for those with at least one condition of runs.
+pub fn pooled(comparisons: &[Comparison]) -> Vec<PooledEvidence> {
+    let mut groups: Vec<(&str, &str, Vec<&Comparison>)> = Vec::new();
+    for c in comparisons {
+        match groups
+            .iter_mut()
+            .find(|(p, s, _)| *p == c.profile && *s == c.simulator)
+        {
+            Some(g) => g.2.push(c),
+            None => groups.push((&c.profile, &c.simulator, vec![c])),
+        }
+    }
+    groups
+        .into_iter()
+        .filter_map(|(profile, simulator, members)| {
+            let strata = |f: fn(&Outcome) -> bool| -> Vec<Stratum> {
+                members.iter().map(|c| c.stratum(f)).collect()
+            };
+            let consensus = mantel_haenszel(&strata(|o| o.consensus), Z90)?;
+            let consensus_95 = mantel_haenszel(&strata(|o| o.consensus), Z95)?.difference;
+            let black = mantel_haenszel(&strata(|o| o.black), Z90)?;
+            Some(PooledEvidence {
+                profile: profile.to_string(),
+                simulator: simulator.to_string(),
+                conditions: members.iter().map(|c| c.name.clone()).collect(),
+                consensus,
+                consensus_95,
+                black,
+            })
+        })
+        .collect()
 }
 
 /// What can go wrong in a comparison.
@@ -416,12 +600,24 @@ fn fmt_p(p: f64) -> String {
     }
 }
 
-/// One row per comparison: counts with Wilson 95 % intervals, the four
-/// p-values and the verdict.
+/// "+7.2 [1.8, 12.6]" in percentage points, or "–".
+fn pp(d: Option<Interval>) -> String {
+    d.map_or("–".into(), |d| d.describe(100.0, 1))
+}
+
+/// One row per comparison: counts with Wilson 95 % intervals, the
+/// differences with their 90 % intervals, the tests, the power and the
+/// verdict.
 pub fn comparison_table(comparisons: &[Comparison]) -> Table {
     let mut t = Table::new(
         format!(
-            "roost against reference runs: a condition is consistent when every p ≥ {SIGNIFICANCE}"
+            "roost against reference runs: differences roost − reference with 90 % intervals; \
+             equivalent: shares within ±{:.0} pp and restricted mean time within ±{:.0} % of the run \
+             (two one-sided tests at 5 %); different: a test at p < {SIGNIFICANCE}; \
+             detectable: the difference in the > 90 % share Fisher's test finds with {:.0} % power",
+            100.0 * SHARE_MARGIN,
+            100.0 * TIME_MARGIN,
+            100.0 * POWER
         ),
         &[
             "condition",
@@ -429,15 +625,20 @@ pub fn comparison_table(comparisons: &[Comparison]) -> Table {
             "profile",
             "> 90 % roost",
             "> 90 % reference",
+            "difference (pp)",
             "p",
+            "detectable (pp)",
             "> 90 % black roost",
             "> 90 % black reference",
+            "difference (pp)",
             "p",
-            "time to 90 %: KS D",
+            "restricted mean time (s) roost / reference",
+            "difference (s)",
             "p",
-            "final largest: KS D",
+            "time to 90 %: permutation KS D",
             "p",
-            "median time (s) roost / reference",
+            "final largest: permutation KS D",
+            "p",
             "verdict",
         ],
     );
@@ -447,43 +648,102 @@ pub fn comparison_table(comparisons: &[Comparison]) -> Table {
         let (b, n2) = count(&c.reference, |o| o.consensus);
         let (ab, _) = count(&c.roost, |o| o.black);
         let (bb, _) = count(&c.reference, |o| o.black);
-        let median = |v: Vec<f64>| {
-            let s = crate::stats::sorted(&v);
-            crate::stats::quantile_sorted(&s, 0.5).map_or("–".into(), |m| {
-                if m > c.ticks as f64 {
-                    "never".to_string()
-                } else {
-                    format!("{:.0}", m / 10.0)
-                }
-            })
-        };
+        let (rm, rm_p) = tests.restricted_mean;
         t.rows.push(vec![
             c.name.clone(),
             c.cell.clone(),
             c.profile.clone(),
             share(a, n1),
             share(b, n2),
+            pp(tests.consensus_difference),
             fmt_p(tests.consensus),
+            tests
+                .detectable
+                .map_or("> 100".into(), |d| format!("{:.0}", 100.0 * d)),
             share(ab, n1),
             share(bb, n2),
+            pp(tests.black_difference),
             fmt_p(tests.black),
-            format!("{:.3}", tests.time.d),
+            format!(
+                "{:.0} / {:.0}",
+                tests.restricted_means.0 / 10.0,
+                tests.restricted_means.1 / 10.0
+            ),
+            rm.describe(0.1, 0),
+            fmt_p(rm_p),
+            format!("{:.3}", tests.time.statistic),
             fmt_p(tests.time.p),
-            format!("{:.3}", tests.largest.d),
+            format!("{:.3}", tests.largest.statistic),
             fmt_p(tests.largest.p),
-            format!("{} / {}", median(c.times(false)), median(c.times(true))),
-            if tests.consistent() {
-                "consistent"
-            } else {
-                "differs"
-            }
-            .to_string(),
+            tests.verdict().word().to_string(),
         ]);
     }
     t
 }
 
-/// Writes the table (text and CSV) and one ECDF figure per comparison
+/// One row per profile: the conditions pooled by Mantel–Haenszel.
+pub fn pooled_table(pooled: &[PooledEvidence]) -> Table {
+    let mut t = Table::new(
+        format!(
+            "Pooled over conditions (Mantel–Haenszel, strata = conditions): differences roost − \
+             reference; equivalent: 90 % interval within ±{:.0} pp; different: CMH p < {SIGNIFICANCE}",
+            100.0 * POOLED_MARGIN
+        ),
+        &[
+            "profile",
+            "simulator",
+            "conditions",
+            "> 90 %: difference (pp) [90 %]",
+            "[95 %]",
+            "odds ratio",
+            "CMH p",
+            "> 90 % black: difference (pp) [90 %]",
+            "CMH p",
+            "verdict",
+        ],
+    );
+    for e in pooled {
+        t.rows.push(vec![
+            e.profile.clone(),
+            e.simulator.clone(),
+            e.conditions.len().to_string(),
+            e.consensus.difference.describe(100.0, 1),
+            format!(
+                "[{:.1}, {:.1}]",
+                100.0 * e.consensus_95.lo,
+                100.0 * e.consensus_95.hi
+            ),
+            e.consensus
+                .odds_ratio
+                .map_or("–".into(), |o| format!("{o:.2}")),
+            fmt_p(e.consensus.p),
+            e.black.difference.describe(100.0, 1),
+            fmt_p(e.black.p),
+            e.verdict().word().to_string(),
+        ]);
+    }
+    t
+}
+
+/// The per-condition table and the pooled one, as text.
+pub fn comparison_text(comparisons: &[Comparison]) -> String {
+    let mut text = comparison_table(comparisons).to_text();
+    text.push('\n');
+    text.push_str(&pooled_table(&pooled(comparisons)).to_text());
+    let (p, k) = family_p(comparisons);
+    text.push_str(&format!(
+        "\nAll {k} tests as one family (Bonferroni): smallest corrected p = {}: {}\n",
+        fmt_p(p),
+        if p < SIGNIFICANCE {
+            format!("different at the family-wise level {SIGNIFICANCE}")
+        } else {
+            format!("no difference at the family-wise level {SIGNIFICANCE}")
+        }
+    ));
+    text
+}
+
+/// Writes the tables (text and CSV) and one ECDF figure per comparison
 /// (SVG and PNG) into `out`; returns the files written.
 pub fn write_comparison(
     comparisons: &[Comparison],
@@ -495,10 +755,12 @@ pub fn write_comparison(
         cause,
     })?;
     let table = comparison_table(comparisons);
+    let pooled = pooled_table(&pooled(comparisons));
     let mut files = Vec::new();
     for (name, body) in [
-        ("compare.txt", table.to_text()),
+        ("compare.txt", comparison_text(comparisons)),
         ("compare.csv", table.to_csv()),
+        ("compare-pooled.csv", pooled.to_csv()),
     ] {
         let path = out.join(name);
         roost_io::write(&path, body)?;
@@ -511,7 +773,11 @@ pub fn write_comparison(
             crate::file_tag(&c.cell)
         ));
         let secs = |v: Vec<f64>| v.into_iter().map(|t| t / 10.0).collect::<Vec<f64>>();
-        let title = format!("{} ({}): time to a > 90 % aggregate", c.name, c.profile);
+        // With every run censored at one end, the ECDF is 1 − Kaplan–Meier.
+        let title = format!(
+            "{} ({}): share of runs with a > 90 % aggregate (1 − Kaplan–Meier)",
+            c.name, c.profile
+        );
         let reference_label = if c.simulator.is_empty() {
             "reference".to_string()
         } else {
@@ -586,33 +852,77 @@ mod tests {
         }
     }
 
-    #[test]
-    fn identical_samples_are_consistent_and_opposite_ones_differ() {
-        let runs: Vec<Outcome> = (0..40)
-            .map(|k| outcome(k % 4 != 0, Some(1000 * k + 100)))
-            .collect();
-        let c = Comparison {
-            name: "c".into(),
-            reference_path: "c.jsonl".into(),
+    fn comparison(name: &str, roost: Vec<Outcome>, reference: Vec<Outcome>) -> Comparison {
+        Comparison {
+            name: name.into(),
+            reference_path: format!("{name}.jsonl").into(),
             simulator: "ARGoS".into(),
             cell: "base".into(),
             profile: "argos-2018".into(),
             ticks: 100_000,
             sample_every: 100,
-            roost: runs.clone(),
-            reference: runs,
+            roost,
+            reference,
             reference_seconds: None,
-        };
+        }
+    }
+
+    fn runs(n: u64) -> Vec<Outcome> {
+        (0..n)
+            .map(|k| outcome(k % 4 != 0, Some(1000 * (k % 40) + 100)))
+            .collect()
+    }
+
+    #[test]
+    fn identical_samples_are_undecided_when_small_equivalent_when_large_and_opposite_ones_differ() {
+        // 40 against 40: no difference, but the interval is wider than the
+        // margin.
+        let c = comparison("c", runs(40), runs(40));
         let t = c.tests();
         assert!((t.consensus - 1.0).abs() < 1e-9);
-        assert_eq!(t.time.d, 0.0);
-        assert!(t.consistent());
+        assert_eq!(t.time.statistic, 0.0);
+        assert_eq!(t.consensus_difference.unwrap().estimate, 0.0);
+        assert!(t.consensus_difference.unwrap().hi > SHARE_MARGIN);
+        assert_eq!(t.verdict(), Verdict::Undecided);
+        // 400 against 400: equivalent.
+        let t = comparison("c", runs(400), runs(400)).tests();
+        assert!(t.consensus_difference.unwrap().within(SHARE_MARGIN));
+        assert!(t.restricted_mean.0.within(TIME_MARGIN * t.window));
+        assert_eq!(t.verdict(), Verdict::Equivalent);
+        // A swarm that never aggregates: different.
         let never: Vec<Outcome> = (0..40).map(|_| outcome(false, None)).collect();
-        let c = Comparison { roost: never, ..c };
+        let c = comparison("c", never, runs(40));
         let t = c.tests();
-        assert!(t.consensus < 1e-10 && t.time.p < 1e-10);
-        assert!(!t.consistent());
-        assert_eq!(comparison_table(&[c]).rows[0].last().unwrap(), "differs");
+        assert!(t.consensus < 1e-10 && t.time.p < 1e-3, "{t:?}");
+        assert_eq!(t.verdict(), Verdict::Different);
+        assert_eq!(comparison_table(&[c]).rows[0].last().unwrap(), "different");
+    }
+
+    #[test]
+    fn pooling_finds_a_difference_each_condition_is_too_small_to_see() {
+        // Six conditions, 100 against 40 runs, roost 10 pp above the
+        // reference in each: no condition is different, the pool is.
+        let with = |n: u64, share: f64| -> Vec<Outcome> {
+            let k = (share * n as f64).round() as u64;
+            (0..n)
+                .map(|i| outcome(i < k, Some(1000 * (i % 40) + 100)))
+                .collect()
+        };
+        let conditions: Vec<Comparison> = (0..6)
+            .map(|i| comparison(&format!("c{i}"), with(100, 0.8), with(40, 0.7)))
+            .collect();
+        for c in &conditions {
+            assert_ne!(c.tests().verdict(), Verdict::Different);
+        }
+        let pooled = pooled(&conditions);
+        assert_eq!(pooled.len(), 1);
+        let e = &pooled[0];
+        assert_eq!(e.conditions.len(), 6);
+        assert!((e.consensus.difference.estimate - 0.1).abs() < 1e-9);
+        assert!(e.consensus.p < SIGNIFICANCE, "{e:?}");
+        assert_eq!(e.verdict(), Verdict::Different);
+        let text = comparison_text(&conditions);
+        assert!(text.contains("Pooled over conditions"), "{text}");
     }
 
     #[test]

@@ -337,12 +337,20 @@ mod tests {
 /// most as likely as the observed one (R's `fisher.test`, with its relative
 /// tolerance of 1e-7 for ties in likelihood).
 pub fn fisher_exact(a: u64, b: u64, c: u64, d: u64) -> f64 {
+    fisher_exact_with(&ln_factorials(a + b + c + d), a, b, c, d)
+}
+
+/// [`fisher_exact`] with ln k! for k = 0..=a+b+c+d given (from
+/// [`ln_factorials`]), for callers that test many tables of one size.
+pub(crate) fn fisher_exact_with(ln_fact: &[f64], a: u64, b: u64, c: u64, d: u64) -> f64 {
     let row1 = a + b;
     let col1 = a + c;
     let n = a + b + c + d;
     if n == 0 {
         return 1.0;
     }
+    let ln_choose =
+        |n: u64, k: u64| ln_fact[n as usize] - ln_fact[k as usize] - ln_fact[(n - k) as usize];
     let lo = col1.saturating_sub(c + d);
     let hi = row1.min(col1);
     // log P(X = x) for the hypergeometric X = top-left cell.
@@ -358,9 +366,21 @@ pub fn fisher_exact(a: u64, b: u64, c: u64, d: u64) -> f64 {
     p.min(1.0)
 }
 
-/// ln C(n, k).
-fn ln_choose(n: u64, k: u64) -> f64 {
-    ln_factorial(n) - ln_factorial(k) - ln_factorial(n - k)
+/// ln k! for k = 0..=n, as [`ln_factorial`] gives them.
+pub(crate) fn ln_factorials(n: u64) -> Vec<f64> {
+    let mut sum = 0.0;
+    (0..=n)
+        .map(|k| {
+            if k < 256 {
+                if k >= 2 {
+                    sum += (k as f64).ln();
+                }
+                sum
+            } else {
+                ln_factorial(k)
+            }
+        })
+        .collect()
 }
 
 /// ln n!, exact summation below 256 and Stirling's series above (error

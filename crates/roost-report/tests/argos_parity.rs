@@ -1,16 +1,32 @@
 //! `argos-2018` against real ARGoS running the authors' controller, in the
-//! CI suite: 100 full-length runs of arena I, N = 20, rho_I = 0 (fixed
-//! seeds, a few seconds of CPU on two threads) against the committed
-//! reference runs (tests/data/argos/I-N20-rho0.jsonl, scripts/argos/). No
-//! test of roost compare's four may find a difference at p < 0.01.
+//! CI suite: 100 full-length roost runs (fixed seeds, on two threads) of
+//! each committed reference condition at N = 20 (tests/data/argos/,
+//! scripts/argos/), compared as `roost compare` does. The suite decides
+//! with every test of every condition, and the pooled ones, as one family
+//! (Bonferroni at 1 %): the real profile must pass, and two moderate
+//! perturbations must fail. A straight step of 1,000 ticks instead of
+//! 1,500 is not one: both exceed the arena, and 1,000 roost runs of each
+//! differ by under 1 pp in the consensus share (docs/VALIDATION.md §1), so
+//! the perturbation on the walk is a step of 150 ticks (1.5 m).
 
 use std::path::Path;
 
 use roost_core::{Experiment, Profile, Scenario};
-use roost_report::compare::{Comparison, Outcome, SIGNIFICANCE};
+use roost_report::compare::{comparison_text, family_p, Comparison, Outcome, SIGNIFICANCE};
 use roost_report::reference::Reference;
 
-/// roost's runs of the reference condition, seeds 1..=runs, on two threads.
+/// The N = 20 reference conditions: file, arena, informed share.
+const CONDITIONS: [(&str, Experiment, f64); 7] = [
+    ("I-N20-rho0", Experiment::I, 0.0),
+    ("I-N20-rho0.2", Experiment::I, 0.2),
+    ("I-N20-rho0.5", Experiment::I, 0.5),
+    ("sites3-N20-rho0", Experiment::II, 0.0),
+    ("sites4-N20-rho0", Experiment::III, 0.0),
+    ("sites3-N20-rho0.3", Experiment::II, 0.3),
+    ("sites4-N20-rho0.3", Experiment::III, 0.3),
+];
+
+/// roost's runs of a scenario, seeds 1..=runs, on two threads.
 fn roost_runs(scenario: &Scenario, runs: u64) -> Vec<Outcome> {
     let seeds: Vec<u64> = (1..=runs).collect();
     let mut out: Vec<(u64, Outcome)> = std::thread::scope(|s| {
@@ -35,41 +51,64 @@ fn roost_runs(scenario: &Scenario, runs: u64) -> Vec<Outcome> {
     out.into_iter().map(|(_, o)| o).collect()
 }
 
+/// Every condition, roost's scenario changed by `change`, against its
+/// reference file.
+fn comparisons(label: &str, change: impl Fn(&mut Scenario)) -> Vec<Comparison> {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/argos");
+    CONDITIONS
+        .iter()
+        .map(|&(name, arena, informed)| {
+            let reference = Reference::read(&data.join(format!("{name}.jsonl"))).unwrap();
+            let mut scenario = Scenario::preset(arena, 20, informed, Profile::Argos2018).unwrap();
+            // The set-up is the reference's own.
+            assert_eq!(
+                roost_report::compare::setup_difference(&scenario, &reference.setup),
+                None,
+                "{name}"
+            );
+            assert!(
+                reference.runs.len() >= 20,
+                "{name}: {} reference runs",
+                reference.runs.len()
+            );
+            change(&mut scenario);
+            Comparison::new(&reference, label, "argos-2018", roost_runs(&scenario, 100))
+        })
+        .collect()
+}
+
+/// Whether the suite tells the runs apart from the references.
+fn told_apart(comparisons: &[Comparison]) -> bool {
+    let (p, tests) = family_p(comparisons);
+    eprintln!(
+        "{}: corrected p = {p:.2e} over {tests} tests",
+        comparisons[0].cell
+    );
+    p < SIGNIFICANCE
+}
+
 #[test]
-fn argos_2018_matches_argos_at_n_20_without_informed_robots() {
-    let path =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/argos/I-N20-rho0.jsonl");
-    let reference = Reference::read(&path).unwrap();
-    let scenario = Scenario::preset(Experiment::I, 20, 0.0, Profile::Argos2018).unwrap();
-    // The set-up is the reference's own.
-    assert_eq!(
-        roost_report::compare::setup_difference(&scenario, &reference.setup),
-        None
-    );
+fn argos_2018_is_not_told_apart_from_argos_and_two_moderate_perturbations_are() {
+    let real = comparisons("argos-2018", |_| {});
     assert!(
-        reference.runs.len() >= 10,
-        "{} reference runs",
-        reference.runs.len()
+        !told_apart(&real),
+        "roost differs from ARGoS:\n{}",
+        comparison_text(&real)
     );
-    let c = Comparison::new(
-        &reference,
-        "arena=I;robots=20;informed=0.0",
-        "argos-2018",
-        roost_runs(&scenario, 100),
-    );
-    let t = c.tests();
-    let table = roost_report::compare::comparison_table(std::slice::from_ref(&c)).to_text();
+    // A leave period of 20 ticks (the paper's, not the code's 2).
+    let leave = comparisons("leave period 20", |s| s.params.controller.leave_period = 20);
     assert!(
-        t.min_p() >= SIGNIFICANCE,
-        "roost differs from ARGoS:\n{table}"
+        told_apart(&leave),
+        "a leave period of 20 passed as ARGoS:\n{}",
+        comparison_text(&leave)
     );
-    // And the test has power: a swarm that cannot aggregate (b = 0, so
-    // P_leave = 1 whatever the neighbours) is told apart.
-    let mut lonely = scenario.clone();
-    lonely.params.controller.b = 0.0;
-    let c = Comparison::new(&reference, "lonely", "argos-2018", roost_runs(&lonely, 30));
+    // Straight steps of 150 ticks (1.5 m) instead of 1,500.
+    let step = comparisons("straight step 150", |s| {
+        s.params.controller.step_ticks = 150
+    });
     assert!(
-        !c.tests().consistent(),
-        "a non-aggregating swarm passed as ARGoS"
+        told_apart(&step),
+        "straight steps of 150 ticks passed as ARGoS:\n{}",
+        comparison_text(&step)
     );
 }

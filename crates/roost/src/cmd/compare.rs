@@ -33,7 +33,7 @@ pub fn main(args: CompareArgs) -> Result<()> {
         out: args.out,
     };
     let c = roost_pipeline::compare(&opts, &crate::progress::on_stderr(false))?;
-    super::out_raw(&c.table.to_text())?;
+    super::out_raw(&c.text)?;
     if let Some(out) = &opts.out {
         note!(
             "roost compare: wrote {} files to {}",
