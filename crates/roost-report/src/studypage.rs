@@ -6,12 +6,13 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::equivalence::share_difference;
 use crate::html::{Block, FigureRef};
 use crate::markup::Table;
 use crate::plots::{self, BoxGroup, Frame, HeatCell, HeatPanel, ShareLine, LINES};
-use crate::stats::Proportion;
+use crate::stats::{Proportion, Z95};
 use crate::study::Study;
-use crate::survey::{difference, Layout, Share, Survey};
+use crate::survey::{Layout, Share, Survey};
 use crate::ReportError;
 
 /// Picks the shares one figure draws.
@@ -46,7 +47,9 @@ fn plan_name(study: &Study) -> Option<String> {
 }
 
 /// The table of every cell: axis values, runs, each share with its
-/// interval, the median time to consensus and the median Φ of each kind.
+/// interval, the time to consensus (the median of the runs that reach it,
+/// and the restricted mean over the run, censored runs included) and the
+/// median Φ of each kind.
 pub fn cell_table(s: &Survey) -> Table {
     let mut columns: Vec<String> = s.axes.iter().map(|a| a.key.clone()).collect();
     columns.extend(["runs".to_string(), "planned".to_string()]);
@@ -56,7 +59,8 @@ pub fn cell_table(s: &Survey) -> Table {
     }
     columns.extend([
         "> 90 % reached".to_string(),
-        "median time to > 90 % (s)".to_string(),
+        "median time to > 90 % of those reaching it (s)".to_string(),
+        "restricted mean time to > 90 % (s, ± 95 %)".to_string(),
     ]);
     columns.extend(s.kinds.iter().map(|(k, _)| format!("median Φ_{k}")));
     let mut t = Table {
@@ -76,6 +80,7 @@ pub fn cell_table(s: &Survey) -> Table {
             c.median_time()
                 .map_or_else(String::new, |t| format!("{t:.0}")),
         );
+        row.push(c.describe_mean_time());
         for k in 0..s.kinds.len() {
             row.push(
                 c.phi_box(k)
@@ -135,9 +140,10 @@ pub fn contrasts_table(s: &Survey) -> Table {
         let (first, last) = (&values[0], &values[values.len() - 1]);
         for (k, sh) in s.shares.iter().enumerate() {
             let (p0, p1) = (s.pooled(k, a, first), s.pooled(k, a, last));
-            let Some((d, lo, hi)) = difference(&p1, &p0) else {
+            let Some(diff) = share_difference(p1.k, p1.n, p0.k, p0.n, Z95) else {
                 continue;
             };
+            let (d, lo, hi) = (diff.estimate, diff.lo, diff.hi);
             let f = |p: &Proportion| {
                 p.estimate()
                     .map_or_else(String::new, |e| format!("{:.1}", 100.0 * e))
@@ -433,7 +439,7 @@ pub fn study_section(study: &Study, out: &Path) -> Result<StudySection, ReportEr
         blocks.push(Block::Figure(fig(
             "study-time",
             title,
-            "Tukey box plots over the runs of each cell that formed a > 90 % aggregate; the cell table gives how many did.".into(),
+            "Tukey box plots over the runs of each cell that formed a > 90 % aggregate (a description conditional on reaching one); the cell table gives how many did and the restricted mean time, which counts the others as censored.".into(),
         )));
     } else if let (Some(x), Some(y)) = (layout.x, layout.y) {
         let (xa, ya) = (&s.axes[x], &s.axes[y]);
@@ -508,12 +514,12 @@ pub fn study_section(study: &Study, out: &Path) -> Result<StudySection, ReportEr
         let t_max = s
             .cells
             .iter()
-            .filter_map(|c| c.median_time())
+            .filter_map(|c| c.mean_time())
             .fold(1.0, f64::max);
         let panels = heat_panels(&s, &layout, |c| HeatCell {
-            value: c.median_time(),
+            value: c.mean_time(),
             text: vec![
-                c.median_time()
+                c.mean_time()
                     .map_or_else(|| "–".into(), |t| format!("{t:.0}")),
                 format!("{}/{}", c.times.len(), c.runs),
             ],
@@ -526,7 +532,9 @@ pub fn study_section(study: &Study, out: &Path) -> Result<StudySection, ReportEr
                 &ya.key,
                 "runs",
                 "reached",
-                "median time (s)",
+                "median time of those reaching it (s)",
+                "restricted mean time (s)",
+                "standard error (s)",
             ],
         );
         for c in &s.cells {
@@ -543,10 +551,14 @@ pub fn study_section(study: &Study, out: &Path) -> Result<StudySection, ReportEr
                 c.times.len().to_string(),
                 c.median_time()
                     .map_or_else(String::new, |t| format!("{t:.1}")),
+                c.restricted_mean
+                    .map_or_else(String::new, |(m, _)| format!("{m:.1}")),
+                c.restricted_mean
+                    .map_or_else(String::new, |(_, se)| format!("{se:.1}")),
             ]);
         }
         put(&mut files, "data/study-time.csv", &csv.to_csv())?;
-        let title = format!("Median time to the first > 90 % aggregate over ({xl}, {yl})");
+        let title = format!("Restricted mean time to the first > 90 % aggregate over ({xl}, {yl})");
         files.extend(plots::heat_figure(
             &title,
             (&xl, &xa.values),
@@ -559,7 +571,7 @@ pub fn study_section(study: &Study, out: &Path) -> Result<StudySection, ReportEr
         blocks.push(Block::Figure(fig(
             "study-time",
             title,
-            format!("Each cell: the median over the runs that formed a > 90 % aggregate (s), and how many of its runs did; –: none did.{panels_note}"),
+            format!("Each cell: the mean time to a > 90 % aggregate over the run (s; Kaplan–Meier, a run that never forms one counted as censored at its end), and how many of its runs formed one.{panels_note} The CSV also gives the median of the runs that did."),
         )));
     }
     let cells = cell_table(&s);

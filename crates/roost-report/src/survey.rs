@@ -8,10 +8,19 @@
 //! - the share of runs won by each kind (the run ends with its largest
 //!   aggregate, over 90 % of the swarm, on a site of that kind), and of
 //!   runs with no consensus, each with its Wilson interval;
+//! - for each kind that some robots reject (informed robots, groups), the
+//!   share of runs won among the robots *eligible* for it: an aggregate on
+//!   one of its sites holding over 90 % of the robots that accept it,
+//!   Φ_k / (1 − the share rejecting k) > 0.9, so that a dissenting
+//!   minority does not make a win impossible by definition;
 //! - for each kind with two or more sites, the share of runs that end
 //!   with at least two aggregates of that kind of at least 10 % of N each
 //!   ("split");
-//! - Φ per kind and the time to the first > 90 % aggregate.
+//! - Φ per kind and the time to the first > 90 % aggregate: the median of
+//!   the runs that reach one (a conditional description), and the
+//!   restricted mean over the run from the Kaplan–Meier curve, which
+//!   counts a run that never reaches one as censored at its end (the
+//!   measure to compare).
 //!
 //! [`crate::plots`] draws them by the number of varying axes: one gives
 //! lines with intervals and box plots, two a heat map per measure with
@@ -20,7 +29,8 @@
 
 use std::collections::BTreeMap;
 
-use crate::stats::{quantile_sorted, sorted, BoxStats, Proportion};
+use crate::equivalence::Survival;
+use crate::stats::{quantile_sorted, sorted, BoxStats, Proportion, Z95};
 use crate::study::{RunRecord, Study};
 
 /// A split aggregate holds at least this fraction of the swarm.
@@ -62,6 +72,9 @@ pub enum Share {
     Wins(String),
     /// Runs with no > 90 % aggregate at the end.
     NoConsensus,
+    /// Runs that end with over 90 % of the robots that accept this kind
+    /// on one of its sites.
+    EligibleWins(String),
     /// Runs ending with two or more aggregates of this kind of at least
     /// 10 % of N each.
     Split(String),
@@ -73,6 +86,7 @@ impl Share {
         match self {
             Share::Wins(k) => format!("P({k} wins)"),
             Share::NoConsensus => "P(no consensus)".into(),
+            Share::EligibleWins(k) => format!("P({k} wins among eligible)"),
             Share::Split(k) => format!("P(two {k} aggregates ≥ 10 %)"),
         }
     }
@@ -82,6 +96,7 @@ impl Share {
         match self {
             Share::Wins(k) => format!("wins-{}", crate::file_tag(k)),
             Share::NoConsensus => "no-consensus".into(),
+            Share::EligibleWins(k) => format!("eligible-wins-{}", crate::file_tag(k)),
             Share::Split(k) => format!("split-{}", crate::file_tag(k)),
         }
     }
@@ -105,6 +120,10 @@ pub struct CellStats {
     pub phis: Vec<Vec<f64>>,
     /// Time to the first > 90 % aggregate, s, of the runs that had one.
     pub times: Vec<f64>,
+    /// The restricted mean time to the first > 90 % aggregate over the
+    /// run, s, with its standard error (Kaplan–Meier, a run without one
+    /// censored at its end); `None` without runs.
+    pub restricted_mean: Option<(f64, f64)>,
 }
 
 impl CellStats {
@@ -122,6 +141,17 @@ impl CellStats {
     pub fn time_box(&self) -> Option<BoxStats> {
         BoxStats::new(&self.times)
     }
+
+    /// The restricted mean time, s.
+    pub fn mean_time(&self) -> Option<f64> {
+        self.restricted_mean.map(|(m, _)| m)
+    }
+
+    /// "4,210 ± 380": the restricted mean time with its 95 % half-width, s.
+    pub fn describe_mean_time(&self) -> String {
+        self.restricted_mean
+            .map_or_else(String::new, |(m, se)| format!("{m:.0} ± {:.0}", Z95 * se))
+    }
 }
 
 /// What a study varies and what each of its cells gave.
@@ -137,6 +167,49 @@ pub struct Survey {
     pub shares: Vec<Share>,
     /// The cells, in plan order.
     pub cells: Vec<CellStats>,
+}
+
+/// Whether run `r` ends with over 90 % of the robots eligible for `kind`
+/// (all but the `rejecting` ones) on one of its sites.
+pub fn eligible_win(r: &RunRecord, kind: &str, rejecting: u32) -> bool {
+    let eligible = r.robots.saturating_sub(rejecting);
+    let best = r
+        .final_counts
+        .iter()
+        .zip(&r.site_kinds)
+        .filter(|(_, k)| k.as_str() == kind)
+        .map(|(&n, _)| n)
+        .max()
+        .unwrap_or(0);
+    eligible > 0 && f64::from(best) > roost_core::metrics::CONSENSUS_FRACTION * f64::from(eligible)
+}
+
+/// The robots of a cell that reject each kind, by kind name, from the
+/// cell's scenario (none known: none rejects).
+fn rejecting_of(study: &Study) -> BTreeMap<String, BTreeMap<String, u32>> {
+    study
+        .cells
+        .iter()
+        .filter_map(|c| {
+            let s = c.scenario()?;
+            let masks = s.group_masks();
+            let by_kind = s
+                .arena
+                .kinds
+                .iter()
+                .enumerate()
+                .map(|(k, kind)| {
+                    let n: u32 = masks
+                        .iter()
+                        .filter(|(_, mask)| mask & (1 << k) == 0)
+                        .map(|(count, _)| count)
+                        .sum();
+                    (kind.name.clone(), n.min(s.robots))
+                })
+                .collect();
+            Some((c.key.clone(), by_kind))
+        })
+        .collect()
 }
 
 /// Whether run `r` ends with at least two aggregates on sites of kind
@@ -205,8 +278,21 @@ impl Survey {
                 }
             }
         }
+        let rejecting = rejecting_of(study);
+        let rejected = |kind: &str| {
+            rejecting
+                .values()
+                .any(|r| r.get(kind).is_some_and(|&n| n > 0))
+        };
         let mut shares: Vec<Share> = kinds.iter().map(|(k, _)| Share::Wins(k.clone())).collect();
         shares.push(Share::NoConsensus);
+        // Wins among the eligible, for the kinds some robots reject.
+        shares.extend(
+            kinds
+                .iter()
+                .filter(|(k, _)| rejected(k))
+                .map(|(k, _)| Share::EligibleWins(k.clone())),
+        );
         // Splits in kind order.
         shares.extend(
             kinds
@@ -239,6 +325,14 @@ impl Survey {
                         Proportion::count(runs.iter(), |r| match s {
                             Share::Wins(k) => r.winner.as_deref() == Some(k.as_str()),
                             Share::NoConsensus => r.winner.is_none(),
+                            Share::EligibleWins(k) => {
+                                let n = rejecting
+                                    .get(key.as_str())
+                                    .and_then(|m| m.get(k))
+                                    .copied()
+                                    .unwrap_or(0);
+                                eligible_win(r, k, n)
+                            }
                             Share::Split(k) => split(r, k),
                         })
                     })
@@ -255,6 +349,17 @@ impl Survey {
                     .iter()
                     .filter_map(|r| r.first_tick_over_90.map(|t| t as f64 / 10.0))
                     .collect();
+                // Runs of a cell share their length; the shortest bounds
+                // the window if they do not.
+                let restricted_mean = runs.iter().map(|r| r.ticks).min().map(|ticks| {
+                    let window = ticks as f64 / 10.0;
+                    let events: Vec<Option<f64>> = runs
+                        .iter()
+                        .map(|r| r.first_tick_over_90.map(|t| t as f64 / 10.0))
+                        .collect();
+                    let (mean, var) = Survival::new(&events, window).restricted_mean(window);
+                    (mean, var.sqrt())
+                });
                 CellStats {
                     key: key.clone(),
                     values,
@@ -263,6 +368,7 @@ impl Survey {
                     shares,
                     phis,
                     times,
+                    restricted_mean,
                 }
             })
             .collect();
@@ -359,27 +465,81 @@ pub struct Layout {
     pub panels: Vec<usize>,
 }
 
-/// Newcombe's hybrid score interval (his method 10) for the difference of
-/// two independent proportions p1 − p2, from their Wilson intervals.
-pub fn difference(a: &Proportion, b: &Proportion) -> Option<(f64, f64, f64)> {
-    let (p1, (l1, u1)) = (a.estimate()?, a.wilson()?);
-    let (p2, (l2, u2)) = (b.estimate()?, b.wilson()?);
-    let d = p1 - p2;
-    let lo = d - ((p1 - l1).powi(2) + (u2 - p2).powi(2)).sqrt();
-    let hi = d + ((u1 - p1).powi(2) + (p2 - l2).powi(2)).sqrt();
-    Some((d, lo, hi))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    use crate::study::StudyCell;
+    use roost_core::{Experiment, Profile, Scenario};
+
+    /// A run of arena I ending with `black` and `white` robots on its two
+    /// sites, reaching > 90 % at `first` ticks.
+    fn run(cell: &str, black: u32, white: u32, first: Option<u64>) -> RunRecord {
+        let counts = vec![black, white];
+        let (site_kinds, kinds, winner) = RunRecord::paper_kinds(
+            &counts,
+            &[roost_core::Colour::Black, roost_core::Colour::White],
+            20,
+        );
+        RunRecord {
+            run_id: 0,
+            arena: Some(Experiment::I),
+            robots: 20,
+            informed: 0.0,
+            seed: 1,
+            ticks: 100_000,
+            sample_every: 100,
+            phi_b: f64::from(black) / 20.0,
+            phi_w: f64::from(white) / 20.0,
+            first_tick_over_90: first,
+            final_counts: counts,
+            site_kinds,
+            kinds,
+            winner,
+            cell: cell.into(),
+            variant: 0,
+        }
+    }
+
     #[test]
-    fn newcombe_interval_brackets_the_difference() {
-        let (d, lo, hi) = difference(&Proportion::new(30, 40), &Proportion::new(10, 40)).unwrap();
-        assert!((d - 0.5).abs() < 1e-12);
-        // Newcombe (1998), method 10, recomputed by hand: about [0.29, 0.65].
-        assert!(lo > 0.28 && lo < 0.32, "{lo}");
-        assert!(hi > 0.63 && hi < 0.67, "{hi}");
+    fn wins_among_the_eligible_discount_the_robots_that_reject_the_kind() {
+        // ρ_I = 0.2: 4 of 20 robots reject white. 16 on white is 80 % of
+        // the swarm (no win) but every eligible robot (a win among them).
+        let scenario = Scenario::preset(Experiment::I, 20, 0.2, Profile::Paper).unwrap();
+        let cell = StudyCell {
+            key: "c".into(),
+            index: 0,
+            arena: Some(Experiment::I),
+            robots: 20,
+            informed: 0.2,
+            profile: "paper".into(),
+            replicates: 3,
+            axes: vec![],
+            variant: 0,
+            scenario_toml: roost_input::scenario_to_toml(&scenario),
+        };
+        let study = Study {
+            runs: vec![
+                run("c", 0, 16, None),
+                run("c", 19, 0, Some(30_000)),
+                run("c", 3, 14, None),
+            ],
+            cells: vec![cell],
+            ..Study::default()
+        };
+        let s = Survey::new(&study);
+        let at = |share: Share| s.shares.iter().position(|x| *x == share).unwrap();
+        let c = &s.cells[0];
+        assert_eq!(c.shares[at(Share::Wins("white".into()))].k, 0);
+        assert_eq!(c.shares[at(Share::EligibleWins("white".into()))].k, 1);
+        assert_eq!(c.shares[at(Share::Wins("black".into()))].k, 1);
+        // Nobody rejects black: no eligible share for it.
+        assert!(!s.shares.contains(&Share::EligibleWins("black".into())));
+        // The restricted mean counts the two runs that never reach 90 % as
+        // censored at 10,000 s: (3,000 + 10,000 + 10,000) / 3.
+        let (mean, se) = c.restricted_mean.unwrap();
+        assert!((mean - 23_000.0 / 3.0).abs() < 1e-9, "{mean}");
+        assert!(se > 0.0);
+        assert_eq!(c.median_time(), Some(3_000.0));
     }
 }
