@@ -28,7 +28,7 @@ use crate::params::{
     ControllerParams, ObstacleReaction, OverSiteWalk, Params, Perception, RejectedSite,
     StepCounter, TurnEnd, TurnExecution, Walk, WalkInLimit,
 };
-use crate::rng::{wrapped_cauchy, Pcg32};
+use crate::rng::{wrapped_cauchy, HighSays, Pcg32, Threshold};
 use crate::scenario::{KindMask, ALL_KINDS};
 pub use crate::state::{Motion, State};
 
@@ -626,23 +626,56 @@ impl Brain {
             return 0;
         }
         let mut rng = self.rng.clone();
-        let mut draws = [0.0f64; LOOKAHEAD];
-        let mut lowest = 1.0f64;
-        for u in &mut draws[..ahead] {
-            *u = rng.uniform();
-            lowest = lowest.min(*u);
+        let mut high = [0u32; LOOKAHEAD];
+        let mut lowest = u32::MAX;
+        for hi in &mut high[..ahead] {
+            *hi = rng.uniform_high();
+            lowest = lowest.min(*hi);
         }
         // P_leave(n) does not increase with n (b >= 0), so a draw u is a
         // stay at the count heard exactly when u >= P_leave(heard), and the
         // lowest draw needs the most messages: one table search, not one a
-        // draw. A draw below every entry leaves whatever it hears.
+        // draw (on the lowest high output, a lower bound of the lowest
+        // draw, which can only count further). A draw below every entry
+        // leaves whatever it hears.
         let table = &cfg.leave_table;
-        let most = cfg
-            .leave_threshold(lowest)
-            .unwrap_or(table.len() as u32 - 1);
+        let floor = f64::from(lowest) * (1.0 / (1u64 << 32) as f64);
+        let most = cfg.leave_threshold(floor).unwrap_or(table.len() as u32 - 1);
         let heard = (io.stay_messages(most) as usize).min(table.len() - 1);
-        let p = table[heard];
-        draws[..ahead].iter().take_while(|&&u| u >= p).count() as u32
+        let stay = Threshold::new(table[heard]);
+        let high = &high[..ahead];
+        let certain = high
+            .iter()
+            .position(|&hi| stay.high(hi) != HighSays::AtLeast)
+            .unwrap_or(ahead);
+        if certain < ahead && stay.high(high[certain]) == HighSays::Undecided {
+            // The low output of that draw decides (about one draw in 2³²):
+            // read it again, and go on from there.
+            let mut at = self.rng.clone();
+            at.skip_uniforms(certain as u64);
+            let (hi, lo) = (at.next_u32(), at.next_u32());
+            if stay.decide(hi, lo) {
+                return self.certain_after(certain + 1, stay, high);
+            }
+        }
+        certain as u32
+    }
+
+    /// [`Brain::certain_stays`] on from draw `from`, a certain stay decided
+    /// by its low output: the rare path, each draw in full.
+    #[cold]
+    fn certain_after(&self, from: usize, stay: Threshold, high: &[u32]) -> u32 {
+        let mut at = self.rng.clone();
+        at.skip_uniforms(from as u64);
+        let mut certain = from;
+        for _ in &high[from..] {
+            let (hi, lo) = (at.next_u32(), at.next_u32());
+            if !stay.decide(hi, lo) {
+                break;
+            }
+            certain += 1;
+        }
+        certain as u32
     }
 
     /// Brings a robot that promised quiet at tick `since` up to tick `now`

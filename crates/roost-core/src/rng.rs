@@ -11,6 +11,67 @@ use std::f64::consts::PI;
 
 const PCG_MULTIPLIER: u64 = 6_364_136_223_846_793_005;
 
+/// The PCG-XSH-RR output of a state.
+#[inline(always)]
+fn output(old: u64) -> u32 {
+    let xorshifted = (((old >> 18) ^ old) >> 27) as u32;
+    let rot = (old >> 59) as u32;
+    xorshifted.rotate_right(rot)
+}
+
+/// A threshold p for uniforms drawn by [`Pcg32::uniform`], in the form
+/// that compares with their high output: u ≥ p is bits ≥ ⌈p 2⁵³⌉ (the
+/// uniform is bits × 2⁻⁵³, and p × 2⁵³ is exact), and bits is the high
+/// output × 2²¹ plus the low output's top 21 bits, so the high output
+/// decides unless it equals the threshold's top 32 bits.
+#[derive(Clone, Copy, Debug)]
+pub struct Threshold {
+    /// ⌈p 2⁵³⌉, clamped to 0..=2⁵³.
+    bits: u64,
+}
+
+/// What the high output of a uniform says about u ≥ p.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HighSays {
+    /// u ≥ p.
+    AtLeast,
+    /// u < p.
+    Below,
+    /// The low output decides ([`Threshold::decide`]).
+    Undecided,
+}
+
+impl Threshold {
+    /// The threshold p.
+    pub fn new(p: f64) -> Threshold {
+        const SCALE: f64 = (1u64 << 53) as f64;
+        let bits = if p * SCALE <= 0.0 {
+            0
+        } else if p >= 1.0 {
+            1 << 53
+        } else {
+            (p * SCALE).ceil() as u64
+        };
+        Threshold { bits }
+    }
+
+    /// What a uniform's high output `hi` says.
+    #[inline(always)]
+    pub fn high(&self, hi: u32) -> HighSays {
+        match u64::from(hi).cmp(&(self.bits >> 21)) {
+            std::cmp::Ordering::Greater => HighSays::AtLeast,
+            std::cmp::Ordering::Less => HighSays::Below,
+            std::cmp::Ordering::Equal if self.bits & ((1 << 21) - 1) == 0 => HighSays::AtLeast,
+            std::cmp::Ordering::Equal => HighSays::Undecided,
+        }
+    }
+
+    /// Whether u ≥ p, from both outputs.
+    pub fn decide(&self, hi: u32, lo: u32) -> bool {
+        (u64::from(hi) << 21 | u64::from(lo) >> 11) >= self.bits
+    }
+}
+
 /// PCG-XSH-RR with 64-bit state and 32-bit output.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Pcg32 {
@@ -78,12 +139,23 @@ impl Pcg32 {
         self.state = old
             .wrapping_mul(PCG_MULTIPLIER)
             .wrapping_add(self.increment);
-        let xorshifted = (((old >> 18) ^ old) >> 27) as u32;
-        let rot = (old >> 59) as u32;
-        xorshifted.rotate_right(rot)
+        output(old)
     }
 
-    /// Uniform in [0, 1) with 53 random bits (two outputs).
+    /// Draws what one [`Pcg32::uniform`] draws, but computes only its high
+    /// output (see [`Threshold`]).
+    #[inline(always)]
+    pub fn uniform_high(&mut self) -> u32 {
+        let hi = self.next_u32();
+        self.state = self
+            .state
+            .wrapping_mul(PCG_MULTIPLIER)
+            .wrapping_add(self.increment);
+        hi
+    }
+
+    /// Uniform in [0, 1) with 53 random bits (two outputs): the high
+    /// output's 32 bits, then the low output's top 21.
     #[inline]
     pub fn uniform(&mut self) -> f64 {
         let hi = u64::from(self.next_u32());
@@ -191,6 +263,40 @@ mod tests {
             got,
             [0xa15c02b7, 0x7b47f409, 0xba1d3330, 0x83d2f293, 0xbfa4784b, 0xcbed606e]
         );
+    }
+
+    #[test]
+    fn a_threshold_compares_as_the_uniform_does_and_the_high_draw_moves_the_stream_as_it() {
+        let mut drawn = Pcg32::for_robot(11, 4);
+        let mut high = drawn.clone();
+        for k in 0..20_000u32 {
+            let mut copy = drawn.clone();
+            let (hi, lo) = (copy.next_u32(), copy.next_u32());
+            let u = drawn.uniform();
+            assert_eq!(high.uniform_high(), hi);
+            assert_eq!(drawn, high);
+            // Thresholds at, just above and just below the draw, where the
+            // low output decides, and far from it.
+            for p in [
+                u,
+                u + f64::EPSILON,
+                u - f64::EPSILON,
+                0.5,
+                1e-9,
+                0.0,
+                1.0,
+                -1.0,
+            ] {
+                let t = Threshold::new(p);
+                let says = match t.high(hi) {
+                    HighSays::AtLeast => true,
+                    HighSays::Below => false,
+                    HighSays::Undecided => t.decide(hi, lo),
+                };
+                assert_eq!(says, u >= p, "draw {k}: u = {u}, p = {p}");
+                assert_eq!(t.decide(hi, lo), u >= p);
+            }
+        }
     }
 
     #[test]
