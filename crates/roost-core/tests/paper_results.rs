@@ -4,6 +4,7 @@
 //! sites had kinds (main at 721265f), for both profiles, informed robots
 //! and a noisy ground sensor. A change in any bit of any of them fails.
 
+use roost_core::params::Walk;
 use roost_core::{Experiment, Profile, Scenario, World};
 
 /// FNV-1a over 64-bit words.
@@ -144,4 +145,28 @@ fn best_of_two_is_arena_one_bit_for_bit() {
     two.ticks = one.ticks;
     assert_eq!(two.arena, one.arena);
     assert_eq!(fingerprint(&one, 5), fingerprint(&two, 5));
+}
+
+/// The walks other than the paper's, pinned as they are since the Lévy
+/// walk draws a step's length with the turn before it (92ca6d0; the
+/// exploration study of docs/STUDIES.md (d) was run with it). A change to
+/// either walk's draws is a model change: note it in CHANGELOG.md.
+#[test]
+fn the_other_walks_give_todays_results_bit_for_bit() {
+    let walk = |walk, profile| {
+        let mut s = scenario(Experiment::I, 20, 0.2, profile, 30_000);
+        s.params.controller.walk = walk;
+        s
+    };
+    let got = [
+        fingerprint(&walk(Walk::Correlated, Profile::Paper), 8),
+        fingerprint(&walk(Walk::Levy, Profile::Paper), 9),
+        fingerprint(&walk(Walk::Levy, Profile::Argos2018), 10),
+    ];
+    println!("other walks: {got:#018x?}");
+    assert_eq!(
+        got,
+        [0x702ed417826cda0f, 0xcafedbd846a309a3, 0x976d5e0a974fb646],
+        "a walk's run changed"
+    );
 }
