@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use roost_core::{Colour, Experiment};
 
 use crate::markup::Table;
-use crate::stats::{quantile_sorted, sorted, spearman, Proportion};
+use crate::stats::{quantile_sorted, sorted, spearman, BoxStats, Proportion};
 use crate::study::{fmt_rho, CellKey, RunRecord, Study};
 use crate::tables::above;
 
@@ -65,6 +65,7 @@ pub const RULES: &[(&str, &str)] = &[
     ("I-b", "Among those > 90 % runs at ρ_I = 0, the share on black. Reproduced iff our Wilson 95 % interval contains 50 % (no detectable colour bias)."),
     ("I-c", "At ρ_I = 0.1, among runs whose largest aggregate has a colour (Φ_b ≠ Φ_w), the share where it is black. Reproduced iff the Wilson 95 % lower bound exceeds 50 %."),
     ("I-d", "Pooled over the cells ρ_I ≥ 0.2 (N = 20, 50) or ρ_I ≥ 0.3 (N = 100), the share of runs with Φ_b > 0.9. Reproduced iff every run has Φ_b > 0.9 (the paper says every run; no tolerance)."),
+    ("I-d-drawn", "The same claim read as the paper's figure 2 draws it: per cell ρ_I ≥ 0.2 (N = 20, 50) or ≥ 0.3 (N = 100), the notched Tukey box plot of Φ_b with its fliers hidden, as the authors' script draws it (matplotlib `boxplot(sym='', notch=True)`: quartiles by linear interpolation, whiskers to the last run within 1.5 IQR, notch median ± 1.57 IQR/√n). Reproduced iff in every cell the box, whiskers and notch lie above 0.9 (the figure then shows every run on black, whatever its hidden fliers)."),
     ("I-e", "Accuracy: per cell, the share of runs with Φ_b > 0.9 against ρ_I over the whole grid. Reproduced iff Spearman's rank correlation is ≥ 0.5 and the Wilson intervals at the lowest and highest ρ_I do not overlap."),
     ("I-f", "Speed: per cell, the median first tick with a > 90 % aggregate (runs that never get there count as reaching it after the end of the run) against ρ_I. Reproduced iff Spearman's rank correlation is ≤ −0.5. Interval: interquartile range at the ends."),
     ("II-a", "At ρ_I = 0, among runs whose largest aggregate has a colour, the share where it is white. Reproduced iff the Wilson 95 % lower bound exceeds 50 %."),
@@ -219,6 +220,13 @@ pub fn validate(study: &Study) -> Vec<Check> {
             &p,
             |p| p.k == p.n,
         ));
+        out.push(drawn_on_black_check(
+            study,
+            &cells,
+            &rhos_of(a1, n),
+            n,
+            from,
+        ));
     }
     for n in [20u32, 50, 100] {
         out.push(accuracy_check(study, &cells, &rhos_of(a1, n), n));
@@ -300,6 +308,71 @@ pub fn validate(study: &Study) -> Vec<Check> {
         |p| p.wilson().is_some_and(|(lo, _)| lo >= 0.1),
     ));
     out
+}
+
+/// The lowest point a notched Tukey box plot with hidden fliers draws:
+/// the lower whisker's end, or the notch's lower end when it reaches
+/// below (matplotlib draws a notch past the box).
+pub fn lowest_drawn(b: &BoxStats) -> f64 {
+    let notch = b.median - 1.57 * (b.q3 - b.q1) / (b.n as f64).sqrt();
+    b.whisker_lo.min(notch)
+}
+
+/// I-d as drawn: every box of Φ_b from the threshold on lies above 0.9.
+fn drawn_on_black_check(
+    study: &Study,
+    cells: &BTreeMap<CellKey, Vec<usize>>,
+    rhos: &[u32],
+    n: u32,
+    from: u32,
+) -> Check {
+    let a1 = Experiment::I;
+    let boxes: Vec<(u32, BoxStats, Proportion)> = rhos
+        .iter()
+        .filter(|&&r| r >= from)
+        .filter_map(|&r| {
+            let key = CellKey {
+                variant: 0,
+                arena: a1.number(),
+                robots: n,
+                rho_milli: r,
+            };
+            let runs = runs_in(study, cells, key);
+            let phi: Vec<f64> = runs.iter().map(|r| r.phi_b).collect();
+            let on_black = Proportion::count(&runs, |r| above(r.phi_b, r.robots, 0.9));
+            BoxStats::new(&phi).map(|b| (r, b, on_black))
+        })
+        .collect();
+    let worst = boxes
+        .iter()
+        .min_by(|x, y| lowest_drawn(&x.1).total_cmp(&lowest_drawn(&y.1)));
+    let above_all = boxes.iter().filter(|b| lowest_drawn(&b.1) > 0.9).count();
+    Check {
+        id: format!("I-d-drawn N={n}"),
+        claim: format!(
+            "ρ_I ≥ {}: every run ends with > 90 % on black, as figure 2 draws it",
+            fmt_rho(from)
+        ),
+        paper: "every box above 0.9".into(),
+        ours: match worst {
+            Some((r, b, _)) => format!(
+                "{above_all} of {} boxes above 0.9; lowest drawn {:.2} (ρ_I = {})",
+                boxes.len(),
+                lowest_drawn(b),
+                fmt_rho(*r)
+            ),
+            None => "no runs".into(),
+        },
+        interval: worst.map_or_else(
+            || "–".into(),
+            |(_, _, p)| format!("runs with Φ_b > 0.9 there: {} {}", share(p), ci(p)),
+        ),
+        verdict: if boxes.is_empty() {
+            Verdict::NoData
+        } else {
+            Verdict::of(above_all == boxes.len())
+        },
+    }
 }
 
 fn accuracy_check(
@@ -578,6 +651,36 @@ mod tests {
         // One run of 20 at rho_I = 0.5 with 17 of 20 on black: no tolerance.
         runs.push((I, 20, 0.5, vec![17, 0], None));
         assert_eq!(verdict(&study(&runs), "I-d N=20"), Verdict::NotReproduced);
+    }
+
+    #[test]
+    fn i_d_as_drawn_hides_the_fliers_of_a_box_that_sits_at_one() {
+        // 16 of 20 runs at 1.0 and 4 at 0: the quartiles are 1 (the first
+        // by interpolation at 4.75 of 19), the IQR is 0, so the whiskers and
+        // the notch sit at 1 and the four runs are hidden fliers.
+        let mut runs = repeat(16, (I, 20, 0.2, vec![20, 0], Some(100)));
+        runs.extend(repeat(4, (I, 20, 0.2, vec![0, 20], Some(100))));
+        let s = study(&runs);
+        assert_eq!(verdict(&s, "I-d N=20"), Verdict::NotReproduced);
+        assert_eq!(verdict(&s, "I-d-drawn N=20"), Verdict::Reproduced);
+        // Six at 0: the first quartile falls to 0, the box reaches below
+        // 0.9.
+        let mut runs = repeat(14, (I, 20, 0.2, vec![20, 0], Some(100)));
+        runs.extend(repeat(6, (I, 20, 0.2, vec![0, 20], Some(100))));
+        assert_eq!(
+            verdict(&study(&runs), "I-d-drawn N=20"),
+            Verdict::NotReproduced
+        );
+        // A box from 0.95 to 1 with a median of 0.975: its notch reaches
+        // 0.975 − 1.57 · 0.05 / √20 = 0.957 and its whisker 0.95, above.
+        let mut runs = repeat(10, (I, 20, 0.2, vec![19, 0], Some(100)));
+        runs.extend(repeat(10, (I, 20, 0.2, vec![20, 0], Some(100))));
+        assert_eq!(
+            verdict(&study(&runs), "I-d-drawn N=20"),
+            Verdict::Reproduced
+        );
+        let b = BoxStats::new(&[0.95, 0.95, 1.0, 1.0]).unwrap();
+        assert!((lowest_drawn(&b) - (0.975 - 1.57 * 0.05 / 2.0)).abs() < 1e-12);
     }
 
     #[test]

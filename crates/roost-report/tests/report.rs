@@ -443,7 +443,7 @@ fn a_synthetic_study_of_full_size_reports_sensibly() {
     let r = build_report(&s, &out, &ReportOptions::default()).unwrap();
     assert_eq!(r.runs, 1980);
     assert!(r.missing_cells.is_empty());
-    assert_eq!(r.checks.len(), 25);
+    assert_eq!(r.checks.len(), 28);
     // The answer first: the summary (its claims and the headline figure)
     // opens the page; the sections follow; the validation in full, the
     // decision rules and the provenance close it.
