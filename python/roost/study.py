@@ -147,8 +147,8 @@ def compare(
     """A store's runs against reference runs (ARGoS), condition by
     condition and pooled, as ``roost compare``: returns a dict with table
     (the text of compare.txt: the per-condition table, the pooled one and
-    the family-wise line), csv (compare.csv, per condition) and files
-    (written under ``out``, compare-pooled.csv among them)."""
+    the family-wise line), csv (compare.csv, per condition), pooled_csv
+    (compare-pooled.csv) and files (written under ``out``)."""
     if isinstance(references, (str, os.PathLike)):
         references = [references]
     observer = _Observer(False)

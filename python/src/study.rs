@@ -238,6 +238,7 @@ fn _compare<'py>(
     let d = PyDict::new(py);
     d.set_item("table", &c.text)?;
     d.set_item("csv", c.table.to_csv())?;
+    d.set_item("pooled_csv", c.pooled.to_csv())?;
     d.set_item("files", paths(&c.files))?;
     Ok(d)
 }

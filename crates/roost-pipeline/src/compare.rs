@@ -3,7 +3,9 @@
 
 use std::path::PathBuf;
 
-use roost_report::compare::{comparison_table, comparison_text, write_comparison, Comparison};
+use roost_report::compare::{
+    comparison_table, comparison_text, pooled, pooled_table, write_comparison, Comparison,
+};
 use roost_report::Table;
 
 use crate::{check_writable, Observer, Result};
@@ -26,6 +28,8 @@ pub struct Comparisons {
     pub comparisons: Vec<Comparison>,
     /// Their per-condition table.
     pub table: Table,
+    /// The conditions pooled by profile (compare-pooled.csv).
+    pub pooled: Table,
     /// The per-condition and pooled tables as text (compare.txt).
     pub text: String,
     /// The files written under `out`.
@@ -40,6 +44,7 @@ pub fn compare(opts: &CompareOptions, _observe: Observer) -> Result<Comparisons>
     let comparisons = roost_report::compare::compare(&opts.store, &opts.references)?;
     let table = comparison_table(&comparisons);
     let text = comparison_text(&comparisons);
+    let pooled = pooled_table(&pooled(&comparisons));
     let files = match &opts.out {
         Some(out) => write_comparison(&comparisons, out)?,
         None => Vec::new(),
@@ -47,6 +52,7 @@ pub fn compare(opts: &CompareOptions, _observe: Observer) -> Result<Comparisons>
     Ok(Comparisons {
         comparisons,
         table,
+        pooled,
         text,
         files,
     })

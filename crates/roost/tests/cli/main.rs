@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
+mod compare;
 mod guard;
 mod limits;
 mod ode;
