@@ -6,7 +6,7 @@ use super::{roost, scratch};
 /// A reference file with the header of tests/data/argos/I-N20-rho0.jsonl
 /// but runs of `ticks` ticks, and `runs` made-up runs that all form a
 /// > 90 % aggregate on black at 500 ticks.
-fn reference(ticks: u64, runs: u64) -> String {
+fn reference_runs(ticks: u64, runs: u64) -> String {
     let committed = std::fs::read_to_string(
         std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("../../tests/data/argos/I-N20-rho0.jsonl"),
@@ -48,7 +48,7 @@ fn compare_prints_each_condition_the_pool_and_the_family_and_writes_the_pooled_c
         String::from_utf8_lossy(&out.stderr)
     );
     let reference = dir.join("I-N20-rho0-short.jsonl");
-    std::fs::write(&reference, reference(2000, 10)).unwrap();
+    std::fs::write(&reference, reference_runs(2000, 10)).unwrap();
     let folder = dir.join("out");
     let out = roost(&[
         "compare",
