@@ -347,6 +347,14 @@ fn drawn_on_black_check(
         .iter()
         .min_by(|x, y| lowest_drawn(&x.1).total_cmp(&lowest_drawn(&y.1)));
     let above_all = boxes.iter().filter(|b| lowest_drawn(&b.1) > 0.9).count();
+    // The threshold as drawn: the smallest ρ_I from which every box lies
+    // above 0.9.
+    let drawn_from = boxes
+        .iter()
+        .rposition(|b| lowest_drawn(&b.1) <= 0.9)
+        .map_or(boxes.first().map(|b| b.0), |k| {
+            boxes.get(k + 1).map(|b| b.0)
+        });
     Check {
         id: format!("I-d-drawn N={n}"),
         claim: format!(
@@ -356,8 +364,12 @@ fn drawn_on_black_check(
         paper: "every box above 0.9".into(),
         ours: match worst {
             Some((r, b, _)) => format!(
-                "{above_all} of {} boxes above 0.9; lowest drawn {:.2} (ρ_I = {})",
+                "{above_all} of {} boxes above 0.9 ({}); lowest drawn {:.2} (ρ_I = {})",
                 boxes.len(),
+                drawn_from.map_or("not the last".into(), |f| format!(
+                    "every one from ρ_I = {}",
+                    fmt_rho(f)
+                )),
                 lowest_drawn(b),
                 fmt_rho(*r)
             ),
@@ -678,6 +690,18 @@ mod tests {
         assert_eq!(
             verdict(&study(&runs), "I-d-drawn N=20"),
             Verdict::Reproduced
+        );
+        // Which boxes are drawn above: from ρ_I = 0.3 on, where 0.2 is not.
+        let mut runs = repeat(14, (I, 20, 0.2, vec![20, 0], Some(100)));
+        runs.extend(repeat(6, (I, 20, 0.2, vec![0, 20], Some(100))));
+        runs.extend(repeat(20, (I, 20, 0.3, vec![20, 0], Some(100))));
+        let c = validate(&study(&runs));
+        let drawn = c.iter().find(|c| c.id == "I-d-drawn N=20").unwrap();
+        assert_eq!(drawn.verdict, Verdict::NotReproduced);
+        assert!(
+            drawn.ours.contains("every one from ρ_I = 0.3"),
+            "{}",
+            drawn.ours
         );
         let b = BoxStats::new(&[0.95, 0.95, 1.0, 1.0]).unwrap();
         assert!((lowest_drawn(&b) - (0.975 - 1.57 * 0.05 / 2.0)).abs() < 1e-12);
