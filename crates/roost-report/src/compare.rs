@@ -256,7 +256,8 @@ impl Comparison {
             ks_permutation(x, y, PERMUTATIONS, PERMUTATION_SEED).unwrap_or(none)
         };
         let window = self.ticks as f64;
-        let (roost, reference) = (self.survival(false), self.survival(true));
+        let roost = self.survival(false).restricted_mean(window);
+        let reference = self.survival(true).restricted_mean(window);
         let consensus = self.stratum(|o| o.consensus);
         let pooled_share =
             (consensus.a + consensus.c) as f64 / (consensus.n1 + consensus.n2).max(1) as f64;
@@ -267,11 +268,8 @@ impl Comparison {
             largest: permutation(&largest(&self.roost), &largest(&self.reference)),
             consensus_difference: difference(|o| o.consensus),
             black_difference: difference(|o| o.black),
-            restricted_mean: restricted_mean_difference(&roost, &reference, window, Z90),
-            restricted_means: (
-                roost.restricted_mean(window).0,
-                reference.restricted_mean(window).0,
-            ),
+            restricted_mean: restricted_mean_difference(roost, reference, Z90),
+            restricted_means: (roost.0, reference.0),
             detectable: detectable_difference(
                 pooled_share,
                 consensus.n1,

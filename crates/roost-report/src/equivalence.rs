@@ -462,11 +462,11 @@ impl Survival {
     }
 }
 
-/// The difference of two restricted mean times over [0, tau] with its
-/// interval at quantile z, and the two-sided p-value of no difference.
-pub fn restricted_mean_difference(x: &Survival, y: &Survival, tau: f64, z: f64) -> (Interval, f64) {
-    let (mx, vx) = x.restricted_mean(tau);
-    let (my, vy) = y.restricted_mean(tau);
+/// The difference x − y of two restricted means, each given with its
+/// variance as [`Survival::restricted_mean`] returns them, with its
+/// interval at quantile z and the two-sided p-value of no difference.
+pub fn restricted_mean_difference(x: (f64, f64), y: (f64, f64), z: f64) -> (Interval, f64) {
+    let ((mx, vx), (my, vy)) = (x, y);
     let d = mx - my;
     let se = (vx + vy).sqrt();
     let p = if se > 0.0 {
@@ -632,7 +632,8 @@ mod tests {
         let s = Survival::new(&[Some(1.0), Some(3.0), Some(8.0)], 10.0);
         assert!((s.restricted_mean(5.0).0 - (1.0 + 3.0 + 5.0) / 3.0).abs() < 1e-12);
         // Identical samples differ by nothing.
-        let (d, p) = restricted_mean_difference(&s, &s, 5.0, Z90);
+        let m = s.restricted_mean(5.0);
+        let (d, p) = restricted_mean_difference(m, m, Z90);
         assert_eq!(d.estimate, 0.0);
         assert!((p - 1.0).abs() < 1e-12);
     }
