@@ -728,9 +728,18 @@ pub fn comparison_text(comparisons: &[Comparison]) -> String {
     let mut text = comparison_table(comparisons).to_text();
     text.push('\n');
     text.push_str(&pooled_table(&pooled(comparisons)).to_text());
+    let verdicts: Vec<Verdict> = comparisons.iter().map(|c| c.tests().verdict()).collect();
+    let of = |v: Verdict| verdicts.iter().filter(|&&x| x == v).count();
+    text.push_str(&format!(
+        "\nVerdicts: {} equivalent, {} different, {} undecided (of {} conditions)\n",
+        of(Verdict::Equivalent),
+        of(Verdict::Different),
+        of(Verdict::Undecided),
+        verdicts.len()
+    ));
     let (p, k) = family_p(comparisons);
     text.push_str(&format!(
-        "\nAll {k} tests as one family (Bonferroni): smallest corrected p = {}: {}\n",
+        "All {k} tests as one family (Bonferroni): smallest corrected p = {}: {}\n",
         fmt_p(p),
         if p < SIGNIFICANCE {
             format!("different at the family-wise level {SIGNIFICANCE}")

@@ -71,6 +71,10 @@ fn compare_prints_each_condition_the_pool_and_the_family_and_writes_the_pooled_c
     assert!(text.contains("different"), "{text}");
     assert!(text.contains("Pooled over conditions"), "{text}");
     assert!(text.contains("All 7 tests as one family"), "{text}");
+    assert!(
+        text.contains("Verdicts: 0 equivalent, 1 different, 0 undecided (of 1 conditions)"),
+        "{text}"
+    );
     let pooled = std::fs::read_to_string(folder.join("compare-pooled.csv")).unwrap();
     assert_eq!(pooled.lines().count(), 2, "{pooled}");
     assert!(pooled.contains("argos-2018"), "{pooled}");
