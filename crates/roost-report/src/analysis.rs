@@ -89,12 +89,7 @@ pub fn boxplots(study: &Study, arena: Experiment, sizes: &[u32], rhos: &[u32]) -
             pairs: rhos
                 .iter()
                 .map(|&rho| {
-                    let key = CellKey {
-                        variant: 0,
-                        arena: arena.number(),
-                        robots: n,
-                        rho_milli: rho,
-                    };
+                    let key = CellKey::at(arena, n, rho);
                     let idx = cells.get(&key).map_or(&[][..], |v| v.as_slice());
                     let b: Vec<f64> = idx.iter().map(|&i| study.runs[i].phi_b).collect();
                     let w: Vec<f64> = idx.iter().map(|&i| study.runs[i].phi_w).collect();

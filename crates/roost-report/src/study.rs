@@ -149,11 +149,16 @@ pub struct CellKey {
 impl CellKey {
     /// The cell of arena `arena`, N = `robots`, rho_I = `informed`.
     pub fn new(arena: Experiment, robots: u32, informed: f64) -> CellKey {
+        CellKey::at(arena, robots, rho_milli(informed))
+    }
+
+    /// The same, with rho_I in thousandths.
+    pub fn at(arena: Experiment, robots: u32, rho_milli: u32) -> CellKey {
         CellKey {
             variant: 0,
             arena: arena.number(),
             robots,
-            rho_milli: rho_milli(informed),
+            rho_milli,
         }
     }
 

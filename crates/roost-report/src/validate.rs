@@ -158,12 +158,7 @@ pub fn validate(study: &Study) -> Vec<Check> {
         v.dedup();
         v
     };
-    let key = |arena: Experiment, n: u32, rho: u32| CellKey {
-        variant: 0,
-        arena: arena.number(),
-        robots: n,
-        rho_milli: rho,
-    };
+    let key = CellKey::at;
 
     for (n, paper) in [(20u32, 0.99), (50, 0.86), (100, 0.75)] {
         let runs = runs_in(study, &cells, CellKey::new(a1, n, 0.0));
@@ -331,13 +326,7 @@ fn drawn_on_black_check(
         .iter()
         .filter(|&&r| r >= from)
         .filter_map(|&r| {
-            let key = CellKey {
-                variant: 0,
-                arena: a1.number(),
-                robots: n,
-                rho_milli: r,
-            };
-            let runs = runs_in(study, cells, key);
+            let runs = runs_in(study, cells, CellKey::at(a1, n, r));
             let phi: Vec<f64> = runs.iter().map(|r| r.phi_b).collect();
             let on_black = Proportion::count(&runs, |r| above(r.phi_b, r.robots, 0.9));
             BoxStats::new(&phi).map(|b| (r, b, on_black))
@@ -397,16 +386,7 @@ fn accuracy_check(
     let mut ys = Vec::new();
     let mut ends: Vec<(u32, Proportion)> = Vec::new();
     for &rho in rhos {
-        let runs = runs_in(
-            study,
-            cells,
-            CellKey {
-                variant: 0,
-                arena: 1,
-                robots: n,
-                rho_milli: rho,
-            },
-        );
+        let runs = runs_in(study, cells, CellKey::at(Experiment::I, n, rho));
         let p = Proportion::count(&runs, |r| above(r.phi_b, r.robots, 0.9));
         if let Some(e) = p.estimate() {
             xs.push(f64::from(rho));
@@ -460,16 +440,7 @@ fn speed_check(
     let mut ys = Vec::new();
     let mut ends: Vec<(u32, f64, f64, f64)> = Vec::new();
     for &rho in rhos {
-        let runs = runs_in(
-            study,
-            cells,
-            CellKey {
-                variant: 0,
-                arena: 1,
-                robots: n,
-                rho_milli: rho,
-            },
-        );
+        let runs = runs_in(study, cells, CellKey::at(Experiment::I, n, rho));
         if runs.is_empty() {
             continue;
         }
