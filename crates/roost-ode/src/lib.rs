@@ -23,6 +23,7 @@ pub mod foldcurve;
 pub mod fsm;
 pub mod integrate;
 pub mod linalg;
+pub mod master;
 pub mod model;
 pub mod num;
 pub mod pchip;

@@ -23,6 +23,7 @@ pub mod plots;
 pub mod reference;
 pub mod sections;
 pub mod stats;
+pub mod stochastic;
 pub mod study;
 pub mod studypage;
 pub mod survey;

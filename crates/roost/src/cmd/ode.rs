@@ -45,6 +45,80 @@ pub enum OdeCommand {
     ///
     /// Exit status as for `roost ode fit`.
     Compare(CompareArgs),
+    /// The master equation of the FSM model (the stochastic model whose
+    /// mean-field limit is its ODE), solved exactly by uniformisation. With
+    /// --store: against every arena I cell of the store (P of a > 90 %
+    /// aggregate on black, on white and on either, KS tests of the final
+    /// largest aggregate and of the time to 90 %, the targets). Without:
+    /// the forecast of one scenario (--profile, --robots, --informed).
+    ///
+    /// Exit status: 0 on success; 2 for a bad flag, a store without arena I
+    /// runs, or a chain too large for the exact solver (the message gives
+    /// its size); 1 when a file cannot be written.
+    Master(MasterArgs),
+}
+
+/// Which pool white recruits from in the master equation.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PoolArg {
+    /// The share 1 - rho_I of every free robot (the FSM ODE's A6).
+    Mixed,
+    /// The free non-informed robots, counted apart.
+    Exact,
+    /// Both.
+    Both,
+}
+
+/// Flags of `roost ode master`.
+#[derive(Args)]
+pub struct MasterArgs {
+    /// Store whose arena I runs the model is set against.
+    #[arg(long, value_name = "FILE")]
+    store: Option<PathBuf>,
+    /// White's pool of free robots.
+    #[arg(long, value_enum, default_value = "both")]
+    pool: PoolArg,
+    /// Without --store: the profile of the scenario (paper, argos-2018).
+    #[arg(long, default_value = "paper")]
+    profile: String,
+    /// Without --store: swarm size N.
+    #[arg(long, value_name = "N", default_value_t = 20)]
+    robots: u32,
+    /// Without --store: rho_I.
+    #[arg(
+        long,
+        value_name = "RHO",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    informed: f64,
+    /// Without --store: length of the forecast in seconds (with --store,
+    /// the runs' length).
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 10_000.0,
+        allow_hyphen_values = true
+    )]
+    duration: f64,
+    /// Times on which the distribution of the time to 90 % is kept.
+    #[arg(long, value_name = "K", default_value_t = 200)]
+    grid: usize,
+    /// Parametric bootstrap samples of each KS test.
+    #[arg(long, value_name = "B", default_value_t = 2000)]
+    bootstrap: u32,
+    /// Seed of the bootstrap and of the FSM calibration.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Layout of the FSM model's calibration aggregates.
+    #[arg(long, value_enum, default_value = "turnover")]
+    packing: PackingArg,
+    /// Folder for the CSV tables and master.json (with --store).
+    #[arg(long, value_name = "DIR", default_value = "roost-out/ode-master")]
+    out: PathBuf,
+    /// Print JSON instead of the tables.
+    #[arg(long)]
+    json: bool,
 }
 
 /// Model variant flag values.
@@ -316,11 +390,7 @@ impl FitFlags {
     }
     fn fsm_options(&self) -> roost_ode::fsm::Options {
         roost_ode::fsm::Options {
-            packing: match self.packing {
-                PackingArg::Turnover => roost_ode::fsm::Packing::Turnover,
-                PackingArg::Deposit => roost_ode::fsm::Packing::Deposit,
-                PackingArg::Hex => roost_ode::fsm::Packing::Hex,
-            },
+            packing: packing_of(self.packing),
             seed: self.seed,
             ..roost_ode::fsm::Options::default()
         }
@@ -377,6 +447,7 @@ pub fn main(cmd: OdeCommand) -> Result<()> {
         OdeCommand::FoldCurve(a) => fold_curve_cmd(a),
         OdeCommand::Fit(a) => fit_cmd(a),
         OdeCommand::Compare(a) => compare_cmd(a),
+        OdeCommand::Master(a) => master_cmd(a),
     }
 }
 
@@ -853,6 +924,147 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
         t0.elapsed().as_secs_f64(),
         sec.figures.len(),
         n,
+        a.out.display()
+    );
+    Ok(())
+}
+
+fn packing_of(p: PackingArg) -> roost_ode::fsm::Packing {
+    match p {
+        PackingArg::Turnover => roost_ode::fsm::Packing::Turnover,
+        PackingArg::Deposit => roost_ode::fsm::Packing::Deposit,
+        PackingArg::Hex => roost_ode::fsm::Packing::Hex,
+    }
+}
+
+fn master_cmd(a: MasterArgs) -> Result<()> {
+    use roost_ode::master::{Chain, Pool};
+    use roost_report::stochastic;
+    if a.grid == 0 {
+        bail!("--grid 0: expected at least 1 time");
+    }
+    let pools = match a.pool {
+        PoolArg::Mixed => vec![Pool::Mixed],
+        PoolArg::Exact => vec![Pool::Exact],
+        PoolArg::Both => vec![Pool::Mixed, Pool::Exact],
+    };
+    let fsm = roost_ode::fsm::Options {
+        packing: packing_of(a.packing),
+        seed: a.seed,
+        ..roost_ode::fsm::Options::default()
+    };
+    let t0 = std::time::Instant::now();
+    let Some(store) = &a.store else {
+        let Some(profile) = roost_core::Profile::from_name(&a.profile) else {
+            bail!(
+                "--profile {}: expected one of {}",
+                a.profile,
+                roost_core::Profile::ALL.map(|p| p.name()).join(", ")
+            );
+        };
+        validate_rho("informed", a.informed).map_err(flag)?;
+        if !(a.duration.is_finite() && a.duration > 0.0) {
+            bail!("--duration {}: expected a time in seconds, > 0", a.duration);
+        }
+        let scenario =
+            roost_core::Scenario::preset(roost_core::Experiment::I, a.robots, a.informed, profile)
+                .map_err(|e| crate::error::Error::input(format!("--robots {}: {e}", a.robots)))?;
+        let model = roost_ode::fsm::derive(&scenario, &fsm).map_err(flag)?;
+        let mut rows = Vec::new();
+        for pool in pools {
+            let chain = Chain::new(&model, scenario.informed_count(), pool).map_err(flag)?;
+            let f = chain.forecast(a.duration, a.grid).map_err(flag)?;
+            rows.push(json!({
+                "pool": pool.name(), "states": chain.len(),
+                "p_black": f.p_black(), "p_white": f.p_white(), "p_consensus": f.p_consensus(),
+                "mean_phi": f.mean_phi(), "largest": f.largest(),
+                "t90_quartiles": [f.time_quantile(0.25), f.median_time(), f.time_quantile(0.75)],
+                "times": f.times, "reached": f.reached,
+            }));
+        }
+        let head = json!({
+            "profile": profile.name(), "robots": a.robots, "informed": a.informed,
+            "informed_count": scenario.informed_count(), "duration": a.duration,
+        });
+        if a.json {
+            out!(
+                "{}",
+                serde_json::to_string(&json!({ "scenario": head, "forecasts": rows }))
+                    .map_err(crate::error::Error::json)?
+            );
+        } else {
+            out!(
+                "Master equation of the FSM model: arena I, {}, N = {}, rho_I = {} ({} informed), {} s from an empty arena",
+                profile.name(), a.robots, a.informed, scenario.informed_count(), a.duration
+            );
+            out!(
+                "{:>6} {:>7} {:>9} {:>9} {:>11} {:>22}",
+                "pool",
+                "states",
+                "P(black)",
+                "P(white)",
+                "E largest",
+                "t90 quartiles (s)"
+            );
+            for r in &rows {
+                let q = |i: usize| {
+                    r["t90_quartiles"][i]
+                        .as_f64()
+                        .map_or("never".into(), |t| format!("{t:.0}"))
+                };
+                let (b, w) = (
+                    r["mean_phi"][0].as_f64().unwrap_or(0.0),
+                    r["mean_phi"][1].as_f64().unwrap_or(0.0),
+                );
+                let largest: f64 = r["largest"].as_array().map_or(0.0, |v| {
+                    v.iter()
+                        .enumerate()
+                        .map(|(k, p)| k as f64 * p.as_f64().unwrap_or(0.0))
+                        .sum::<f64>()
+                }) / f64::from(a.robots.max(1));
+                out!(
+                    "{:>6} {:>7} {:>9.3} {:>9.3} {:>11.3} {:>22}   (mean phi_b {b:.3}, phi_w {w:.3})",
+                    r["pool"].as_str().unwrap_or(""), r["states"], r["p_black"].as_f64().unwrap_or(0.0),
+                    r["p_white"].as_f64().unwrap_or(0.0), largest, format!("{}, {}, {}", q(0), q(1), q(2))
+                );
+            }
+        }
+        note!(
+            "roost ode master: solved in {:.2} s",
+            t0.elapsed().as_secs_f64()
+        );
+        return Ok(());
+    };
+    if !store.exists() {
+        bail!("--store {}: no such file", store.display());
+    }
+    roost_pipeline::check_writable(&a.out)?;
+    let set = stochastic::Settings {
+        pools,
+        grid: a.grid,
+        draws: a.bootstrap,
+        seed: a.seed,
+        fsm,
+    };
+    let solved = stochastic::master_against_store(store, &set)
+        .with_context(|| format!("--store {}", store.display()))?;
+    let cells = stochastic::cells_table(&solved);
+    let targets = stochastic::targets_table(&solved);
+    roost_io::write(&a.out.join("master-cells.csv"), cells.to_csv())?;
+    roost_io::write(&a.out.join("master-targets.csv"), targets.to_csv())?;
+    let body = serde_json::to_string(&json!({ "conditions": solved }))
+        .map_err(crate::error::Error::json)?;
+    roost_io::write(&a.out.join("master.json"), &body)?;
+    if a.json {
+        out!("{body}");
+    } else {
+        out!("{}", targets.to_text());
+        out!("{}", cells.to_text());
+    }
+    note!(
+        "roost ode master: {} conditions in {:.1} s; master-cells.csv, master-targets.csv and master.json in {}",
+        solved.len(),
+        t0.elapsed().as_secs_f64(),
         a.out.display()
     );
     Ok(())

@@ -1,0 +1,562 @@
+//! The master equation of the FSM model (`roost_ode::master`) against the
+//! simulation's distributions (docs/ODE.md §13): for every condition of a
+//! store's arena I runs (variant × N) and every ρ_I cell, the model's
+//! probabilities of ending with a > 90 % aggregate on black, on white and on
+//! either, its distribution of the final largest aggregate and of the time
+//! to a > 90 % aggregate, each set against the runs with an interval or a
+//! test; and per condition the targets.
+//!
+//! The tests are one-sample tests against a model that is fully specified
+//! (nothing in it is fitted to these runs): for a share, the exact binomial
+//! two-sided p of the observed count; for a distribution, the
+//! Kolmogorov–Smirnov distance between the model's and the runs'
+//! distribution functions, with its p by parametric bootstrap (samples of
+//! the same size drawn from the model), which holds for discrete and tied
+//! data where the continuous formula does not.
+
+use std::path::Path;
+
+use roost_core::rng::Pcg32;
+use roost_ode::fsm::{derive, FsmModel, Options as FsmOptions};
+use roost_ode::master::{Chain, Forecast, Pool, SiteRates};
+use serde::Serialize;
+
+use crate::confront::{load_conditions, Condition};
+use crate::markup::Table;
+use crate::stats::Proportion;
+use crate::ReportError;
+
+/// The targets (docs/ODE.md §13).
+pub const CONSENSUS_MARGIN: f64 = 0.05;
+/// |P(on black) error| allowed at each ρ_I.
+pub const BLACK_MARGIN: f64 = 0.1;
+/// Largest factor allowed between the median times to consensus.
+pub const TIME_FACTOR: f64 = 1.5;
+
+/// How the comparison is made.
+#[derive(Clone, Debug)]
+pub struct Settings {
+    /// The pools to solve the chain with.
+    pub pools: Vec<Pool>,
+    /// Times on which the distribution of the time to consensus is kept.
+    pub grid: usize,
+    /// Parametric bootstrap samples per KS test.
+    pub draws: u32,
+    /// Seed of the bootstrap.
+    pub seed: u64,
+    /// How the FSM model is derived.
+    pub fsm: FsmOptions,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            pools: vec![Pool::Mixed, Pool::Exact],
+            grid: 200,
+            draws: 2000,
+            seed: 1,
+            fsm: FsmOptions::default(),
+        }
+    }
+}
+
+/// A distance between distributions and its p-value.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct Distance {
+    /// Kolmogorov–Smirnov distance.
+    pub d: f64,
+    /// Parametric bootstrap p.
+    pub p: f64,
+}
+
+/// A share of runs beside the model's probability.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct Share {
+    /// Runs with the outcome.
+    pub runs: u64,
+    /// Runs in the cell.
+    pub of: u64,
+    /// Wilson 95 % interval of the share.
+    pub interval: (f64, f64),
+    /// The model's probability.
+    pub model: f64,
+    /// Exact binomial two-sided p of the count under the model.
+    pub p: f64,
+}
+
+impl Share {
+    fn new(runs: u64, of: u64, model: f64) -> Share {
+        let prop = Proportion::new(runs, of);
+        Share {
+            runs,
+            of,
+            interval: prop.wilson().unwrap_or((0.0, 1.0)),
+            model,
+            p: binomial_two_sided(runs, of, model),
+        }
+    }
+
+    /// runs/of.
+    pub fn observed(&self) -> f64 {
+        self.runs as f64 / self.of.max(1) as f64
+    }
+
+    /// The model's error: model − observed.
+    pub fn error(&self) -> f64 {
+        self.model - self.observed()
+    }
+}
+
+/// One ρ_I cell.
+#[derive(Clone, Debug, Serialize)]
+pub struct Cell {
+    /// ρ_I.
+    pub rho: f64,
+    /// Informed robots, round(ρ_I N).
+    pub informed: u32,
+    /// A > 90 % aggregate on black at the end.
+    pub black: Share,
+    /// On white.
+    pub white: Share,
+    /// On either.
+    pub consensus: Share,
+    /// The final largest aggregate's distribution.
+    pub largest: Distance,
+    /// The time to a > 90 % aggregate (never: after the run).
+    pub time: Distance,
+    /// Median time to a > 90 % aggregate in the runs, s, if half reach it.
+    pub sim_median: Option<f64>,
+    /// The model's, s.
+    pub model_median: Option<f64>,
+    /// Mean final largest aggregate / N: runs, model.
+    pub mean_largest: (f64, f64),
+    /// States of the chain and the seconds its solution took.
+    pub states: usize,
+    /// Seconds.
+    pub seconds: f64,
+}
+
+/// The targets for one condition and pool.
+#[derive(Clone, Debug, Serialize)]
+pub struct Targets {
+    /// P(consensus) at ρ_I = 0, model − runs (target ±0.05).
+    pub consensus0: Option<f64>,
+    /// Largest |P(on black) error| over the cells, and its ρ_I (target 0.1).
+    pub black: Option<(f64, f64)>,
+    /// Largest factor between the median times over the cells where both
+    /// have one, and its ρ_I (target 1.5).
+    pub time: Option<(f64, f64)>,
+    /// Cells where only one of the two has a median time.
+    pub time_one_sided: usize,
+}
+
+/// One condition solved with one pool.
+#[derive(Clone, Debug, Serialize)]
+pub struct Solved {
+    /// "N = 20, paper".
+    pub condition: String,
+    /// Profile.
+    pub profile: String,
+    /// N.
+    pub robots: u32,
+    /// The pool.
+    pub pool: Pool,
+    /// Per ρ_I cell.
+    pub cells: Vec<Cell>,
+    /// The targets.
+    pub targets: Targets,
+}
+
+/// Exact two-sided binomial p (the sum of the probabilities no larger than
+/// the observed one's, with a relative tolerance for ties).
+pub fn binomial_two_sided(k: u64, n: u64, p: f64) -> f64 {
+    let pmf = pmf(n, p);
+    let at = pmf[k as usize];
+    let s: f64 = pmf.iter().filter(|&&x| x <= at * (1.0 + 1e-7)).sum();
+    s.min(1.0)
+}
+
+fn pmf(n: u64, p: f64) -> Vec<f64> {
+    // By the recursion from the mode would be tidier; n ≤ a few hundred
+    // here, so log-space terms are exact enough.
+    let lg = |m: u64| (1..=m).map(|j| (j as f64).ln()).sum::<f64>();
+    let ln_n = lg(n);
+    (0..=n)
+        .map(|k| {
+            if p <= 0.0 {
+                f64::from(u8::from(k == 0))
+            } else if p >= 1.0 {
+                f64::from(u8::from(k == n))
+            } else {
+                (ln_n - lg(k) - lg(n - k) + k as f64 * p.ln() + (n - k) as f64 * (1.0 - p).ln())
+                    .exp()
+            }
+        })
+        .collect()
+}
+
+/// KS distance between a model's distribution over 0..m (probabilities
+/// `model`, summing to 1) and a sample of indices, with its parametric
+/// bootstrap p.
+pub fn ks_against(model: &[f64], sample: &[usize], draws: u32, rng: &mut Pcg32) -> Distance {
+    let cdf: Vec<f64> = model
+        .iter()
+        .scan(0.0, |s, &x| {
+            *s += x;
+            Some(*s)
+        })
+        .collect();
+    let distance = |idx: &[usize]| {
+        let mut counts = vec![0usize; model.len()];
+        for &i in idx {
+            counts[i.min(model.len() - 1)] += 1;
+        }
+        let n = idx.len().max(1) as f64;
+        let mut acc = 0usize;
+        let mut d: f64 = 0.0;
+        for (c, &f) in counts.iter().zip(&cdf) {
+            acc += c;
+            d = d.max((acc as f64 / n - f).abs());
+        }
+        d
+    };
+    let d = distance(sample);
+    let total = cdf.last().copied().unwrap_or(1.0);
+    let mut hits = 0u32;
+    let mut draw = vec![0usize; sample.len()];
+    for _ in 0..draws {
+        for x in &mut draw {
+            let u = rng.uniform() * total;
+            *x = cdf.partition_point(|&f| f <= u).min(model.len() - 1);
+        }
+        if distance(&draw) >= d - 1e-12 {
+            hits += 1;
+        }
+    }
+    Distance {
+        d,
+        p: f64::from(hits + 1) / f64::from(draws + 1),
+    }
+}
+
+fn median_of(t: &[Option<f64>]) -> Option<f64> {
+    let mut v: Vec<f64> = t.iter().flatten().copied().collect();
+    v.sort_by(f64::total_cmp);
+    let n = t.len();
+    // More than half of the runs must reach it; "never" sorts last.
+    if n == 0 || 2 * v.len() <= n {
+        return None;
+    }
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else if n / 2 < v.len() {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
+    } else {
+        v[n / 2 - 1]
+    })
+}
+
+/// Sets one forecast against one cell's runs.
+pub fn compare_cell(
+    rho: f64,
+    f: &Forecast,
+    last: &[[u16; 2]],
+    t90: &[Option<f64>],
+    draws: u32,
+    rng: &mut Pcg32,
+) -> Cell {
+    let n = f.robots;
+    let over = |k: u16| f64::from(k) > roost_core::metrics::CONSENSUS_FRACTION * f64::from(n);
+    let runs = last.len() as u64;
+    let count = |p: &dyn Fn(&[u16; 2]) -> bool| last.iter().filter(|c| p(c)).count() as u64;
+    let black = count(&|c| over(c[0]));
+    let white = count(&|c| over(c[1]));
+    let largest: Vec<usize> = last.iter().map(|c| usize::from(c[0].max(c[1]))).collect();
+    // Times on the model's grid: cell g holds (t_{g-1}, t_g]; one more
+    // cell for "never within the run".
+    let g = f.times.len();
+    let dt = f.duration / g as f64;
+    let cells: Vec<usize> = t90
+        .iter()
+        .map(|t| match t {
+            Some(t) => ((t / dt).ceil() as usize).clamp(1, g) - 1,
+            None => g,
+        })
+        .collect();
+    let mut time_model: Vec<f64> = f
+        .reached
+        .iter()
+        .scan(0.0, |prev, &x| {
+            let d = (x - *prev).max(0.0);
+            *prev = x;
+            Some(d)
+        })
+        .collect();
+    time_model.push((1.0 - f.reached.last().copied().unwrap_or(0.0)).max(0.0));
+    let mean_sim = largest.iter().sum::<usize>() as f64 / (runs.max(1) as f64 * f64::from(n));
+    let mean_model = f
+        .largest()
+        .iter()
+        .enumerate()
+        .map(|(k, p)| k as f64 * p)
+        .sum::<f64>()
+        / f64::from(n);
+    Cell {
+        rho,
+        informed: f.informed,
+        black: Share::new(black, runs, f.p_black()),
+        white: Share::new(white, runs, f.p_white()),
+        consensus: Share::new(black + white, runs, f.p_consensus()),
+        largest: ks_against(&f.largest(), &largest, draws, rng),
+        time: ks_against(&time_model, &cells, draws, rng),
+        sim_median: median_of(t90),
+        model_median: f.median_time(),
+        mean_largest: (mean_sim, mean_model),
+        states: 0,
+        seconds: 0.0,
+    }
+}
+
+fn targets(cells: &[Cell]) -> Targets {
+    let consensus0 = cells
+        .iter()
+        .find(|c| c.informed == 0)
+        .map(|c| c.consensus.error());
+    let black = cells
+        .iter()
+        .map(|c| (c.black.error().abs(), c.rho))
+        .max_by(|a, b| a.0.total_cmp(&b.0));
+    let mut time = None::<(f64, f64)>;
+    let mut one_sided = 0;
+    for c in cells {
+        match (c.sim_median, c.model_median) {
+            (Some(s), Some(m)) if s > 0.0 && m > 0.0 => {
+                let f = (m / s).max(s / m);
+                if time.is_none_or(|(best, _)| f > best) {
+                    time = Some((f, c.rho));
+                }
+            }
+            (None, None) => {}
+            _ => one_sided += 1,
+        }
+    }
+    Targets {
+        consensus0,
+        black,
+        time,
+        time_one_sided: one_sided,
+    }
+}
+
+/// Solves `rates` for every ρ_I cell of a condition and sets it against
+/// the runs.
+pub fn solve_condition(
+    c: &Condition,
+    rates: &impl SiteRates,
+    pool: Pool,
+    s: &Settings,
+) -> Result<Solved, ReportError> {
+    let (rhos, idx) = c.data.strata();
+    let mut rng = Pcg32::new(s.seed, u64::from(c.robots));
+    let mut cells = Vec::new();
+    for (j, &rho) in rhos.iter().enumerate() {
+        let pick = |i: &usize| idx[*i] == j;
+        let members: Vec<usize> = (0..c.data.runs.len()).filter(pick).collect();
+        let last: Vec<[u16; 2]> = members.iter().map(|&i| c.data.runs[i].last).collect();
+        let t90: Vec<Option<f64>> = members.iter().map(|&i| c.t90[i]).collect();
+        let informed = (rho * f64::from(c.robots)).round() as u32;
+        let ctx = || format!("the master equation of {}, rho_I = {rho}", c.label());
+        let started = std::time::Instant::now();
+        let chain = Chain::new(rates, informed, pool).map_err(|cause| ReportError::Ode {
+            context: ctx(),
+            cause,
+        })?;
+        let f = chain
+            .forecast(c.duration, s.grid)
+            .map_err(|cause| ReportError::Ode {
+                context: ctx(),
+                cause,
+            })?;
+        let seconds = started.elapsed().as_secs_f64();
+        let mut cell = compare_cell(rho, &f, &last, &t90, s.draws, &mut rng);
+        cell.states = chain.len();
+        cell.seconds = seconds;
+        cells.push(cell);
+    }
+    let targets = targets(&cells);
+    Ok(Solved {
+        condition: c.label(),
+        profile: c.profile.clone(),
+        robots: c.robots,
+        pool,
+        cells,
+        targets,
+    })
+}
+
+/// The FSM model's master equation against every arena I condition of the
+/// store at `path`, with each pool of the settings.
+pub fn master_against_store(path: &Path, s: &Settings) -> Result<Vec<Solved>, ReportError> {
+    let conds = load_conditions(path, false)?;
+    let mut out = Vec::new();
+    for c in &conds {
+        let Some(scenario) = &c.scenario else {
+            continue;
+        };
+        let model: FsmModel = derive(scenario, &s.fsm).map_err(|cause| ReportError::Ode {
+            context: format!("deriving the FSM model of arena I, {}", c.label()),
+            cause,
+        })?;
+        for &pool in &s.pools {
+            out.push(solve_condition(c, &model, pool, s)?);
+        }
+    }
+    if out.is_empty() {
+        return Err(ReportError::NoData {
+            path: path.to_path_buf(),
+            why: "no arena I condition has a stored scenario to derive the FSM model from".into(),
+        });
+    }
+    Ok(out)
+}
+
+fn pct(x: f64) -> String {
+    format!("{:.0}", 100.0 * x)
+}
+
+fn opt_s(v: Option<f64>) -> String {
+    v.map_or("never".into(), |t| format!("{t:.0}"))
+}
+
+/// The cell-by-cell table.
+pub fn cells_table(solved: &[Solved]) -> Table {
+    let mut t = Table::new(
+        "Master equation of the FSM model against the runs, per cell: P (%) of a > 90 % aggregate at the end, runs [95 % interval] / model (binomial p); KS distance (bootstrap p) of the final largest aggregate and of the time to 90 %; median time to 90 % (s), runs / model",
+        &[
+            "condition", "pool", "rho_I", "black", "white", "consensus", "largest KS", "time KS",
+            "median t90", "states", "solve s",
+        ],
+    );
+    for s in solved {
+        for c in &s.cells {
+            let share = |x: &Share| {
+                format!(
+                    "{} [{}, {}] / {} (p {:.2})",
+                    pct(x.observed()),
+                    pct(x.interval.0),
+                    pct(x.interval.1),
+                    pct(x.model),
+                    x.p
+                )
+            };
+            t.rows.push(vec![
+                s.condition.clone(),
+                s.pool.name().into(),
+                format!("{}", c.rho),
+                share(&c.black),
+                share(&c.white),
+                share(&c.consensus),
+                format!("{:.2} ({:.3})", c.largest.d, c.largest.p),
+                format!("{:.2} ({:.3})", c.time.d, c.time.p),
+                format!("{} / {}", opt_s(c.sim_median), opt_s(c.model_median)),
+                c.states.to_string(),
+                format!("{:.2}", c.seconds),
+            ]);
+        }
+    }
+    t
+}
+
+/// One row per condition and pool: the targets, met or not.
+pub fn targets_table(solved: &[Solved]) -> Table {
+    let mut t = Table::new(
+        format!(
+            "Master equation of the FSM model: the targets (P(consensus) at rho_I = 0 within +-{CONSENSUS_MARGIN}; P(on black) within +-{BLACK_MARGIN} at every rho_I; median time to consensus within a factor {TIME_FACTOR})"
+        ),
+        &[
+            "condition", "pool", "consensus at 0: error", "black: largest |error| (rho_I)",
+            "time: largest factor (rho_I)", "cells timed by one only", "KS p < 0.01 (largest, time)",
+        ],
+    );
+    let mark = |ok: bool| if ok { " ok" } else { " MISSED" };
+    for s in solved {
+        let g = &s.targets;
+        let bad = |f: fn(&Cell) -> f64| s.cells.iter().filter(|c| f(c) < 0.01).count();
+        t.rows.push(vec![
+            s.condition.clone(),
+            s.pool.name().into(),
+            g.consensus0.map_or("no rho_I = 0 cell".into(), |e| {
+                format!("{e:+.3}{}", mark(e.abs() <= CONSENSUS_MARGIN))
+            }),
+            g.black.map_or("-".into(), |(e, r)| {
+                format!("{e:.3} ({r}){}", mark(e <= BLACK_MARGIN))
+            }),
+            g.time.map_or("no cell timed by both".into(), |(f, r)| {
+                format!("{f:.2} ({r}){}", mark(f <= TIME_FACTOR))
+            }),
+            g.time_one_sided.to_string(),
+            format!(
+                "{}, {} of {}",
+                bad(|c| c.largest.p),
+                bad(|c| c.time.p),
+                s.cells.len()
+            ),
+        ]);
+    }
+    t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn binomial_p_matches_r() {
+        // The probabilities no larger than P(3) = 0.012 (k <= 3 and
+        // k >= 14), summed with exact integer binomials: 0.0224270.
+        assert!((binomial_two_sided(3, 20, 0.4) - 0.022_427_04).abs() < 1e-8);
+        assert!((binomial_two_sided(10, 20, 0.5) - 1.0).abs() < 1e-12);
+        assert_eq!(binomial_two_sided(0, 10, 0.0), 1.0);
+        assert!(binomial_two_sided(1, 10, 0.0) == 0.0);
+    }
+
+    #[test]
+    fn ks_against_the_model_itself_is_uniform_and_detects_a_shift() {
+        let model = [0.1, 0.2, 0.3, 0.4];
+        let mut rng = Pcg32::new(3, 3);
+        // A sample drawn as the model says: p is not small.
+        let sample: Vec<usize> = [0, 1, 1, 2, 2, 2, 3, 3, 3, 3].repeat(4);
+        let fit = ks_against(&model, &sample, 2000, &mut rng);
+        assert!(fit.d < 1e-12 && fit.p > 0.99, "{fit:?}");
+        // All mass at the bottom: D = 0.9, p at its floor.
+        let shifted = vec![0usize; 40];
+        let off = ks_against(&model, &shifted, 2000, &mut rng);
+        assert!((off.d - 0.9).abs() < 1e-12 && off.p < 0.001, "{off:?}");
+        // Under the null, p < 0.05 about 5 % of the time (or less, the
+        // data being discrete).
+        let mut small = 0;
+        for _ in 0..200 {
+            let draw: Vec<usize> = (0..40)
+                .map(|_| {
+                    let u = rng.uniform();
+                    [0.1, 0.3, 0.6, 1.0].iter().position(|&f| u < f).unwrap()
+                })
+                .collect();
+            if ks_against(&model, &draw, 400, &mut rng).p < 0.05 {
+                small += 1;
+            }
+        }
+        assert!(small <= 20, "{small} of 200 below 0.05");
+    }
+
+    #[test]
+    fn medians_need_more_than_half_of_the_runs() {
+        assert_eq!(median_of(&[Some(1.0), None, None]), None);
+        assert_eq!(median_of(&[Some(1.0), Some(3.0), None]), Some(3.0));
+        assert_eq!(
+            median_of(&[Some(1.0), Some(3.0), Some(5.0), None]),
+            Some(4.0)
+        );
+        assert_eq!(median_of(&[Some(1.0), Some(3.0), None, None]), None);
+    }
+}
