@@ -24,6 +24,7 @@ pub mod fsm;
 pub mod integrate;
 pub mod linalg;
 pub mod master;
+pub mod measured;
 pub mod model;
 pub mod num;
 pub mod pchip;

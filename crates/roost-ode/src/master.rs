@@ -143,6 +143,24 @@ pub fn state_count(robots: u32, informed: u32, pool: Pool) -> usize {
     }
 }
 
+/// The chain's number of states, or the error that names N, that number
+/// and its memory when it is over [`MAX_STATES`].
+pub fn check_size(robots: u32, informed: u32, pool: Pool) -> Result<usize, OdeError> {
+    let count = state_count(robots, informed.min(robots), pool);
+    if count > MAX_STATES {
+        return Err(OdeError::invalid(
+            "robots",
+            robots,
+            format!(
+                "a chain the exact solver can hold: N = {robots} with the {} pool has {count} states, about {} MB, over its limit of {MAX_STATES} states",
+                pool.name(),
+                count * BYTES_PER_STATE / 1_000_000
+            ),
+        ));
+    }
+    Ok(count)
+}
+
 /// The continuous-time Markov chain of the counts, as a sparse matrix of
 /// transition rates.
 #[derive(Clone, Debug)]
@@ -296,18 +314,7 @@ impl Chain {
         if n > u32::from(u16::MAX) {
             return Err(OdeError::invalid("robots", n, "at most 65535"));
         }
-        let count = state_count(n, informed, pool);
-        if count > MAX_STATES {
-            return Err(OdeError::invalid(
-                "robots",
-                n,
-                format!(
-                    "a chain the exact solver can hold: N = {n} with the {} pool has {count} states, about {} MB, over its limit of {MAX_STATES} states",
-                    pool.name(),
-                    count * BYTES_PER_STATE / 1_000_000
-                ),
-            ));
-        }
+        let count = check_size(n, informed, pool)?;
         let table = RateTable::of(rates);
         for (name, v) in [("join", &table.join), ("leave", &table.leave)] {
             if let Some((k, x)) = v

@@ -21,6 +21,9 @@ use roost_ode::fsm::{derive, FsmModel, Options as FsmOptions};
 use roost_ode::master::{Chain, Forecast, Pool, SiteRates};
 use serde::Serialize;
 
+use roost_core::Scenario;
+use roost_ode::measured::Measured;
+
 use crate::confront::{load_conditions, Condition};
 use crate::markup::Table;
 use crate::stats::Proportion;
@@ -32,6 +35,13 @@ pub const CONSENSUS_MARGIN: f64 = 0.05;
 pub const BLACK_MARGIN: f64 = 0.1;
 /// Largest factor allowed between the median times to consensus.
 pub const TIME_FACTOR: f64 = 1.5;
+
+/// The model whose rates are derived from the controller and the geometry.
+pub const DERIVED: &str = "FSM, derived";
+/// The semi-empirical model: rates measured in the simulator's aggregates.
+pub const MEASURED: &str = "FSM, measured rates";
+/// Ticks between the looks of the rate measurement (1 s).
+pub const MEASURE_EVERY: u64 = 10;
 
 /// How the comparison is made.
 #[derive(Clone, Debug)]
@@ -46,6 +56,9 @@ pub struct Settings {
     pub seed: u64,
     /// How the FSM model is derived.
     pub fsm: FsmOptions,
+    /// Runs per condition in which the semi-empirical model's rates are
+    /// measured (0: the derived model only).
+    pub measure_runs: u32,
 }
 
 impl Default for Settings {
@@ -56,6 +69,7 @@ impl Default for Settings {
             draws: 2000,
             seed: 1,
             fsm: FsmOptions::default(),
+            measure_runs: 0,
         }
     }
 }
@@ -155,6 +169,8 @@ pub struct Targets {
 pub struct Solved {
     /// "N = 20, paper".
     pub condition: String,
+    /// "FSM, derived" or "FSM, measured rates".
+    pub model: String,
     /// Profile.
     pub profile: String,
     /// N.
@@ -352,6 +368,7 @@ fn targets(cells: &[Cell]) -> Targets {
 /// the runs.
 pub fn solve_condition(
     c: &Condition,
+    model: &str,
     rates: &impl SiteRates,
     pool: Pool,
     s: &Settings,
@@ -386,6 +403,7 @@ pub fn solve_condition(
     let targets = targets(&cells);
     Ok(Solved {
         condition: c.label(),
+        model: model.into(),
         profile: c.profile.clone(),
         robots: c.robots,
         pool,
@@ -408,7 +426,29 @@ pub fn master_against_store(path: &Path, s: &Settings) -> Result<Vec<Solved>, Re
             cause,
         })?;
         for &pool in &s.pools {
-            out.push(solve_condition(c, &model, pool, s)?);
+            out.push(solve_condition(c, DERIVED, &model, pool, s)?);
+        }
+        if s.measure_runs > 0 {
+            let uninformed = Scenario {
+                informed: 0.0,
+                groups: Vec::new(),
+                ..scenario.clone()
+            };
+            let ctx = || format!("measuring the rates of arena I, {}", c.label());
+            let m =
+                Measured::measure(&uninformed, s.measure_runs, MEASURE_EVERY).map_err(|cause| {
+                    ReportError::Ode {
+                        context: ctx(),
+                        cause,
+                    }
+                })?;
+            let measured = m.model(&model).map_err(|cause| ReportError::Ode {
+                context: ctx(),
+                cause,
+            })?;
+            for &pool in &s.pools {
+                out.push(solve_condition(c, MEASURED, &measured, pool, s)?);
+            }
         }
     }
     if out.is_empty() {
@@ -431,9 +471,9 @@ fn opt_s(v: Option<f64>) -> String {
 /// The cell-by-cell table.
 pub fn cells_table(solved: &[Solved]) -> Table {
     let mut t = Table::new(
-        "Master equation of the FSM model against the runs, per cell: P (%) of a > 90 % aggregate at the end, runs [95 % interval] / model (binomial p); KS distance (bootstrap p) of the final largest aggregate and of the time to 90 %; median time to 90 % (s), runs / model",
+        "Master equation of the FSM models against the runs, per cell: P (%) of a > 90 % aggregate at the end, runs [95 % interval] / model (binomial p); KS distance (bootstrap p) of the final largest aggregate and of the time to 90 %; median time to 90 % (s), runs / model",
         &[
-            "condition", "pool", "rho_I", "black", "white", "consensus", "largest KS", "time KS",
+            "condition", "model", "pool", "rho_I", "black", "white", "consensus", "largest KS", "time KS",
             "median t90", "states", "solve s",
         ],
     );
@@ -451,6 +491,7 @@ pub fn cells_table(solved: &[Solved]) -> Table {
             };
             t.rows.push(vec![
                 s.condition.clone(),
+                s.model.clone(),
                 s.pool.name().into(),
                 format!("{}", c.rho),
                 share(&c.black),
@@ -471,10 +512,10 @@ pub fn cells_table(solved: &[Solved]) -> Table {
 pub fn targets_table(solved: &[Solved]) -> Table {
     let mut t = Table::new(
         format!(
-            "Master equation of the FSM model: the targets (P(consensus) at rho_I = 0 within +-{CONSENSUS_MARGIN}; P(on black) within +-{BLACK_MARGIN} at every rho_I; median time to consensus within a factor {TIME_FACTOR})"
+            "Master equation of the FSM models: the targets (P(consensus) at rho_I = 0 within +-{CONSENSUS_MARGIN}; P(on black) within +-{BLACK_MARGIN} at every rho_I; median time to consensus within a factor {TIME_FACTOR})"
         ),
         &[
-            "condition", "pool", "consensus at 0: error", "black: largest |error| (rho_I)",
+            "condition", "model", "pool", "consensus at 0: error", "black: largest |error| (rho_I)",
             "time: largest factor (rho_I)", "cells timed by one only", "KS p < 0.01 (largest, time)",
         ],
     );
@@ -484,6 +525,7 @@ pub fn targets_table(solved: &[Solved]) -> Table {
         let bad = |f: fn(&Cell) -> f64| s.cells.iter().filter(|c| f(c) < 0.01).count();
         t.rows.push(vec![
             s.condition.clone(),
+            s.model.clone(),
             s.pool.name().into(),
             g.consensus0.map_or("no rho_I = 0 cell".into(), |e| {
                 format!("{e:+.3}{}", mark(e.abs() <= CONSENSUS_MARGIN))

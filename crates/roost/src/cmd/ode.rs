@@ -113,6 +113,11 @@ pub struct MasterArgs {
     /// Layout of the FSM model's calibration aggregates.
     #[arg(long, value_enum, default_value = "turnover")]
     packing: PackingArg,
+    /// With --store: also the semi-empirical model, its rates measured in
+    /// this many runs per condition (the condition's scenario without
+    /// informed robots; 0: the derived model only).
+    #[arg(long, value_name = "RUNS", default_value_t = 0)]
+    measure: u32,
     /// Folder for the CSV tables and master.json (with --store).
     #[arg(long, value_name = "DIR", default_value = "roost-out/ode-master")]
     out: PathBuf,
@@ -966,6 +971,16 @@ fn master_cmd(a: MasterArgs) -> Result<()> {
         if !(a.duration.is_finite() && a.duration > 0.0) {
             bail!("--duration {}: expected a time in seconds, > 0", a.duration);
         }
+        let count = roost_core::Scenario::preset(
+            roost_core::Experiment::I,
+            a.robots.max(1),
+            a.informed,
+            profile,
+        )
+        .map_or(0, |s| s.informed_count());
+        for &pool in &pools {
+            roost_ode::master::check_size(a.robots, count, pool).map_err(flag)?;
+        }
         let scenario =
             roost_core::Scenario::preset(roost_core::Experiment::I, a.robots, a.informed, profile)
                 .map_err(|e| crate::error::Error::input(format!("--robots {}: {e}", a.robots)))?;
@@ -1045,6 +1060,7 @@ fn master_cmd(a: MasterArgs) -> Result<()> {
         draws: a.bootstrap,
         seed: a.seed,
         fsm,
+        measure_runs: a.measure,
     };
     let solved = stochastic::master_against_store(store, &set)
         .with_context(|| format!("--store {}", store.display()))?;

@@ -135,7 +135,7 @@ fn a_store_without_arena_i_exits_2_and_says_so() {
         "arena = \"II\"\nrobots = 20\nticks = 300",
         "informed = [0.0]",
     );
-    for cmd in ["fit", "compare"] {
+    for cmd in ["fit", "compare", "master"] {
         let o = roost(&[
             "ode",
             cmd,
@@ -279,4 +279,115 @@ fn the_report_of_an_arena_i_store_has_the_ode_page() {
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let html = std::fs::read_to_string(out2.join("index.html")).unwrap();
     assert!(!html.contains("ODE models against the simulation"));
+}
+
+#[test]
+fn master_sets_both_models_against_every_cell_and_writes_its_tables() {
+    let d = tmp("master");
+    let s = arena_i(&d);
+    let out = d.join("out");
+    let o = roost(&[
+        "ode",
+        "master",
+        "--store",
+        s.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--bootstrap",
+        "200",
+        "--measure",
+        "2",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let conds = v["conditions"].as_array().unwrap();
+    let names: Vec<(String, String)> = conds
+        .iter()
+        .map(|c| {
+            (
+                c["model"].as_str().unwrap().to_string(),
+                c["pool"].as_str().unwrap().to_string(),
+            )
+        })
+        .collect();
+    let want = [
+        ("FSM, derived", "mixed"),
+        ("FSM, derived", "exact"),
+        ("FSM, measured rates", "mixed"),
+        ("FSM, measured rates", "exact"),
+    ];
+    assert_eq!(
+        names,
+        want.map(|(a, b)| (a.to_string(), b.to_string())).to_vec()
+    );
+    for c in conds {
+        let cells = c["cells"].as_array().unwrap();
+        assert_eq!(cells.len(), 2, "{c}");
+        for cell in cells {
+            // Two runs per cell, each one of them counted.
+            assert_eq!(cell["black"]["of"], 2);
+            for k in ["black", "white", "consensus"] {
+                let p = cell[k]["p"].as_f64().unwrap();
+                let m = cell[k]["model"].as_f64().unwrap();
+                assert!(
+                    (0.0..=1.0).contains(&p) && (0.0..=1.0).contains(&m),
+                    "{cell}"
+                );
+            }
+            let d = cell["largest"]["d"].as_f64().unwrap();
+            assert!((0.0..=1.0).contains(&d), "{cell}");
+        }
+        // The runs are 300 s long: nobody, model or run, has a median time.
+        assert!(cells[0]["model_median"].is_null());
+    }
+    for f in ["master-cells.csv", "master-targets.csv", "master.json"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+}
+
+#[test]
+fn master_without_a_store_forecasts_one_scenario_and_refuses_bad_flags() {
+    let o = roost(&[
+        "ode",
+        "master",
+        "--robots",
+        "20",
+        "--informed",
+        "0.5",
+        "--pool",
+        "exact",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let f = &v["forecasts"][0];
+    assert_eq!(v["scenario"]["informed_count"], 10);
+    // 11 informed counts × the triangle of 10 others: 11 · 66 states.
+    assert_eq!(f["states"], 726);
+    let (b, w) = (
+        f["p_black"].as_f64().unwrap(),
+        f["p_white"].as_f64().unwrap(),
+    );
+    assert!(b > w && b + w <= 1.0 + 1e-9, "{f}");
+    for (args, flag) in [
+        (
+            vec!["--robots", "3000", "--pool", "mixed"],
+            "--robots: robots = 3000",
+        ),
+        (vec!["--informed", "1.5"], "--informed"),
+        (vec!["--profile", "argos"], "--profile argos"),
+        (vec!["--grid", "0"], "--grid 0"),
+        (vec!["--duration", "-1"], "--duration -1"),
+    ] {
+        let mut all = vec!["ode", "master"];
+        all.extend(&args);
+        let o = roost(&all);
+        let e = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
+        assert!(e.contains(flag), "{args:?}: {e}");
+    }
+    let o = roost(&["ode", "master", "--robots", "3000", "--pool", "mixed"]);
+    let e = text(&o.stderr);
+    assert!(e.contains("4504501 states") && e.contains("MB"), "{e}");
 }
