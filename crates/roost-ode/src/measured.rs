@@ -102,9 +102,7 @@ fn measure_run(scenario: &Scenario, seed: u64, every: u64) -> Result<Measured, O
                 }
             }
         }
-        for c in &mut counts {
-            *c = 0;
-        }
+        counts.fill(0);
         for i in 0..n {
             member[i] = now[i];
             if now[i] != usize::MAX {
