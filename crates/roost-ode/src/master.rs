@@ -224,6 +224,12 @@ impl Forecast {
         self.sum_where(|_, w| self.over(w))
     }
 
+    /// P(more than 90 % of `of` robots on white at the end).
+    pub fn p_white_of(&self, of: u32) -> f64 {
+        let limit = CONSENSUS_FRACTION * f64::from(of);
+        self.sum_where(|_, w| w as f64 > limit)
+    }
+
     /// P(more than 90 % of N on one site at the end).
     pub fn p_consensus(&self) -> f64 {
         self.p_black() + self.p_white()

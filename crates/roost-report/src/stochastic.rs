@@ -134,6 +134,11 @@ pub struct Cell {
     pub white: Share,
     /// On either.
     pub consensus: Share,
+    /// More than 90 % of the robots that may rest on white (the
+    /// non-informed) on white: with informed robots, the only white
+    /// outcome a run can have (more than 90 % of N is out of reach once
+    /// ρ_I ≥ 0.1).
+    pub white_eligible: Share,
     /// The final largest aggregate's distribution.
     pub largest: Distance,
     /// The time to a > 90 % aggregate (never: after the run).
@@ -287,6 +292,10 @@ pub fn compare_cell(
     let count = |p: &dyn Fn(&[u16; 2]) -> bool| last.iter().filter(|c| p(c)).count() as u64;
     let black = count(&|c| over(c[0]));
     let white = count(&|c| over(c[1]));
+    let eligible = n - f.informed;
+    let over_eligible =
+        |k: u16| f64::from(k) > roost_core::metrics::CONSENSUS_FRACTION * f64::from(eligible);
+    let white_eligible = count(&|c| over_eligible(c[1]));
     let largest: Vec<usize> = last.iter().map(|c| usize::from(c[0].max(c[1]))).collect();
     // Times on the model's grid: cell g holds (t_{g-1}, t_g]; one more
     // cell for "never within the run".
@@ -323,6 +332,7 @@ pub fn compare_cell(
         black: Share::new(black, runs, f.p_black()),
         white: Share::new(white, runs, f.p_white()),
         consensus: Share::new(black + white, runs, f.p_consensus()),
+        white_eligible: Share::new(white_eligible, runs, f.p_white_of(eligible)),
         largest: ks_against(&f.largest(), &largest, draws, rng),
         time: ks_against(&time_model, &cells, draws, rng),
         sim_median: median_of(t90),
@@ -473,7 +483,7 @@ pub fn cells_table(solved: &[Solved]) -> Table {
     let mut t = Table::new(
         "Master equation of the FSM models against the runs, per cell: P (%) of a > 90 % aggregate at the end, runs [95 % interval] / model (binomial p); KS distance (bootstrap p) of the final largest aggregate and of the time to 90 %; median time to 90 % (s), runs / model",
         &[
-            "condition", "model", "pool", "rho_I", "black", "white", "consensus", "largest KS", "time KS",
+            "condition", "model", "pool", "rho_I", "black", "white", "consensus", "white, > 90 % of the non-informed", "largest KS", "time KS",
             "median t90", "states", "solve s",
         ],
     );
@@ -497,6 +507,7 @@ pub fn cells_table(solved: &[Solved]) -> Table {
                 share(&c.black),
                 share(&c.white),
                 share(&c.consensus),
+                share(&c.white_eligible),
                 format!("{:.2} ({:.3})", c.largest.d, c.largest.p),
                 format!("{:.2} ({:.3})", c.time.d, c.time.p),
                 format!("{} / {}", opt_s(c.sim_median), opt_s(c.model_median)),
