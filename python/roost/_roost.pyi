@@ -312,3 +312,24 @@ def _ode_fold_curve(
     sigma: Optional[float] = None,
     out: Optional[_Path] = None,
 ) -> Dict[str, Any]: ...
+def _ode_master(
+    *,
+    profile: str = "paper",
+    robots: int = 20,
+    informed: float = 0.0,
+    duration: float = 10000.0,
+    grid: int = 200,
+    pool: str = "both",
+    packing: str = "turnover",
+    seed: int = 1,
+) -> Dict[str, Any]: ...
+def _ode_master_store(
+    store: _Path,
+    *,
+    pool: str = "both",
+    grid: int = 200,
+    bootstrap: int = 2000,
+    seed: int = 1,
+    packing: str = "turnover",
+    measure: int = 0,
+) -> Dict[str, Any]: ...

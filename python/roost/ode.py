@@ -23,7 +23,7 @@ from . import _roost
 
 PathLike = Union[str, "os.PathLike[str]"]
 
-__all__ = ["bifurcation", "equilibria", "fold_curve", "integrate"]
+__all__ = ["bifurcation", "equilibria", "fold_curve", "integrate", "master", "master_against"]
 
 
 def bifurcation(
@@ -127,5 +127,65 @@ def fold_curve(
         _roost._ode_fold_curve(
             vary, from_, to, points=points, model=model, mu=mu, eps=eps, gamma=gamma,
             sigma=sigma, out=None if out is None else os.fspath(out),
+        )
+    )
+
+
+def master(
+    *,
+    profile: str = "paper",
+    robots: int = 20,
+    informed: float = 0.0,
+    duration: float = 10_000.0,
+    grid: int = 200,
+    pool: str = "both",
+    packing: str = "turnover",
+    seed: int = 1,
+) -> Dict[str, Any]:
+    """The master equation of the FSM model (docs/ODE.md §13) for arena I
+    with ``robots`` robots, a share ``informed`` of them informed, from an
+    empty arena over ``duration`` seconds (``roost ode master --json``
+    without a store). ``pool`` is "mixed" (white recruits the share
+    1 − ρ_I of every free robot, the ODE's approximation), "exact" (the
+    informed counted apart) or "both".
+
+    Returns a dict: scenario (profile, robots, informed, informed_count,
+    duration) and forecasts, one per pool, each with pool, states,
+    p_black, p_white, p_consensus (probabilities of a > 90 % aggregate at
+    the end), mean_phi, largest (P(the largest site holds k robots),
+    k = 0..N), t90_quartiles (s, None where fewer runs get there), times
+    and reached (the distribution function of the time to 90 %)."""
+    return dict(
+        _roost._ode_master(
+            profile=profile, robots=robots, informed=informed, duration=duration,
+            grid=grid, pool=pool, packing=packing, seed=seed,
+        )
+    )
+
+
+def master_against(
+    store: PathLike,
+    *,
+    pool: str = "both",
+    grid: int = 200,
+    bootstrap: int = 2000,
+    seed: int = 1,
+    packing: str = "turnover",
+    measure: int = 0,
+) -> Dict[str, Any]:
+    """The master equation of the FSM model against every arena I cell of
+    ``store`` (``roost ode master --store``: the same numbers as its
+    master.json). With ``measure`` > 0 also the semi-empirical model, its
+    rates measured in that many runs per condition.
+
+    Returns a dict with conditions: one per condition, model and pool,
+    each with condition, model, pool, profile, robots, cells (per ρ_I: the
+    shares black, white, consensus and white_eligible as runs, of,
+    interval, model and the binomial p; the KS distances largest and time
+    with their bootstrap p; sim_median and model_median, s) and targets."""
+    return dict(
+        _roost._ode_master_store(
+            os.fspath(store), pool=pool, grid=grid, bootstrap=bootstrap, seed=seed,
+            packing=packing, measure=measure,
         )
     )

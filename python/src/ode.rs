@@ -312,7 +312,85 @@ fn _ode_fold_curve<'py>(
     Ok(d)
 }
 
+fn fsm_options(packing: &str, seed: u64) -> PyResult<roost_ode::fsm::Options> {
+    Ok(roost_ode::fsm::Options {
+        packing: roost_ode::fsm::Packing::parse(packing).map_err(ode_err)?,
+        seed,
+        ..roost_ode::fsm::Options::default()
+    })
+}
+
+/// The FSM model's master equation for one arena I scenario, from an empty
+/// arena (`roost ode master` without --store, as JSON).
+#[pyfunction]
+#[pyo3(signature = (*, profile="paper", robots=20, informed=0.0, duration=10_000.0, grid=200, pool="both", packing="turnover", seed=1))]
+#[allow(clippy::too_many_arguments)]
+fn _ode_master<'py>(
+    py: Python<'py>,
+    profile: &str,
+    robots: u32,
+    informed: f64,
+    duration: f64,
+    grid: usize,
+    pool: &str,
+    packing: &str,
+    seed: u64,
+) -> PyResult<Bound<'py, PyAny>> {
+    let Some(p) = roost_core::Profile::from_name(profile) else {
+        return Err(args::value_error(
+            "profile",
+            format!("{profile:?}"),
+            "\"paper\" or \"argos-2018\"",
+        ));
+    };
+    let pools = roost_ode::master::Pool::parse(pool).map_err(ode_err)?;
+    let fsm = fsm_options(packing, seed)?;
+    let v = py
+        .detach(|| {
+            roost_report::stochastic::forecast_scenario(
+                p, robots, informed, duration, grid, &pools, &fsm,
+            )
+        })
+        .map_err(ode_err)?;
+    crate::json_to_py(py, &v)
+}
+
+/// The FSM model's master equation against every arena I cell of a store
+/// (`roost ode master --store`, as its master.json).
+#[pyfunction]
+#[pyo3(signature = (store, *, pool="both", grid=200, bootstrap=2000, seed=1, packing="turnover", measure=0))]
+#[allow(clippy::too_many_arguments)]
+fn _ode_master_store<'py>(
+    py: Python<'py>,
+    store: PathBuf,
+    pool: &str,
+    grid: usize,
+    bootstrap: u32,
+    seed: u64,
+    packing: &str,
+    measure: u32,
+) -> PyResult<Bound<'py, PyAny>> {
+    if grid == 0 {
+        return Err(args::value_error("grid", "0", "at least 1 time"));
+    }
+    let set = roost_report::stochastic::Settings {
+        pools: roost_ode::master::Pool::parse(pool).map_err(ode_err)?,
+        grid,
+        draws: bootstrap,
+        seed,
+        fsm: fsm_options(packing, seed)?,
+        measure_runs: measure,
+    };
+    let solved = py
+        .detach(|| roost_report::stochastic::master_against_store(&store, &set))
+        .map_err(|e| crate::pipeline::pipeline_err(e.into()))?;
+    let v = serde_json::json!({ "conditions": solved });
+    crate::json_to_py(py, &v)
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(_ode_master, m)?)?;
+    m.add_function(wrap_pyfunction!(_ode_master_store, m)?)?;
     m.add_function(wrap_pyfunction!(_ode_bifurcation, m)?)?;
     m.add_function(wrap_pyfunction!(_ode_equilibria, m)?)?;
     m.add_function(wrap_pyfunction!(_ode_integrate, m)?)?;

@@ -106,3 +106,33 @@ def test_bad_names() -> None:
         roost.ode.integrate(0.3, 0.1, 10.0)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match=r"^from_ = \(0.1, 0.1, 0.2\): expected a pair \(phi_b, phi_w\)"):
         roost.ode.integrate(0.3, (0.1, 0.1, 0.2), 10.0)  # type: ignore[arg-type]
+
+
+def test_master_is_the_cli_forecast(cli: Cli) -> None:
+    args = ["--robots", "20", "--informed", "0.3", "--profile", "argos-2018", "--grid", "50"]
+    j = cli.json("ode", "master", *args, "--json")
+    py = roost.ode.master(robots=20, informed=0.3, profile="argos-2018", grid=50)
+    assert py["scenario"] == j["scenario"]
+    assert [f["pool"] for f in py["forecasts"]] == ["mixed", "exact"]
+    for a, b in zip(py["forecasts"], j["forecasts"]):
+        assert a["states"] == b["states"]
+        for k in ["p_black", "p_white", "p_consensus"]:
+            assert a[k] == b[k]
+        assert np.allclose(a["largest"], b["largest"], rtol=0, atol=0)
+        assert sum(a["largest"]) == pytest.approx(1.0, abs=1e-9)
+    # The exact pool: white cannot hold > 90 % of N with 6 informed robots.
+    assert py["forecasts"][1]["p_white"] == 0.0
+
+
+def test_master_refuses_bad_values_with_the_cli_message(cli: Cli) -> None:
+    for call, args in [
+        (lambda: roost.ode.master(informed=1.5), ["--informed", "1.5"]),
+        (lambda: roost.ode.master(robots=3000, pool="mixed"), ["--robots", "3000", "--pool", "mixed"]),
+    ]:
+        expected = cli.error("ode", "master", *args)
+        with pytest.raises(ValueError) as e:
+            call()
+        # The command line prints the library's message after the flag.
+        assert expected.endswith(str(e.value)), (expected, str(e.value))
+    with pytest.raises(ValueError, match="pool = odd: mixed, exact or both"):
+        roost.ode.master(pool="odd")

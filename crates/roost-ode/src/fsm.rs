@@ -62,6 +62,14 @@ pub enum Packing {
 }
 
 impl Packing {
+    /// Parses [`Packing::name`]; errors name the field `packing`.
+    pub fn parse(name: &str) -> Result<Packing, OdeError> {
+        [Packing::Turnover, Packing::Deposit, Packing::Hex]
+            .into_iter()
+            .find(|p| p.name() == name)
+            .ok_or_else(|| OdeError::invalid("packing", name, "turnover, deposit or hex"))
+    }
+
     /// Name on the command line.
     pub fn name(self) -> &'static str {
         match self {

@@ -118,6 +118,22 @@ pub enum Pool {
 }
 
 impl Pool {
+    /// Every pool.
+    pub const ALL: [Pool; 2] = [Pool::Mixed, Pool::Exact];
+
+    /// Parses [`Pool::name`]; "both" gives both pools. Errors name the
+    /// field `pool`.
+    pub fn parse(name: &str) -> Result<Vec<Pool>, OdeError> {
+        match name {
+            "both" => Ok(Pool::ALL.to_vec()),
+            _ => Pool::ALL
+                .into_iter()
+                .find(|p| p.name() == name)
+                .map(|p| vec![p])
+                .ok_or_else(|| OdeError::invalid("pool", name, "mixed, exact or both")),
+        }
+    }
+
     /// The name on the command line and in JSON.
     pub fn name(self) -> &'static str {
         match self {

@@ -343,6 +343,11 @@ pub fn compare_cell(
     }
 }
 
+/// The informed robots of a cell: round(ρ_I N), as the scenario counts them.
+fn informed_of(rho: f64, robots: u32) -> u32 {
+    (rho * f64::from(robots)).round() as u32
+}
+
 fn targets(cells: &[Cell]) -> Targets {
     let consensus0 = cells
         .iter()
@@ -391,7 +396,7 @@ pub fn solve_condition(
         let members: Vec<usize> = (0..c.data.runs.len()).filter(pick).collect();
         let last: Vec<[u16; 2]> = members.iter().map(|&i| c.data.runs[i].last).collect();
         let t90: Vec<Option<f64>> = members.iter().map(|&i| c.t90[i]).collect();
-        let informed = (rho * f64::from(c.robots)).round() as u32;
+        let informed = informed_of(rho, c.robots);
         let ctx = || format!("the master equation of {}, rho_I = {rho}", c.label());
         let started = std::time::Instant::now();
         let chain = Chain::new(rates, informed, pool).map_err(|cause| ReportError::Ode {
@@ -468,6 +473,62 @@ pub fn master_against_store(path: &Path, s: &Settings) -> Result<Vec<Solved>, Re
         });
     }
     Ok(out)
+}
+
+/// The master equation's forecast for one arena I scenario, from an empty
+/// arena: per pool, its states, P(> 90 % on black, on white, on either),
+/// the mean fractions, the distribution of the final largest aggregate, the
+/// quartiles of the time to 90 % and that time's distribution function on
+/// the grid. Bad input (ρ_I outside [0, 1], a duration that is not > 0, no
+/// grid, a chain over the solver's limit, a swarm arena I cannot hold)
+/// errs before anything is derived, naming the field.
+pub fn forecast_scenario(
+    profile: roost_core::Profile,
+    robots: u32,
+    informed: f64,
+    duration: f64,
+    grid: usize,
+    pools: &[Pool],
+    fsm: &FsmOptions,
+) -> Result<serde_json::Value, roost_ode::OdeError> {
+    use roost_ode::OdeError;
+    roost_ode::model::validate_rho("informed", informed)?;
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(OdeError::invalid(
+            "duration",
+            duration,
+            "a time in seconds, > 0",
+        ));
+    }
+    if grid == 0 {
+        return Err(OdeError::invalid("grid", grid, "at least 1 time"));
+    }
+    let count = informed_of(informed, robots);
+    for &pool in pools {
+        roost_ode::master::check_size(robots, count, pool)?;
+    }
+    let scenario = Scenario::preset(roost_core::Experiment::I, robots, informed, profile)
+        .map_err(|e| OdeError::invalid("robots", robots, e))?;
+    let model = derive(&scenario, fsm)?;
+    let mut rows = Vec::new();
+    for &pool in pools {
+        let chain = Chain::new(&model, scenario.informed_count(), pool)?;
+        let f = chain.forecast(duration, grid)?;
+        rows.push(serde_json::json!({
+            "pool": pool.name(), "states": chain.len(),
+            "p_black": f.p_black(), "p_white": f.p_white(), "p_consensus": f.p_consensus(),
+            "mean_phi": f.mean_phi(), "largest": f.largest(),
+            "t90_quartiles": [f.time_quantile(0.25), f.median_time(), f.time_quantile(0.75)],
+            "times": f.times, "reached": f.reached,
+        }));
+    }
+    Ok(serde_json::json!({
+        "scenario": {
+            "profile": profile.name(), "robots": robots, "informed": informed,
+            "informed_count": scenario.informed_count(), "duration": duration,
+        },
+        "forecasts": rows,
+    }))
 }
 
 fn pct(x: f64) -> String {

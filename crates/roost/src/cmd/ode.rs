@@ -943,7 +943,7 @@ fn packing_of(p: PackingArg) -> roost_ode::fsm::Packing {
 }
 
 fn master_cmd(a: MasterArgs) -> Result<()> {
-    use roost_ode::master::{Chain, Pool};
+    use roost_ode::master::Pool;
     use roost_report::stochastic;
     if a.grid == 0 {
         bail!("--grid 0: expected at least 1 time");
@@ -967,80 +967,47 @@ fn master_cmd(a: MasterArgs) -> Result<()> {
                 roost_core::Profile::ALL.map(|p| p.name()).join(", ")
             );
         };
-        validate_rho("informed", a.informed).map_err(flag)?;
-        if !(a.duration.is_finite() && a.duration > 0.0) {
-            bail!("--duration {}: expected a time in seconds, > 0", a.duration);
-        }
-        let count = roost_core::Scenario::preset(
-            roost_core::Experiment::I,
-            a.robots.max(1),
-            a.informed,
-            profile,
+        let v = stochastic::forecast_scenario(
+            profile, a.robots, a.informed, a.duration, a.grid, &pools, &fsm,
         )
-        .map_or(0, |s| s.informed_count());
-        for &pool in &pools {
-            roost_ode::master::check_size(a.robots, count, pool).map_err(flag)?;
-        }
-        let scenario =
-            roost_core::Scenario::preset(roost_core::Experiment::I, a.robots, a.informed, profile)
-                .map_err(|e| crate::error::Error::input(format!("--robots {}: {e}", a.robots)))?;
-        let model = roost_ode::fsm::derive(&scenario, &fsm).map_err(flag)?;
-        let mut rows = Vec::new();
-        for pool in pools {
-            let chain = Chain::new(&model, scenario.informed_count(), pool).map_err(flag)?;
-            let f = chain.forecast(a.duration, a.grid).map_err(flag)?;
-            rows.push(json!({
-                "pool": pool.name(), "states": chain.len(),
-                "p_black": f.p_black(), "p_white": f.p_white(), "p_consensus": f.p_consensus(),
-                "mean_phi": f.mean_phi(), "largest": f.largest(),
-                "t90_quartiles": [f.time_quantile(0.25), f.median_time(), f.time_quantile(0.75)],
-                "times": f.times, "reached": f.reached,
-            }));
-        }
-        let head = json!({
-            "profile": profile.name(), "robots": a.robots, "informed": a.informed,
-            "informed_count": scenario.informed_count(), "duration": a.duration,
-        });
+        .map_err(flag)?;
         if a.json {
             out!(
                 "{}",
-                serde_json::to_string(&json!({ "scenario": head, "forecasts": rows }))
-                    .map_err(crate::error::Error::json)?
+                serde_json::to_string(&v).map_err(crate::error::Error::json)?
             );
         } else {
+            let num = |x: &serde_json::Value| x.as_f64().unwrap_or(f64::NAN);
+            let sc = &v["scenario"];
             out!(
                 "Master equation of the FSM model: arena I, {}, N = {}, rho_I = {} ({} informed), {} s from an empty arena",
-                profile.name(), a.robots, a.informed, scenario.informed_count(), a.duration
+                profile.name(), a.robots, a.informed, sc["informed_count"], a.duration
             );
             out!(
-                "{:>6} {:>7} {:>9} {:>9} {:>11} {:>22}",
+                "{:>6} {:>7} {:>9} {:>9} {:>9} {:>9} {:>22}",
                 "pool",
                 "states",
                 "P(black)",
                 "P(white)",
-                "E largest",
+                "mean phi_b",
+                "phi_w",
                 "t90 quartiles (s)"
             );
-            for r in &rows {
+            for r in v["forecasts"].as_array().into_iter().flatten() {
                 let q = |i: usize| {
                     r["t90_quartiles"][i]
                         .as_f64()
                         .map_or("never".into(), |t| format!("{t:.0}"))
                 };
-                let (b, w) = (
-                    r["mean_phi"][0].as_f64().unwrap_or(0.0),
-                    r["mean_phi"][1].as_f64().unwrap_or(0.0),
-                );
-                let largest: f64 = r["largest"].as_array().map_or(0.0, |v| {
-                    v.iter()
-                        .enumerate()
-                        .map(|(k, p)| k as f64 * p.as_f64().unwrap_or(0.0))
-                        .sum::<f64>()
-                }) / f64::from(a.robots.max(1));
                 out!(
-                    "{:>6} {:>7} {:>9.3} {:>9.3} {:>11.3} {:>22}   (mean phi_b {b:.3}, phi_w {w:.3})",
-                    r["pool"].as_str().unwrap_or(""), r["states"], r["p_black"].as_f64().unwrap_or(0.0),
-                    r["p_white"].as_f64().unwrap_or(0.0), largest, format!("{}, {}, {}", q(0), q(1), q(2))
+                    "{:>6} {:>7} {:>9.3} {:>9.3} {:>9.3} {:>9.3} {:>22}",
+                    r["pool"].as_str().unwrap_or(""),
+                    r["states"],
+                    num(&r["p_black"]),
+                    num(&r["p_white"]),
+                    num(&r["mean_phi"][0]),
+                    num(&r["mean_phi"][1]),
+                    format!("{}, {}, {}", q(0), q(1), q(2))
                 );
             }
         }
