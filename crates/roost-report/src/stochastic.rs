@@ -18,7 +18,7 @@ use std::path::Path;
 
 use roost_core::rng::Pcg32;
 use roost_ode::fsm::{derive, FsmModel, Options as FsmOptions};
-use roost_ode::master::{Chain, Forecast, Pool, SiteRates};
+use roost_ode::master::{Chain, Forecast, Pool, RateTable, SiteRates};
 use serde::Serialize;
 
 use roost_core::Scenario;
@@ -182,6 +182,8 @@ pub struct Solved {
     pub robots: u32,
     /// The pool.
     pub pool: Pool,
+    /// The per-robot rates the chain was built from, k = 0..=N.
+    pub rates: RateTable,
     /// Per ρ_I cell.
     pub cells: Vec<Cell>,
     /// The targets.
@@ -422,6 +424,7 @@ pub fn solve_condition(
         profile: c.profile.clone(),
         robots: c.robots,
         pool,
+        rates: RateTable::of(rates),
         cells,
         targets,
     })
