@@ -370,9 +370,7 @@ fn _ode_master_store<'py>(
     packing: &str,
     measure: u32,
 ) -> PyResult<Bound<'py, PyAny>> {
-    if grid == 0 {
-        return Err(args::value_error("grid", "0", "at least 1 time"));
-    }
+    roost_ode::master::check_horizon(1.0, grid).map_err(ode_err)?;
     let set = roost_report::stochastic::Settings {
         pools: roost_ode::master::Pool::parse(pool).map_err(ode_err)?,
         grid,

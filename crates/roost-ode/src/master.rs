@@ -177,6 +177,22 @@ pub fn check_size(robots: u32, informed: u32, pool: Pool) -> Result<usize, OdeEr
     Ok(count)
 }
 
+/// Checks a forecast's length (seconds, > 0) and its grid of times (at
+/// least one), naming the field.
+pub fn check_horizon(duration: f64, grid: usize) -> Result<(), OdeError> {
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(OdeError::invalid(
+            "duration",
+            duration,
+            "a time in seconds, > 0",
+        ));
+    }
+    if grid == 0 {
+        return Err(OdeError::invalid("grid", grid, "at least 1 time"));
+    }
+    Ok(())
+}
+
 /// The continuous-time Markov chain of the counts, as a sparse matrix of
 /// transition rates.
 #[derive(Clone, Debug)]
@@ -536,16 +552,7 @@ impl Chain {
     /// From the empty arena: the counts at `duration` and the distribution
     /// of the time to a > 90 % aggregate on `grid` equally spaced times.
     pub fn forecast(&self, duration: f64, grid: usize) -> Result<Forecast, OdeError> {
-        if !(duration.is_finite() && duration > 0.0) {
-            return Err(OdeError::invalid(
-                "duration",
-                duration,
-                "a time in seconds, > 0",
-            ));
-        }
-        if grid == 0 {
-            return Err(OdeError::invalid("grid", grid, "at least 1 time"));
-        }
+        check_horizon(duration, grid)?;
         let mut p = self.empty_arena();
         self.advance(&mut p, duration, None);
         let m = self.robots as usize + 1;

@@ -433,6 +433,11 @@ pub fn solve_condition(
 /// The FSM model's master equation against every arena I condition of the
 /// store at `path`, with each pool of the settings.
 pub fn master_against_store(path: &Path, s: &Settings) -> Result<Vec<Solved>, ReportError> {
+    // The grid before the store is read (a run length is always > 0).
+    roost_ode::master::check_horizon(1.0, s.grid).map_err(|cause| ReportError::Ode {
+        context: "the master equation's settings".into(),
+        cause,
+    })?;
     let conds = load_conditions(path, false)?;
     let mut out = Vec::new();
     for c in &conds {
@@ -496,16 +501,7 @@ pub fn forecast_scenario(
 ) -> Result<serde_json::Value, roost_ode::OdeError> {
     use roost_ode::OdeError;
     roost_ode::model::validate_rho("informed", informed)?;
-    if !(duration.is_finite() && duration > 0.0) {
-        return Err(OdeError::invalid(
-            "duration",
-            duration,
-            "a time in seconds, > 0",
-        ));
-    }
-    if grid == 0 {
-        return Err(OdeError::invalid("grid", grid, "at least 1 time"));
-    }
+    roost_ode::master::check_horizon(duration, grid)?;
     let count = informed_of(informed, robots);
     for &pool in pools {
         roost_ode::master::check_size(robots, count, pool)?;

@@ -945,9 +945,7 @@ fn packing_of(p: PackingArg) -> roost_ode::fsm::Packing {
 fn master_cmd(a: MasterArgs) -> Result<()> {
     use roost_ode::master::Pool;
     use roost_report::stochastic;
-    if a.grid == 0 {
-        bail!("--grid 0: expected at least 1 time");
-    }
+    roost_ode::master::check_horizon(1.0, a.grid).map_err(flag)?;
     let pools = match a.pool {
         PoolArg::Mixed => vec![Pool::Mixed],
         PoolArg::Exact => vec![Pool::Exact],

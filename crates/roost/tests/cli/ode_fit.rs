@@ -377,7 +377,7 @@ fn master_without_a_store_forecasts_one_scenario_and_refuses_bad_flags() {
         ),
         (vec!["--informed", "1.5"], "--informed"),
         (vec!["--profile", "argos"], "--profile argos"),
-        (vec!["--grid", "0"], "--grid 0"),
+        (vec!["--grid", "0"], "--grid: grid = 0"),
         (vec!["--duration", "-1"], "--duration: duration = -1"),
     ] {
         let mut all = vec!["ode", "master"];
