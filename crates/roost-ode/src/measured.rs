@@ -10,8 +10,10 @@
 //! each k (a free robot can join either site) and the members' time at each
 //! k, so that
 //!
-//!     join(k) = joins at k / (free robots × seconds, per site, at k)
-//!     leave(k) = leaves at k / (members × seconds at k).
+//! ```text
+//! join(k) = joins at k / (free robots × seconds, per site, at k)
+//! leave(k) = leaves at k / (members × seconds at k).
+//! ```
 //!
 //! k that the runs visit too little are pooled with their neighbours until
 //! the window holds [`MIN_EVENTS`] events; k never visited take ln-linear
