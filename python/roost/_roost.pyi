@@ -26,6 +26,8 @@ __all__ = [
     "_ode_equilibria",
     "_ode_fold_curve",
     "_ode_integrate",
+    "_ode_master",
+    "_ode_master_store",
     "_paper",
     "_plan_info",
     "_report",
