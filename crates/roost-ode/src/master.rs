@@ -148,6 +148,10 @@ pub const MAX_STATES: usize = 3_000_000;
 const BYTES_PER_STATE: usize = 130;
 const CHUNK: f64 = 500.0;
 const TAIL: f64 = 1e-13;
+/// Probabilities below this do not spread (their outflow is dropped): at
+/// most 1e-30 × states × steps of mass, far below the Poisson tail, and
+/// most states of a chain hold less for most of its course.
+const NEGLIGIBLE: f64 = 1e-30;
 
 /// Number of states of the chain for N robots of which `informed` are
 /// informed.
@@ -496,7 +500,7 @@ impl Chain {
             };
         }
         for (s, &x) in p.iter().enumerate() {
-            if x == 0.0 || absorbing.is_some_and(|a| a[s]) {
+            if x < NEGLIGIBLE || absorbing.is_some_and(|a| a[s]) {
                 continue;
             }
             let f = x / lambda;
