@@ -360,9 +360,9 @@ impl Wall {
             let lim = 400i32;
             let mut out: Vec<(i32, f64, f64)> = Vec::new();
             let mut frontier: Vec<(i32, f64, f64)> = vec![(0, 1.0, 0.0)];
-            let mut memo: std::collections::HashMap<i32, bool> = Default::default();
+            let mut memo: std::collections::BTreeMap<i32, bool> = Default::default();
             for _round in 0..40 {
-                let mut next: std::collections::HashMap<i32, (f64, f64)> = Default::default();
+                let mut next: std::collections::BTreeMap<i32, (f64, f64)> = Default::default();
                 for &(c, p, t) in &frontier {
                     let moves: Vec<(i32, f64, f64)> = match reaction {
                         ObstacleReaction::TimedCcw {
@@ -1209,6 +1209,20 @@ mod tests {
     use super::*;
     use crate::equilibria::{equilibria, Stability};
     use roost_core::{Experiment, Profile};
+
+    #[test]
+    fn a_derivation_gives_the_same_bits_every_time() {
+        // The wall's reaction chain once summed in a hash map's order,
+        // which differs between maps: the last bits of ν moved from one
+        // call to the next.
+        let sc = Scenario::preset(Experiment::I, 20, 0.0, Profile::Argos2018).unwrap();
+        let first = serde_json::to_string(&derive(&sc, &Options::default()).unwrap().derivation)
+            .unwrap();
+        for _ in 0..4 {
+            let again = derive(&sc, &Options::default()).unwrap();
+            assert_eq!(serde_json::to_string(&again.derivation).unwrap(), first);
+        }
+    }
 
     /// A derivation by hand: constant p_J = 0.2, ℓ = 0.01 /s, ν = 0.005 /s.
     fn flat(robots: u32, join: f64, leave: f64, nu: f64) -> Derivation {
