@@ -1668,7 +1668,44 @@ pub fn report_section(
     let fits = fit_conditions(&conds, Routes::Both, set)?;
     let models = fsm_models(&conds, fsm_opts)?;
     let conf = confront(&conds, &fits, &models, set.kind)?;
-    compare_outputs(dir, &conds, &fits, &conf).map(Some)
+    let mut sec = compare_outputs(dir, &conds, &fits, &conf)?;
+    master_tables(&mut sec, &conds, &models)?;
+    Ok(Some(sec))
+}
+
+/// The derived FSM model's master equation (exact pool) against every
+/// cell's distributions (docs/ODE.md §13): a note and two tables.
+fn master_tables(
+    sec: &mut ConfrontSection,
+    conds: &[Condition],
+    models: &[Option<FsmModel>],
+) -> Result<(), ReportError> {
+    use crate::stochastic::{self, Settings, DERIVED};
+    use roost_ode::master::Pool;
+    let set = Settings::default();
+    let mut solved = Vec::new();
+    for (c, m) in conds.iter().zip(models) {
+        if let Some(m) = m {
+            solved.push(stochastic::solve_condition(
+                c,
+                DERIVED,
+                m,
+                Pool::Exact,
+                &set,
+            )?);
+        }
+    }
+    if solved.is_empty() {
+        return Ok(());
+    }
+    sec.notes.push(format!(
+        "The master equation of the FSM model (the stochastic model whose mean-field limit is its ODE, docs/ODE.md §13) is solved exactly from an empty arena, with the informed robots counted apart, and set against every cell: the shares of runs ending with a > 90 % aggregate on black, on white and on either against the model's probabilities (exact binomial p), and the distributions of the final largest aggregate and of the time to 90 % (KS distance, p by a parametric bootstrap of {} samples). `roost ode master --store … --measure 20` adds the model with rates measured in the simulator. {}",
+        set.draws,
+        stochastic::legend()
+    ));
+    sec.tables.push(stochastic::targets_table(&solved));
+    sec.tables.push(stochastic::cells_table(&solved));
+    Ok(())
 }
 
 #[cfg(test)]

@@ -538,13 +538,31 @@ fn opt_s(v: Option<f64>) -> String {
     v.map_or("never".into(), |t| format!("{t:.0}"))
 }
 
+/// How to read [`cells_table`] and [`targets_table`].
+pub fn legend() -> String {
+    format!(
+        "Per cell: the share (%) of runs ending with a > 90 % aggregate (on black, on white, on either, and on white among the non-informed robots), runs [95 % Wilson interval] / model (exact binomial p); the KS distance (parametric bootstrap p) of the final largest aggregate and of the time to 90 %; the median time to 90 % (s), runs / model. Targets: P(consensus) at rho_I = 0 within +-{CONSENSUS_MARGIN}, P(on black) within +-{BLACK_MARGIN} at every rho_I, the median time to consensus within a factor {TIME_FACTOR}."
+    )
+}
+
 /// The cell-by-cell table.
 pub fn cells_table(solved: &[Solved]) -> Table {
     let mut t = Table::new(
-        "Master equation of the FSM models against the runs, per cell: P (%) of a > 90 % aggregate at the end, runs [95 % interval] / model (binomial p); KS distance (bootstrap p) of the final largest aggregate and of the time to 90 %; median time to 90 % (s), runs / model",
+        "Master equation of the FSM models against the runs, per cell",
         &[
-            "condition", "model", "pool", "rho_I", "black", "white", "consensus", "white, > 90 % of the non-informed", "largest KS", "time KS",
-            "median t90", "states", "solve s",
+            "condition",
+            "model",
+            "pool",
+            "rho_I",
+            "black",
+            "white",
+            "consensus",
+            "white, > 90 % of the non-informed",
+            "largest KS",
+            "time KS",
+            "median t90",
+            "states",
+            "solve s",
         ],
     );
     for s in solved {
@@ -582,12 +600,16 @@ pub fn cells_table(solved: &[Solved]) -> Table {
 /// One row per condition and pool: the targets, met or not.
 pub fn targets_table(solved: &[Solved]) -> Table {
     let mut t = Table::new(
-        format!(
-            "Master equation of the FSM models: the targets (P(consensus) at rho_I = 0 within +-{CONSENSUS_MARGIN}; P(on black) within +-{BLACK_MARGIN} at every rho_I; median time to consensus within a factor {TIME_FACTOR})"
-        ),
+        "Master equation of the FSM models: the targets",
         &[
-            "condition", "model", "pool", "consensus at 0: error", "black: largest |error| (rho_I)",
-            "time: largest factor (rho_I)", "cells timed by one only", "KS p < 0.01 (largest, time)",
+            "condition",
+            "model",
+            "pool",
+            "consensus at 0: error",
+            "black: largest |error| (rho_I)",
+            "time: largest factor (rho_I)",
+            "cells timed by one only",
+            "KS p < 0.01 (largest, time)",
         ],
     );
     let mark = |ok: bool| if ok { " ok" } else { " MISSED" };

@@ -1039,6 +1039,7 @@ fn master_cmd(a: MasterArgs) -> Result<()> {
     if a.json {
         out!("{body}");
     } else {
+        out!("{}\n", stochastic::legend());
         out!("{}", targets.to_text());
         out!("{}", cells.to_text());
     }

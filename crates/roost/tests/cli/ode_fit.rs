@@ -266,6 +266,16 @@ fn the_report_of_an_arena_i_store_has_the_ode_page() {
         "no ODE page"
     );
     assert!(out.join("figures/ode-compare-paper.svg").is_file());
+    // The master equation's tables, one row per cell.
+    assert!(
+        html.contains("Master equation of the FSM models: the targets"),
+        "no master equation table"
+    );
+    assert_eq!(
+        html.matches(">FSM, derived<").count(),
+        1 + 2,
+        "targets row and two cells"
+    );
     // --no-ode leaves it out.
     let out2 = d.join("report2");
     let o = roost(&[
