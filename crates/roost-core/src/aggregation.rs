@@ -711,6 +711,15 @@ impl Controller for Aggregation {
         Brain::new(rng, self)
     }
 
+    /// In Stay with its walk-in ahead of it, as on the tick it joined from
+    /// the random walk: it walks in, then waits and draws P_leave.
+    fn resting(&self, _id: u32, rng: Pcg32) -> Option<Brain> {
+        let mut b = Brain::new(rng, self);
+        b.state = State::Stay;
+        b.budget = self.fresh_budget();
+        Some(b)
+    }
+
     /// A settled robot promises quiet until the first of its coming
     /// P_leave draws that is not a certain stay, with its neighbourhood
     /// checked at each draw before (a change there may change the count).

@@ -105,6 +105,14 @@ pub trait Controller: Clone + Send + Sync + 'static {
     /// Robot `id` at the start of a run, with its own random stream.
     fn robot(&self, id: u32, rng: Pcg32) -> Self::Robot;
 
+    /// Robot `id` at the start of a run that puts it on a site (a
+    /// scenario's `resting_on`), as if it had just joined it; `None` (the
+    /// default) when the controller has no such state, and the world then
+    /// refuses the scenario.
+    fn resting(&self, _id: u32, _rng: Pcg32) -> Option<Self::Robot> {
+        None
+    }
+
     /// One tick of control: read the senses, return the wheel command.
     fn step(&self, robot: &mut Self::Robot, io: &mut Io<'_, '_, Self>) -> Command;
 

@@ -593,6 +593,12 @@ pub struct Scenario {
     /// controller, left out of the canonical text).
     #[serde(default, skip_serializing_if = "ControllerSpec::is_default")]
     pub controller: ControllerSpec,
+    /// A site kind whose first site every robot that accepts the kind
+    /// starts resting on, as if it had just joined it (docs/MODEL.md §4):
+    /// the existence plan's start. `None` (left out of the canonical
+    /// text): every robot starts in the start area, walking.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub resting_on: Option<String>,
 }
 
 impl Scenario {
@@ -616,6 +622,7 @@ impl Scenario {
             sample_every: DEFAULT_SAMPLE_EVERY,
             experiment: Some(experiment),
             controller: ControllerSpec::default(),
+            resting_on: None,
         };
         scenario.apply_layout();
         scenario.validate()?;
@@ -680,6 +687,7 @@ impl Scenario {
             sample_every: DEFAULT_SAMPLE_EVERY,
             experiment: None,
             controller: ControllerSpec::default(),
+            resting_on: None,
         };
         scenario.apply_start_layout();
         scenario.validate()?;
@@ -754,6 +762,30 @@ impl Scenario {
         }
         out.resize(self.robots as usize, ALL_KINDS);
         out
+    }
+
+    /// The site the resting start puts robots on (the first of the kind
+    /// `resting_on` names) and its kind, if the scenario has that start.
+    pub fn resting_site(&self) -> Option<(&Site, KindId)> {
+        let kind = self.arena.kind_named(self.resting_on.as_deref()?)?;
+        self.arena
+            .sites
+            .iter()
+            .find(|s| s.kind == kind)
+            .map(|s| (s, kind))
+    }
+
+    /// Which robots (by identity) start resting: those that accept the
+    /// kind of [`Scenario::resting_site`]. All false without that start.
+    pub fn resting_robots(&self) -> Vec<bool> {
+        match self.resting_site() {
+            None => vec![false; self.robots as usize],
+            Some((_, kind)) => self
+                .acceptance()
+                .into_iter()
+                .map(|mask| mask & (1 << kind) != 0)
+                .collect(),
+        }
     }
 
     /// The mask the `informed` shorthand (and the viewer's informed
@@ -1317,6 +1349,19 @@ impl Scenario {
 
         self.validate_kinds()?;
         self.validate_groups()?;
+        if let Some(kind) = &self.resting_on {
+            if self.resting_site().is_none() {
+                let names: Vec<&str> = self.arena.kinds.iter().map(|k| k.name.as_str()).collect();
+                return fail(
+                    "resting_on",
+                    format!("{kind:?}"),
+                    &format!(
+                        "the kind of a site of the arena (its sites are of {})",
+                        names.join(", ")
+                    ),
+                );
+            }
+        }
 
         if let StartArea::Square { half_side } = self.start {
             positive("start.half_side", half_side)?;

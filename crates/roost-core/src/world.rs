@@ -54,6 +54,8 @@ const PARALLEL_CHUNK: usize = 512;
 
 /// Swarms at least this large are stored in spatial order.
 pub const SPATIAL_LAYOUT_THRESHOLD: usize = 20_000;
+/// The run-level stream of the resting start's places.
+const RESTING_PURPOSE: u64 = 2;
 
 /// Swarms at least this large step in parallel when a pool is available.
 pub const PARALLEL_THRESHOLD: usize = 8_192;
@@ -353,11 +355,30 @@ impl<C: Controller> World<C> {
             )
         });
         let longest = controller.longest_quiet();
-        let robots = ids
+        let resting = scenario.resting_robots();
+        let robots: Vec<C::Robot> = ids
             .iter()
-            .map(|&id| controller.robot(id, Pcg32::for_robot(seed, id)))
-            .collect();
-        let broadcast = vec![State::RandomWalk; n];
+            .map(|&id| {
+                let rng = Pcg32::for_robot(seed, id);
+                if resting[id as usize] {
+                    controller.resting(id, rng).ok_or_else(|| ScenarioError::Invalid {
+                        field: "resting_on".into(),
+                        value: format!("{:?}", scenario.resting_on.as_deref().unwrap_or("")),
+                        expected: format!(
+                            "no resting start with controller {:?}, which has no resting state",
+                            scenario.controller.name
+                        ),
+                    })
+                } else {
+                    Ok(controller.robot(id, rng))
+                }
+            })
+            .collect::<Result<_, _>>()?;
+        let broadcast = if resting.contains(&true) {
+            robots.iter().map(|r| controller.broadcast(r)).collect()
+        } else {
+            vec![State::RandomWalk; n]
+        };
         Ok(World {
             calendar: longest.and_then(|p| Calendar::new(n, p)),
             longest_quiet: longest.map_or(u64::MAX, u64::from),
@@ -1305,6 +1326,11 @@ fn place_robots(scenario: &Scenario, seed: u64) -> Result<Poses, ScenarioError> 
         }
     };
     let min_d2 = 4.0 * r * r;
+    // The resting start's robots first (their own stream), so that the
+    // others avoid them; without it the draws are the start area's alone.
+    let resting = scenario.resting_robots();
+    let (mut x, mut y, rest_heading) = place_resting(scenario, seed, &resting)?;
+    let preplaced = x.len();
     // Cells of at least 2 r: a new robot can only overlap robots in the 3 × 3
     // cells around it.
     let extent = hi - lo;
@@ -1313,8 +1339,15 @@ fn place_robots(scenario: &Scenario, seed: u64) -> Result<Poses, ScenarioError> 
     let mut head = vec![u32::MAX; side * side];
     let mut next = Vec::with_capacity(n);
     let coord = |v: f64| (((v - lo) / cell) as usize).min(side - 1);
-    let mut x = Vec::with_capacity(n);
-    let mut y = Vec::with_capacity(n);
+    x.reserve(n - preplaced);
+    y.reserve(n - preplaced);
+    for j in 0..preplaced {
+        // Resting robots outside the start area cannot meet a new robot's
+        // 3 × 3 cells there except at its edge; clamping keeps them in.
+        let c = coord(y[j].clamp(lo, hi)) * side + coord(x[j].clamp(lo, hi));
+        next.push(head[c]);
+        head[c] = j as u32;
+    }
     let max_attempts = 1000 * n as u64 + 100_000;
     let mut attempts = 0u64;
     while x.len() < n {
@@ -1359,6 +1392,17 @@ fn place_robots(scenario: &Scenario, seed: u64) -> Result<Poses, ScenarioError> 
         x.push(px);
         y.push(py);
     }
+    if preplaced > 0 {
+        // Identity order: resting robots take the resting places in order,
+        // the others the start area's.
+        let (mut rest, mut walk) = (0..preplaced, preplaced..n);
+        let order: Vec<usize> = resting
+            .iter()
+            .map(|&on| if on { rest.next() } else { walk.next() }.expect("counted"))
+            .collect();
+        x = order.iter().map(|&j| x[j]).collect();
+        y = order.iter().map(|&j| y[j]).collect();
+    }
     let mut hx = Vec::with_capacity(n);
     let mut hy = Vec::with_capacity(n);
     for _ in 0..n {
@@ -1366,5 +1410,77 @@ fn place_robots(scenario: &Scenario, seed: u64) -> Result<Poses, ScenarioError> 
         hx.push(libm::cos(a));
         hy.push(libm::sin(a));
     }
+    let mut turned = rest_heading.into_iter();
+    for (i, _) in resting.iter().enumerate().filter(|(_, &on)| on) {
+        let a = turned.next().expect("one heading per resting robot");
+        hx[i] = libm::cos(a);
+        hy[i] = libm::sin(a);
+    }
     Ok(Poses { x, y, hx, hy })
+}
+
+/// Places and headings (rad) of the resting start (docs/MODEL.md §4):
+/// centres uniform, without overlap, in the disc where all ground sensors
+/// lie on the site; each heading towards the site's centre, turned by a
+/// uniform angle in ±π/3, as a robot that has just entered would be, so
+/// its walk-in has the site ahead of it. From the run's stream for this
+/// purpose; empty without that start. Errors: the robots do not fit.
+#[allow(clippy::type_complexity)]
+fn place_resting(
+    scenario: &Scenario,
+    seed: u64,
+    resting: &[bool],
+) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>), ScenarioError> {
+    let k = resting.iter().filter(|&&on| on).count();
+    let Some((site, _)) = scenario.resting_site().filter(|_| k > 0) else {
+        return Ok((Vec::new(), Vec::new(), Vec::new()));
+    };
+    let r = scenario.params.robot.body_radius;
+    let inner = site.radius - SensorConfig::new(&scenario.params).ground_reach;
+    if inner <= 0.0 {
+        return Err(ScenarioError::Invalid {
+            field: "resting_on".into(),
+            value: format!("{:?}", scenario.resting_on.as_deref().unwrap_or("")),
+            expected: "a site wider than the robot's ground sensors reach".into(),
+        });
+    }
+    let mut rng = Pcg32::for_purpose(seed, RESTING_PURPOSE);
+    let (mut x, mut y) = (Vec::with_capacity(k), Vec::with_capacity(k));
+    let max_attempts = 1000 * k as u64 + 100_000;
+    let mut attempts = 0u64;
+    while x.len() < k {
+        attempts += 1;
+        if attempts > max_attempts {
+            return Err(ScenarioError::Invalid {
+                field: "resting_on".into(),
+                value: format!("{:?}", scenario.resting_on.as_deref().unwrap_or("")),
+                expected: format!(
+                    "a site that holds its {k} resting robots without overlap (placed {} before giving up)",
+                    x.len()
+                ),
+            });
+        }
+        let (u, v) = (2.0 * rng.uniform() - 1.0, 2.0 * rng.uniform() - 1.0);
+        if u * u + v * v > 1.0 {
+            continue;
+        }
+        let (px, py) = (site.x + inner * u, site.y + inner * v);
+        let free = x
+            .iter()
+            .zip(&y)
+            .all(|(&qx, &qy): (&f64, &f64)| (qx - px).powi(2) + (qy - py).powi(2) >= 4.0 * r * r);
+        if free {
+            x.push(px);
+            y.push(py);
+        }
+    }
+    let headings = x
+        .iter()
+        .zip(&y)
+        .map(|(&px, &py)| {
+            let inward = libm::atan2(site.y - py, site.x - px);
+            inward + (2.0 * rng.uniform() - 1.0) * std::f64::consts::FRAC_PI_3
+        })
+        .collect();
+    Ok((x, y, headings))
 }

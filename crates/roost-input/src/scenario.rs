@@ -45,6 +45,7 @@ pub fn read_scenario(path: &Path) -> Result<Scenario, ScenarioError> {
 /// informed = 0.1           # proportion rho_I of the paper's informed robots (black only)
 /// ticks = 100000
 /// sample_every = 100
+/// resting_on = "white"     # robots accepting this kind start on its first site, just joined
 /// [[groups]]               # further informed groups, in identity order
 /// name = "A"
 /// proportion = 0.1
@@ -116,6 +117,12 @@ pub fn set_parameter(
                     e.message().trim_end()
                 ))
             })?
+        }
+        "resting_on" => {
+            let kind = value
+                .as_str()
+                .ok_or_else(|| invalid("the name of a site kind (a string), e.g. \"white\""))?;
+            scenario.resting_on = Some(kind.to_string());
         }
         "controller.name" => {
             let name = value
@@ -196,6 +203,7 @@ pub fn scenario_to_toml(scenario: &Scenario) -> String {
         groups: &scenario.groups,
         ticks: scenario.ticks,
         sample_every: scenario.sample_every,
+        resting_on: scenario.resting_on.as_deref(),
         arena: &scenario.arena,
         start: scenario.start,
         params: &scenario.params,
@@ -266,6 +274,7 @@ struct ScenarioFile {
     sample_every: Option<u64>,
     arena: Option<ArenaFile>,
     start: Option<StartArea>,
+    resting_on: Option<String>,
     params: Option<toml::Table>,
     controller: Option<ControllerFile>,
 }
@@ -337,6 +346,8 @@ struct ScenarioFileOut<'a> {
     groups: &'a [Group],
     ticks: u64,
     sample_every: u64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    resting_on: Option<&'a str>,
     start: StartArea,
     arena: &'a Arena,
     params: &'a Params,
@@ -481,6 +492,7 @@ impl ScenarioFile {
                 sample_every: DEFAULT_SAMPLE_EVERY,
                 experiment: None,
                 controller: ControllerSpec::default(),
+                resting_on: None,
             },
         };
         // Parameters first: their layout rebuilds a preset arena, and what
@@ -525,6 +537,7 @@ impl ScenarioFile {
         if let Some(start) = self.start {
             scenario.start = start;
         }
+        scenario.resting_on = self.resting_on;
         if let Some(controller) = self.controller {
             scenario.controller = controller.resolve()?;
         }
