@@ -361,14 +361,16 @@ impl<C: Controller> World<C> {
             .map(|&id| {
                 let rng = Pcg32::for_robot(seed, id);
                 if resting[id as usize] {
-                    controller.resting(id, rng).ok_or_else(|| ScenarioError::Invalid {
-                        field: "resting_on".into(),
-                        value: format!("{:?}", scenario.resting_on.as_deref().unwrap_or("")),
-                        expected: format!(
-                            "no resting start with controller {:?}, which has no resting state",
-                            scenario.controller.name
-                        ),
-                    })
+                    controller
+                        .resting(id, rng)
+                        .ok_or_else(|| ScenarioError::Invalid {
+                            field: "resting_on".into(),
+                            value: format!("{:?}", scenario.resting_on.as_deref().unwrap_or("")),
+                            expected: format!(
+                                "no resting start with controller {:?}, which has no resting state",
+                                scenario.controller.name
+                            ),
+                        })
                 } else {
                     Ok(controller.robot(id, rng))
                 }

@@ -115,11 +115,17 @@ fn a_resting_start_that_cannot_be_built_is_refused_naming_the_field() {
     let mut sc = resting(20, 0.0, Profile::Paper);
     sc.resting_on = Some("red".into());
     let e = sc.validate().unwrap_err().to_string();
-    assert!(e.contains("resting_on") && e.contains("\"red\"") && e.contains("black, white"), "{e}");
+    assert!(
+        e.contains("resting_on") && e.contains("\"red\"") && e.contains("black, white"),
+        "{e}"
+    );
     let mut sc = resting(100, 0.0, Profile::Paper);
     sc.arena.sites[1].radius = 0.4;
     let e = World::new(&sc, 1).err().expect("refused").to_string();
-    assert!(e.contains("resting_on") && e.contains("100 resting robots"), "{e}");
+    assert!(
+        e.contains("resting_on") && e.contains("100 resting robots"),
+        "{e}"
+    );
 }
 
 #[test]

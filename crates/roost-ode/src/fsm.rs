@@ -1216,8 +1216,8 @@ mod tests {
         // which differs between maps: the last bits of ν moved from one
         // call to the next.
         let sc = Scenario::preset(Experiment::I, 20, 0.0, Profile::Argos2018).unwrap();
-        let first = serde_json::to_string(&derive(&sc, &Options::default()).unwrap().derivation)
-            .unwrap();
+        let first =
+            serde_json::to_string(&derive(&sc, &Options::default()).unwrap().derivation).unwrap();
         for _ in 0..4 {
             let again = derive(&sc, &Options::default()).unwrap();
             assert_eq!(serde_json::to_string(&again.derivation).unwrap(), first);
