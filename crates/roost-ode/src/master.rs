@@ -230,7 +230,8 @@ pub struct Forecast {
     pub counts: Vec<f64>,
     /// Times of `reached`, s.
     pub times: Vec<f64>,
-    /// P(the largest site has held more than 90 % of N by then).
+    /// P(the chain has been in a target state by then): from the empty
+    /// arena ([`Chain::forecast`]), a site with more than 90 % of N.
     pub reached: Vec<f64>,
 }
 
@@ -545,19 +546,38 @@ impl Chain {
         }
     }
 
-    /// The distribution that has all its mass on the empty arena (every
-    /// robot free).
-    pub fn empty_arena(&self) -> Vec<f64> {
-        let mut p = vec![0.0; self.len()];
-        p[0] = 1.0;
-        p
-    }
-
     /// From the empty arena: the counts at `duration` and the distribution
     /// of the time to a > 90 % aggregate on `grid` equally spaced times.
     pub fn forecast(&self, duration: f64, grid: usize) -> Result<Forecast, OdeError> {
+        let consensus: Vec<bool> = (0..self.len()).map(|s| self.is_consensus(s)).collect();
+        self.forecast_from(0, duration, grid, &consensus)
+    }
+
+    /// The state (informed on black, non-informed on black, on white), if
+    /// the chain has it.
+    pub fn index_of(&self, state: [u32; 3]) -> Option<usize> {
+        let key = state.map(|v| u16::try_from(v).unwrap_or(u16::MAX));
+        // States are enumerated in lexicographic order.
+        self.states.binary_search(&key).ok()
+    }
+
+    /// From state `start`: the counts at `duration`, and on `grid` equally
+    /// spaced times the probability of having been in a state of `target`
+    /// (the first passage's distribution function).
+    pub fn forecast_from(
+        &self,
+        start: usize,
+        duration: f64,
+        grid: usize,
+        target: &[bool],
+    ) -> Result<Forecast, OdeError> {
         check_horizon(duration, grid)?;
-        let mut p = self.empty_arena();
+        let at_start = || {
+            let mut p = vec![0.0; self.len()];
+            p[start] = 1.0;
+            p
+        };
+        let mut p = at_start();
         self.advance(&mut p, duration, None);
         let m = self.robots as usize + 1;
         let mut counts = vec![0.0; m * m];
@@ -565,17 +585,16 @@ impl Chain {
             let (b, w) = self.counts(s);
             counts[b as usize * m + w as usize] += x;
         }
-        let absorbing: Vec<bool> = (0..self.len()).map(|s| self.is_consensus(s)).collect();
-        let mut q = self.empty_arena();
+        let mut q = at_start();
         let dt = duration / grid as f64;
         let mut times = Vec::with_capacity(grid);
         let mut reached = Vec::with_capacity(grid);
         for g in 1..=grid {
-            self.advance(&mut q, dt, Some(&absorbing));
+            self.advance(&mut q, dt, Some(target));
             times.push(dt * g as f64);
             reached.push(
                 q.iter()
-                    .zip(&absorbing)
+                    .zip(target)
                     .filter(|(_, &a)| a)
                     .map(|(x, _)| x)
                     .sum::<f64>()

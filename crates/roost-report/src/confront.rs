@@ -529,6 +529,17 @@ pub struct Prediction {
     pub t90: Vec<Option<f64>>,
 }
 
+/// The largest ρ_I at which a fold ends a white-dominated stable state: up
+/// to there, the model's white state exists.
+pub fn white_fold(panel: &Panel) -> Option<f64> {
+    panel
+        .folds
+        .iter()
+        .filter(|f| f.phi_w > f.phi_b)
+        .map(|f| f.rho)
+        .fold(None, |m: Option<f64>, r| Some(m.map_or(r, |v| v.max(r))))
+}
+
 fn predict<S: System>(
     s: &S,
     name: &str,
@@ -539,12 +550,7 @@ fn predict<S: System>(
 ) -> Prediction {
     let rhos: Vec<f64> = stats.iter().map(CellStats::rho).collect();
     let st = stable_states(s, &rhos);
-    let critical = panel
-        .folds
-        .iter()
-        .filter(|f| f.phi_w > f.phi_b)
-        .map(|f| f.rho)
-        .fold(None, |m: Option<f64>, r| Some(m.map_or(r, |v| v.max(r))));
+    let critical = white_fold(&panel);
     let at0 = stable_states(s, &[0.0]);
     let consensus0 = at0[0]
         .iter()

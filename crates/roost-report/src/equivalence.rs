@@ -436,6 +436,15 @@ impl Survival {
         }
     }
 
+    /// The median: the first event time at which the curve is at or below
+    /// one half (`None` if it never gets there).
+    pub fn median(&self) -> Option<f64> {
+        self.surviving
+            .iter()
+            .position(|&v| v <= 0.5)
+            .map(|k| self.times[k])
+    }
+
     /// The restricted mean time to the event over [0, tau] (the area
     /// under the curve) and its variance (the Greenwood-type formula:
     /// Σ A_k² d_k / (Y_k (Y_k − d_k)), A_k the area from the k-th event

@@ -15,6 +15,7 @@ pub mod calibrate;
 pub mod compare;
 pub mod confront;
 pub mod equivalence;
+pub mod existence;
 pub mod figures;
 pub mod html;
 pub mod load;

@@ -56,6 +56,44 @@ pub enum OdeCommand {
     /// runs, or a chain too large for the exact solver (the message gives
     /// its size); 1 when a file cannot be written.
     Master(MasterArgs),
+    /// Where the white state exists: a store swept with the resting start
+    /// (plans/existence.toml: the non-informed robots start on white), the
+    /// share of runs whose white aggregate lasts and its lifetime per cell,
+    /// the simulation's existence bracket, and the FSM ODE's white fold and
+    /// the master equation's bracket beside it.
+    ///
+    /// Exit status: 0 on success; 2 for a bad flag or a store whose runs do
+    /// not start resting on white; 1 when a file cannot be written.
+    Existence(ExistenceArgs),
+}
+
+/// Flags of `roost ode existence`.
+#[derive(Args)]
+pub struct ExistenceArgs {
+    /// Store swept with resting_on = "white".
+    #[arg(long, value_name = "FILE")]
+    store: PathBuf,
+    /// White's pool of free robots in the master equation.
+    #[arg(long, value_enum, default_value = "exact")]
+    pool: PoolArg,
+    /// Times on which the lifetime's distribution is kept.
+    #[arg(long, value_name = "K", default_value_t = 200)]
+    grid: usize,
+    /// Seed of the FSM calibration.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Layout of the FSM model's calibration aggregates.
+    #[arg(long, value_enum, default_value = "turnover")]
+    packing: PackingArg,
+    /// Also the model with rates measured in this many runs per condition.
+    #[arg(long, value_name = "RUNS", default_value_t = 0)]
+    measure: u32,
+    /// Folder for the CSV tables and existence.json.
+    #[arg(long, value_name = "DIR", default_value = "roost-out/ode-existence")]
+    out: PathBuf,
+    /// Print JSON instead of the tables.
+    #[arg(long)]
+    json: bool,
 }
 
 /// Which pool white recruits from in the master equation.
@@ -453,6 +491,7 @@ pub fn main(cmd: OdeCommand) -> Result<()> {
         OdeCommand::Fit(a) => fit_cmd(a),
         OdeCommand::Compare(a) => compare_cmd(a),
         OdeCommand::Master(a) => master_cmd(a),
+        OdeCommand::Existence(a) => existence_cmd(a),
     }
 }
 
@@ -942,15 +981,62 @@ fn packing_of(p: PackingArg) -> roost_ode::fsm::Packing {
     }
 }
 
-fn master_cmd(a: MasterArgs) -> Result<()> {
+fn pools_of(p: PoolArg) -> Vec<roost_ode::master::Pool> {
     use roost_ode::master::Pool;
-    use roost_report::stochastic;
-    roost_ode::master::check_horizon(1.0, a.grid).map_err(flag)?;
-    let pools = match a.pool {
+    match p {
         PoolArg::Mixed => vec![Pool::Mixed],
         PoolArg::Exact => vec![Pool::Exact],
-        PoolArg::Both => vec![Pool::Mixed, Pool::Exact],
+        PoolArg::Both => Pool::ALL.to_vec(),
+    }
+}
+
+fn existence_cmd(a: ExistenceArgs) -> Result<()> {
+    use roost_report::existence;
+    roost_ode::master::check_horizon(1.0, a.grid).map_err(flag)?;
+    if !a.store.exists() {
+        bail!("--store {}: no such file", a.store.display());
+    }
+    roost_pipeline::check_writable(&a.out)?;
+    let t0 = std::time::Instant::now();
+    let set = roost_report::stochastic::Settings {
+        pools: pools_of(a.pool),
+        grid: a.grid,
+        fsm: roost_ode::fsm::Options {
+            packing: packing_of(a.packing),
+            seed: a.seed,
+            ..roost_ode::fsm::Options::default()
+        },
+        measure_runs: a.measure,
+        ..roost_report::stochastic::Settings::default()
     };
+    let conds = existence::existence(&a.store, &set)
+        .with_context(|| format!("--store {}", a.store.display()))?;
+    let brackets = existence::brackets_table(&conds);
+    let cells = existence::cells_table(&conds);
+    roost_io::write(&a.out.join("existence-brackets.csv"), brackets.to_csv())?;
+    roost_io::write(&a.out.join("existence-cells.csv"), cells.to_csv())?;
+    let body = serde_json::to_string(&json!({ "conditions": conds }))
+        .map_err(crate::error::Error::json)?;
+    roost_io::write(&a.out.join("existence.json"), &body)?;
+    if a.json {
+        out!("{body}");
+    } else {
+        out!("{}", brackets.to_text());
+        out!("{}", cells.to_text());
+    }
+    note!(
+        "roost ode existence: {} conditions in {:.1} s; existence-brackets.csv, existence-cells.csv and existence.json in {}",
+        conds.len(),
+        t0.elapsed().as_secs_f64(),
+        a.out.display()
+    );
+    Ok(())
+}
+
+fn master_cmd(a: MasterArgs) -> Result<()> {
+    use roost_report::stochastic;
+    roost_ode::master::check_horizon(1.0, a.grid).map_err(flag)?;
+    let pools = pools_of(a.pool);
     let fsm = roost_ode::fsm::Options {
         packing: packing_of(a.packing),
         seed: a.seed,

@@ -401,3 +401,63 @@ fn master_without_a_store_forecasts_one_scenario_and_refuses_bad_flags() {
     let e = text(&o.stderr);
     assert!(e.contains("4504501 states") && e.contains("MB"), "{e}");
 }
+
+#[test]
+fn existence_reads_a_resting_start_store_and_refuses_any_other() {
+    let d = tmp("existence");
+    let s = store(
+        &d,
+        "arena = \"I\"\nrobots = 20\nticks = 3000\nsample_every = 100\nresting_on = \"white\"",
+        "informed = [0.2, 0.6]",
+    );
+    let out = d.join("out");
+    let o = roost(&[
+        "ode",
+        "existence",
+        "--store",
+        s.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let c = &v["conditions"][0];
+    let cells = c["cells"].as_array().unwrap();
+    assert_eq!(cells.len(), 2);
+    for cell in cells {
+        assert_eq!(cell["runs"], 2);
+        let p = cell["models"][0]["survives"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&p), "{cell}");
+    }
+    // 300 s after a start on white with 16 or 8 non-informed robots there:
+    // the white aggregate lasts in runs and model alike.
+    assert_eq!(cells[0]["survived"], 2, "{}", cells[0]);
+    let models: Vec<&str> = c["models"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["model"].as_str().unwrap())
+        .collect();
+    assert_eq!(models, ["ODE, FSM, derived", "master, FSM, derived, exact"]);
+    for f in [
+        "existence-brackets.csv",
+        "existence-cells.csv",
+        "existence.json",
+    ] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    // A store whose runs start walking is refused, naming the start.
+    let plain = arena_i(&tmp("existence-plain"));
+    let o = roost(&[
+        "ode",
+        "existence",
+        "--store",
+        plain.to_str().unwrap(),
+        "--out",
+        d.join("o2").to_str().unwrap(),
+    ]);
+    let e = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("resting_on = \"white\""), "{e}");
+}
