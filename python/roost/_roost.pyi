@@ -24,6 +24,7 @@ __all__ = [
     "_compare",
     "_ode_bifurcation",
     "_ode_equilibria",
+    "_ode_existence",
     "_ode_fold_curve",
     "_ode_integrate",
     "_ode_master",
@@ -331,6 +332,15 @@ def _ode_master_store(
     pool: str = "both",
     grid: int = 200,
     bootstrap: int = 2000,
+    seed: int = 1,
+    packing: str = "turnover",
+    measure: int = 0,
+) -> Dict[str, Any]: ...
+def _ode_existence(
+    store: _Path,
+    *,
+    pool: str = "exact",
+    grid: int = 200,
     seed: int = 1,
     packing: str = "turnover",
     measure: int = 0,

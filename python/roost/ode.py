@@ -23,7 +23,7 @@ from . import _roost
 
 PathLike = Union[str, "os.PathLike[str]"]
 
-__all__ = ["bifurcation", "equilibria", "fold_curve", "integrate", "master", "master_against"]
+__all__ = ["bifurcation", "equilibria", "fold_curve", "existence", "integrate", "master", "master_against"]
 
 
 def bifurcation(
@@ -187,5 +187,31 @@ def master_against(
         _roost._ode_master_store(
             os.fspath(store), pool=pool, grid=grid, bootstrap=bootstrap, seed=seed,
             packing=packing, measure=measure,
+        )
+    )
+
+
+def existence(
+    store: PathLike,
+    *,
+    pool: str = "exact",
+    grid: int = 200,
+    seed: int = 1,
+    packing: str = "turnover",
+    measure: int = 0,
+) -> Dict[str, Any]:
+    """Where the white state exists (``roost ode existence --store``; the
+    same numbers as its existence.json): ``store`` must hold runs with the
+    resting start (``resting_on = "white"``, plans/existence.toml).
+
+    Returns a dict with conditions, each with condition, robots, cells (per
+    ρ_I: survived of runs, the Wilson interval, the Kaplan–Meier median
+    lifetime in s or None, and each master equation's probability that the
+    white aggregate lasts), bracket (last, next: the runs' existence
+    bracket) and models (each model's limit, bracket and error)."""
+    return dict(
+        _roost._ode_existence(
+            os.fspath(store), pool=pool, grid=grid, seed=seed, packing=packing,
+            measure=measure,
         )
     )

@@ -386,7 +386,36 @@ fn _ode_master_store<'py>(
     crate::json_to_py(py, &v)
 }
 
+/// Where the white state exists in a resting-start store
+/// (`roost ode existence --store`, as its existence.json).
+#[pyfunction]
+#[pyo3(signature = (store, *, pool="exact", grid=200, seed=1, packing="turnover", measure=0))]
+fn _ode_existence<'py>(
+    py: Python<'py>,
+    store: PathBuf,
+    pool: &str,
+    grid: usize,
+    seed: u64,
+    packing: &str,
+    measure: u32,
+) -> PyResult<Bound<'py, PyAny>> {
+    roost_ode::master::check_horizon(1.0, grid).map_err(ode_err)?;
+    let set = roost_report::stochastic::Settings {
+        pools: roost_ode::master::Pool::parse(pool).map_err(ode_err)?,
+        grid,
+        seed,
+        fsm: fsm_options(packing, seed)?,
+        measure_runs: measure,
+        ..roost_report::stochastic::Settings::default()
+    };
+    let conds = py
+        .detach(|| roost_report::existence::existence(&store, &set))
+        .map_err(|e| crate::pipeline::pipeline_err(e.into()))?;
+    crate::json_to_py(py, &serde_json::json!({ "conditions": conds }))
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(_ode_existence, m)?)?;
     m.add_function(wrap_pyfunction!(_ode_master, m)?)?;
     m.add_function(wrap_pyfunction!(_ode_master_store, m)?)?;
     m.add_function(wrap_pyfunction!(_ode_bifurcation, m)?)?;

@@ -136,3 +136,17 @@ def test_master_refuses_bad_values_with_the_cli_message(cli: Cli) -> None:
         assert expected.endswith(str(e.value)), (expected, str(e.value))
     with pytest.raises(ValueError, match="pool = odd: mixed, exact or both"):
         roost.ode.master(pool="odd")
+
+
+def test_existence_is_the_cli_analysis(cli: Cli, tmp_path: Path) -> None:
+    plan = tmp_path / "plan.toml"
+    plan.write_text(
+        "version = 1\nmaster_seed = 3\nreplicates = 2\n[base]\narena = \"I\"\nrobots = 20\n"
+        "ticks = 2000\nsample_every = 100\nresting_on = \"white\"\n[axes]\ninformed = [0.3, 0.8]\n"
+    )
+    store = tmp_path / "s.sqlite"
+    cli.run("sweep", "--plan", str(plan), "--store", str(store), "--quiet", "--jobs", "1")
+    j = cli.json("ode", "existence", "--store", str(store), "--out", str(tmp_path / "o"), "--json")
+    py = roost.ode.existence(store)
+    assert py == j
+    assert [c["rho"] for c in py["conditions"][0]["cells"]] == [0.3, 0.8]

@@ -149,10 +149,8 @@ pub struct Cell {
     pub model_median: Option<f64>,
     /// Mean final largest aggregate / N: runs, model.
     pub mean_largest: (f64, f64),
-    /// States of the chain and the seconds its solution took.
+    /// States of the chain.
     pub states: usize,
-    /// Seconds.
-    pub seconds: f64,
 }
 
 /// The targets for one condition and pool.
@@ -341,7 +339,6 @@ pub fn compare_cell(
         model_median: f.median_time(),
         mean_largest: (mean_sim, mean_model),
         states: 0,
-        seconds: 0.0,
     }
 }
 
@@ -400,7 +397,6 @@ pub fn solve_condition(
         let t90: Vec<Option<f64>> = members.iter().map(|&i| c.t90[i]).collect();
         let informed = informed_of(rho, c.robots);
         let ctx = || format!("the master equation of {}, rho_I = {rho}", c.label());
-        let started = std::time::Instant::now();
         let chain = Chain::new(rates, informed, pool).map_err(|cause| ReportError::Ode {
             context: ctx(),
             cause,
@@ -411,10 +407,8 @@ pub fn solve_condition(
                 context: ctx(),
                 cause,
             })?;
-        let seconds = started.elapsed().as_secs_f64();
         let mut cell = compare_cell(rho, &f, &last, &t90, s.draws, &mut rng);
         cell.states = chain.len();
-        cell.seconds = seconds;
         cells.push(cell);
     }
     let targets = targets(&cells);
@@ -562,7 +556,6 @@ pub fn cells_table(solved: &[Solved]) -> Table {
             "time KS",
             "median t90",
             "states",
-            "solve s",
         ],
     );
     for s in solved {
@@ -590,7 +583,6 @@ pub fn cells_table(solved: &[Solved]) -> Table {
                 format!("{:.2} ({:.3})", c.time.d, c.time.p),
                 format!("{} / {}", opt_s(c.sim_median), opt_s(c.model_median)),
                 c.states.to_string(),
-                format!("{:.2}", c.seconds),
             ]);
         }
     }
