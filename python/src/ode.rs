@@ -320,6 +320,27 @@ fn fsm_options(packing: &str, seed: u64) -> PyResult<roost_ode::fsm::Options> {
     })
 }
 
+/// The settings of an analysis of a store, checked as the command line
+/// checks its flags.
+fn store_settings(
+    pool: &str,
+    grid: usize,
+    draws: u32,
+    seed: u64,
+    packing: &str,
+    measure: u32,
+) -> PyResult<roost_report::stochastic::Settings> {
+    roost_ode::master::check_horizon(1.0, grid).map_err(ode_err)?;
+    Ok(roost_report::stochastic::Settings {
+        pools: roost_ode::master::Pool::parse(pool).map_err(ode_err)?,
+        grid,
+        draws,
+        seed,
+        fsm: fsm_options(packing, seed)?,
+        measure_runs: measure,
+    })
+}
+
 /// The FSM model's master equation for one arena I scenario, from an empty
 /// arena (`roost ode master` without --store, as JSON).
 #[pyfunction]
@@ -370,15 +391,7 @@ fn _ode_master_store<'py>(
     packing: &str,
     measure: u32,
 ) -> PyResult<Bound<'py, PyAny>> {
-    roost_ode::master::check_horizon(1.0, grid).map_err(ode_err)?;
-    let set = roost_report::stochastic::Settings {
-        pools: roost_ode::master::Pool::parse(pool).map_err(ode_err)?,
-        grid,
-        draws: bootstrap,
-        seed,
-        fsm: fsm_options(packing, seed)?,
-        measure_runs: measure,
-    };
+    let set = store_settings(pool, grid, bootstrap, seed, packing, measure)?;
     let solved = py
         .detach(|| roost_report::stochastic::master_against_store(&store, &set))
         .map_err(|e| crate::pipeline::pipeline_err(e.into()))?;
@@ -399,15 +412,8 @@ fn _ode_existence<'py>(
     packing: &str,
     measure: u32,
 ) -> PyResult<Bound<'py, PyAny>> {
-    roost_ode::master::check_horizon(1.0, grid).map_err(ode_err)?;
-    let set = roost_report::stochastic::Settings {
-        pools: roost_ode::master::Pool::parse(pool).map_err(ode_err)?,
-        grid,
-        seed,
-        fsm: fsm_options(packing, seed)?,
-        measure_runs: measure,
-        ..roost_report::stochastic::Settings::default()
-    };
+    let draws = roost_report::stochastic::Settings::default().draws;
+    let set = store_settings(pool, grid, draws, seed, packing, measure)?;
     let conds = py
         .detach(|| roost_report::existence::existence(&store, &set))
         .map_err(|e| crate::pipeline::pipeline_err(e.into()))?;

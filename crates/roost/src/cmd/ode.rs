@@ -981,6 +981,32 @@ fn packing_of(p: PackingArg) -> roost_ode::fsm::Packing {
     }
 }
 
+/// Writes an analysis's tables as CSV and its JSON into `dir`, then prints
+/// the JSON, or the tables after `preface`.
+fn emit(
+    dir: &Path,
+    tables: &[(&str, &roost_report::Table)],
+    (json_name, body): (&str, &str),
+    as_json: bool,
+    preface: Option<String>,
+) -> Result<()> {
+    for (name, t) in tables {
+        roost_io::write(&dir.join(name), t.to_csv())?;
+    }
+    roost_io::write(&dir.join(json_name), body)?;
+    if as_json {
+        out!("{body}");
+    } else {
+        if let Some(p) = preface {
+            out!("{p}\n");
+        }
+        for (_, t) in tables {
+            out!("{}", t.to_text());
+        }
+    }
+    Ok(())
+}
+
 fn pools_of(p: PoolArg) -> Vec<roost_ode::master::Pool> {
     use roost_ode::master::Pool;
     match p {
@@ -1011,19 +1037,18 @@ fn existence_cmd(a: ExistenceArgs) -> Result<()> {
     };
     let conds = existence::existence(&a.store, &set)
         .with_context(|| format!("--store {}", a.store.display()))?;
-    let brackets = existence::brackets_table(&conds);
-    let cells = existence::cells_table(&conds);
-    roost_io::write(&a.out.join("existence-brackets.csv"), brackets.to_csv())?;
-    roost_io::write(&a.out.join("existence-cells.csv"), cells.to_csv())?;
     let body = serde_json::to_string(&json!({ "conditions": conds }))
         .map_err(crate::error::Error::json)?;
-    roost_io::write(&a.out.join("existence.json"), &body)?;
-    if a.json {
-        out!("{body}");
-    } else {
-        out!("{}", brackets.to_text());
-        out!("{}", cells.to_text());
-    }
+    emit(
+        &a.out,
+        &[
+            ("existence-brackets.csv", &existence::brackets_table(&conds)),
+            ("existence-cells.csv", &existence::cells_table(&conds)),
+        ],
+        ("existence.json", &body),
+        a.json,
+        None,
+    )?;
     note!(
         "roost ode existence: {} conditions in {:.1} s; existence-brackets.csv, existence-cells.csv and existence.json in {}",
         conds.len(),
@@ -1115,20 +1140,18 @@ fn master_cmd(a: MasterArgs) -> Result<()> {
     };
     let solved = stochastic::master_against_store(store, &set)
         .with_context(|| format!("--store {}", store.display()))?;
-    let cells = stochastic::cells_table(&solved);
-    let targets = stochastic::targets_table(&solved);
-    roost_io::write(&a.out.join("master-cells.csv"), cells.to_csv())?;
-    roost_io::write(&a.out.join("master-targets.csv"), targets.to_csv())?;
     let body = serde_json::to_string(&json!({ "conditions": solved }))
         .map_err(crate::error::Error::json)?;
-    roost_io::write(&a.out.join("master.json"), &body)?;
-    if a.json {
-        out!("{body}");
-    } else {
-        out!("{}\n", stochastic::legend());
-        out!("{}", targets.to_text());
-        out!("{}", cells.to_text());
-    }
+    emit(
+        &a.out,
+        &[
+            ("master-targets.csv", &stochastic::targets_table(&solved)),
+            ("master-cells.csv", &stochastic::cells_table(&solved)),
+        ],
+        ("master.json", &body),
+        a.json,
+        Some(stochastic::legend()),
+    )?;
     note!(
         "roost ode master: {} conditions in {:.1} s; master-cells.csv, master-targets.csv and master.json in {}",
         solved.len(),
