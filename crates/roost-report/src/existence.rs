@@ -102,7 +102,7 @@ impl Bracket {
 
 /// One condition.
 #[derive(Clone, Debug, Serialize)]
-pub struct Condition2 {
+pub struct ConditionExistence {
     /// "N = 20, paper".
     pub condition: String,
     /// N.
@@ -173,7 +173,7 @@ fn sim_cells(c: &Condition) -> Vec<(f64, u32, u64, u64, Survival)> {
 /// The existence analysis of the store at `path` (its runs must have the
 /// resting start on white), with the derived FSM model and, when
 /// `s.measure_runs` > 0, the one with measured rates.
-pub fn existence(path: &Path, s: &Settings) -> Result<Vec<Condition2>, ReportError> {
+pub fn existence(path: &Path, s: &Settings) -> Result<Vec<ConditionExistence>, ReportError> {
     let conds = load_conditions(path, true)?;
     let mut out = Vec::new();
     for c in &conds {
@@ -287,7 +287,7 @@ pub fn existence(path: &Path, s: &Settings) -> Result<Vec<Condition2>, ReportErr
                 error: limit.zip(mid).map(|(a, b)| a - b),
             });
         }
-        out.push(Condition2 {
+        out.push(ConditionExistence {
             condition: c.label(),
             robots: c.robots,
             cells,
@@ -302,7 +302,7 @@ pub fn existence(path: &Path, s: &Settings) -> Result<Vec<Condition2>, ReportErr
 }
 
 /// Per condition: the runs' bracket and each model's limit and error.
-pub fn brackets_table(conds: &[Condition2]) -> Table {
+pub fn brackets_table(conds: &[ConditionExistence]) -> Table {
     let mut t = Table::new(
         "Existence of the white state: brackets",
         &[
@@ -333,7 +333,7 @@ pub fn brackets_table(conds: &[Condition2]) -> Table {
 
 /// Per cell: the runs' surviving share and lifetime beside each master
 /// equation's.
-pub fn cells_table(conds: &[Condition2]) -> Table {
+pub fn cells_table(conds: &[ConditionExistence]) -> Table {
     let names: Vec<String> = conds
         .iter()
         .flat_map(|c| {
