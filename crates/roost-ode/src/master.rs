@@ -72,8 +72,8 @@ impl SiteRates for Ame {
     }
 }
 
-/// Rates given as tables over k = 0..=N (measured rates, [`crate::fsm`]'s
-/// semi-empirical model).
+/// Rates as tables over k = 0..=N: any rates evaluated once (what
+/// `roost ode master` reports in master.json), or rates given by hand.
 #[derive(Clone, Debug, Serialize)]
 pub struct RateTable {
     /// `join[k]`, 1/s.
