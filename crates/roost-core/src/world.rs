@@ -327,7 +327,8 @@ impl<C: Controller> World<C> {
         let n = scenario.robots as usize;
         let params = &scenario.params;
         let radius = params.robot.body_radius;
-        let mut poses = place_robots(scenario, seed)?;
+        let resting = scenario.resting_robots();
+        let mut poses = place_robots(scenario, seed, &resting)?;
         let acceptance = scenario.acceptance();
         let mut grid = Grid::new(scenario.arena.radius, n);
         let mut ids: Vec<u32> = (0..n as u32).collect();
@@ -355,7 +356,6 @@ impl<C: Controller> World<C> {
             )
         });
         let longest = controller.longest_quiet();
-        let resting = scenario.resting_robots();
         let robots: Vec<C::Robot> = ids
             .iter()
             .map(|&id| {
@@ -1314,7 +1314,83 @@ impl Default for Slot {
 /// Uniform positions without overlap (rejection sampling against a coarse
 /// grid, so a million robots place in well under a second) and uniform
 /// headings, from the run's placement stream.
-fn place_robots(scenario: &Scenario, seed: u64) -> Result<Poses, ScenarioError> {
+/// Centres placed one after another without overlap. The grid's cells are
+/// at least 2 r wide, so a candidate is tested only against the robots of
+/// the 3 × 3 cells around it; which candidates are accepted does not
+/// depend on the grid, only how fast.
+struct Scatter {
+    lo: f64,
+    cell: f64,
+    side: usize,
+    head: Vec<u32>,
+    next: Vec<u32>,
+    x: Vec<f64>,
+    y: Vec<f64>,
+    min_d2: f64,
+}
+
+impl Scatter {
+    /// For `n` robots of radius `r` with centres in [lo, hi]².
+    fn new(lo: f64, hi: f64, n: usize, r: f64) -> Scatter {
+        let extent = hi - lo;
+        let cell = (2.0 * r).max(extent / ((4 * n) as f64).sqrt());
+        let side = ((extent / cell).ceil() as usize).max(1);
+        Scatter {
+            lo,
+            cell,
+            side,
+            head: vec![u32::MAX; side * side],
+            next: Vec::with_capacity(n),
+            x: Vec::with_capacity(n),
+            y: Vec::with_capacity(n),
+            min_d2: 4.0 * r * r,
+        }
+    }
+
+    fn coord(&self, v: f64) -> usize {
+        (((v - self.lo) / self.cell) as usize).min(self.side - 1)
+    }
+
+    fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// Adds the centre if it overlaps no robot placed so far.
+    fn try_push(&mut self, px: f64, py: f64) -> bool {
+        let (cx, cy) = (self.coord(px), self.coord(py));
+        for gy in cy.saturating_sub(1)..=(cy + 1).min(self.side - 1) {
+            for gx in cx.saturating_sub(1)..=(cx + 1).min(self.side - 1) {
+                let mut j = self.head[gy * self.side + gx];
+                while j != u32::MAX {
+                    let dx: f64 = self.x[j as usize] - px;
+                    let dy: f64 = self.y[j as usize] - py;
+                    if dx * dx + dy * dy < self.min_d2 {
+                        return false;
+                    }
+                    j = self.next[j as usize];
+                }
+            }
+        }
+        let c = cy * self.side + cx;
+        self.next.push(self.head[c]);
+        self.head[c] = self.x.len() as u32;
+        self.x.push(px);
+        self.y.push(py);
+        true
+    }
+}
+
+/// The error of a placement that gave up: `field` = `value`, after
+/// `placed` robots.
+fn crowded(field: &str, value: String, what: &str, placed: usize) -> ScenarioError {
+    ScenarioError::Invalid {
+        field: field.into(),
+        value,
+        expected: format!("{what} without overlap (placed {placed} before giving up)"),
+    }
+}
+
+fn place_robots(scenario: &Scenario, seed: u64, resting: &[bool]) -> Result<Poses, ScenarioError> {
     let n = scenario.robots as usize;
     let r = scenario.params.robot.body_radius;
     let wall = scenario.arena.radius - r;
@@ -1327,73 +1403,39 @@ fn place_robots(scenario: &Scenario, seed: u64) -> Result<Poses, ScenarioError> 
             (-h, h)
         }
     };
-    let min_d2 = 4.0 * r * r;
-    // The resting start's robots first (their own stream), so that the
-    // others avoid them; without it the draws are the start area's alone.
-    let resting = scenario.resting_robots();
-    let (mut x, mut y, rest_heading) = place_resting(scenario, seed, &resting)?;
-    let preplaced = x.len();
-    // Cells of at least 2 r: a new robot can only overlap robots in the 3 × 3
-    // cells around it.
     let extent = hi - lo;
-    let cell = (2.0 * r).max(extent / ((4 * n) as f64).sqrt());
-    let side = ((extent / cell).ceil() as usize).max(1);
-    let mut head = vec![u32::MAX; side * side];
-    let mut next = Vec::with_capacity(n);
-    let coord = |v: f64| (((v - lo) / cell) as usize).min(side - 1);
-    x.reserve(n - preplaced);
-    y.reserve(n - preplaced);
-    for j in 0..preplaced {
-        // Resting robots outside the start area cannot meet a new robot's
-        // 3 × 3 cells there except at its edge; clamping keeps them in.
-        let c = coord(y[j].clamp(lo, hi)) * side + coord(x[j].clamp(lo, hi));
-        next.push(head[c]);
-        head[c] = j as u32;
-    }
+    // The resting start's robots first (their own stream), so that the
+    // others avoid them; the grid then spans their site too.
+    let site = scenario.resting_site().filter(|_| resting.contains(&true));
+    let (glo, ghi) = site.map_or((lo, hi), |(s, _)| {
+        (lo.min(s.x - s.radius).min(s.y - s.radius), hi.max(s.x + s.radius).max(s.y + s.radius))
+    });
+    let mut scatter = Scatter::new(glo, ghi, n, r);
+    let rest_heading = match site {
+        Some((s, _)) => place_resting(scenario, s, seed, resting, &mut scatter)?,
+        None => Vec::new(),
+    };
+    let preplaced = scatter.len();
     let max_attempts = 1000 * n as u64 + 100_000;
     let mut attempts = 0u64;
-    while x.len() < n {
+    while scatter.len() < n {
         attempts += 1;
         if attempts > max_attempts {
-            return Err(ScenarioError::Invalid {
-                field: "robots".into(),
-                value: n.to_string(),
-                expected: format!(
-                    "a swarm that fits the start area without overlap (placed {} before giving up)",
-                    x.len()
-                ),
-            });
+            return Err(crowded(
+                "robots",
+                n.to_string(),
+                "a swarm that fits the start area",
+                scatter.len(),
+            ));
         }
         let px = lo + extent * rng.uniform();
         let py = lo + extent * rng.uniform();
         if px * px + py * py > wall * wall {
             continue;
         }
-        let (cx, cy) = (coord(px), coord(py));
-        let mut free = true;
-        'cells: for gy in cy.saturating_sub(1)..=(cy + 1).min(side - 1) {
-            for gx in cx.saturating_sub(1)..=(cx + 1).min(side - 1) {
-                let mut j = head[gy * side + gx];
-                while j != u32::MAX {
-                    let dx: f64 = x[j as usize] - px;
-                    let dy: f64 = y[j as usize] - py;
-                    if dx * dx + dy * dy < min_d2 {
-                        free = false;
-                        break 'cells;
-                    }
-                    j = next[j as usize];
-                }
-            }
-        }
-        if !free {
-            continue;
-        }
-        let c = cy * side + cx;
-        next.push(head[c]);
-        head[c] = x.len() as u32;
-        x.push(px);
-        y.push(py);
+        scatter.try_push(px, py);
     }
+    let (mut x, mut y) = (scatter.x, scatter.y);
     if preplaced > 0 {
         // Identity order: resting robots take the resting places in order,
         // the others the start area's.
@@ -1421,68 +1463,55 @@ fn place_robots(scenario: &Scenario, seed: u64) -> Result<Poses, ScenarioError> 
     Ok(Poses { x, y, hx, hy })
 }
 
-/// Places and headings (rad) of the resting start (docs/MODEL.md §4):
-/// centres uniform, without overlap, in the disc where all ground sensors
-/// lie on the site; each heading towards the site's centre, turned by a
-/// uniform angle in ±π/3, as a robot that has just entered would be, so
-/// its walk-in has the site ahead of it. From the run's stream for this
-/// purpose; empty without that start. Errors: the robots do not fit.
-#[allow(clippy::type_complexity)]
+/// Places the resting start's robots in `scatter` and returns their
+/// headings (rad), in identity order (docs/MODEL.md §3.1): centres uniform,
+/// without overlap, in the disc where all ground sensors lie on `site`;
+/// each heading towards the site's centre, turned by a uniform angle in
+/// ±π/3, as a robot that has just entered would be, so its walk-in has the
+/// site ahead of it. From the run's stream for this purpose. Errors: the
+/// robots do not fit.
 fn place_resting(
     scenario: &Scenario,
+    site: &crate::scenario::Site,
     seed: u64,
     resting: &[bool],
-) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>), ScenarioError> {
+    scatter: &mut Scatter,
+) -> Result<Vec<f64>, ScenarioError> {
     let k = resting.iter().filter(|&&on| on).count();
-    let Some((site, _)) = scenario.resting_site().filter(|_| k > 0) else {
-        return Ok((Vec::new(), Vec::new(), Vec::new()));
-    };
-    let r = scenario.params.robot.body_radius;
+    let named = || format!("{:?}", scenario.resting_on.as_deref().unwrap_or(""));
     let inner = site.radius - SensorConfig::new(&scenario.params).ground_reach;
     if inner <= 0.0 {
         return Err(ScenarioError::Invalid {
             field: "resting_on".into(),
-            value: format!("{:?}", scenario.resting_on.as_deref().unwrap_or("")),
+            value: named(),
             expected: "a site wider than the robot's ground sensors reach".into(),
         });
     }
     let mut rng = Pcg32::for_purpose(seed, RESTING_PURPOSE);
-    let (mut x, mut y) = (Vec::with_capacity(k), Vec::with_capacity(k));
     let max_attempts = 1000 * k as u64 + 100_000;
     let mut attempts = 0u64;
-    while x.len() < k {
+    while scatter.len() < k {
         attempts += 1;
         if attempts > max_attempts {
-            return Err(ScenarioError::Invalid {
-                field: "resting_on".into(),
-                value: format!("{:?}", scenario.resting_on.as_deref().unwrap_or("")),
-                expected: format!(
-                    "a site that holds its {k} resting robots without overlap (placed {} before giving up)",
-                    x.len()
-                ),
-            });
+            return Err(crowded(
+                "resting_on",
+                named(),
+                &format!("a site that holds its {k} resting robots"),
+                scatter.len(),
+            ));
         }
         let (u, v) = (2.0 * rng.uniform() - 1.0, 2.0 * rng.uniform() - 1.0);
-        if u * u + v * v > 1.0 {
-            continue;
-        }
-        let (px, py) = (site.x + inner * u, site.y + inner * v);
-        let free = x
-            .iter()
-            .zip(&y)
-            .all(|(&qx, &qy): (&f64, &f64)| (qx - px).powi(2) + (qy - py).powi(2) >= 4.0 * r * r);
-        if free {
-            x.push(px);
-            y.push(py);
+        if u * u + v * v <= 1.0 {
+            scatter.try_push(site.x + inner * u, site.y + inner * v);
         }
     }
-    let headings = x
+    Ok(scatter
+        .x
         .iter()
-        .zip(&y)
+        .zip(&scatter.y)
         .map(|(&px, &py)| {
             let inward = libm::atan2(site.y - py, site.x - px);
             inward + (2.0 * rng.uniform() - 1.0) * std::f64::consts::FRAC_PI_3
         })
-        .collect();
-    Ok((x, y, headings))
+        .collect())
 }
