@@ -1408,7 +1408,10 @@ fn place_robots(scenario: &Scenario, seed: u64, resting: &[bool]) -> Result<Pose
     // others avoid them; the grid then spans their site too.
     let site = scenario.resting_site().filter(|_| resting.contains(&true));
     let (glo, ghi) = site.map_or((lo, hi), |(s, _)| {
-        (lo.min(s.x - s.radius).min(s.y - s.radius), hi.max(s.x + s.radius).max(s.y + s.radius))
+        (
+            lo.min(s.x - s.radius).min(s.y - s.radius),
+            hi.max(s.x + s.radius).max(s.y + s.radius),
+        )
     });
     let mut scatter = Scatter::new(glo, ghi, n, r);
     let rest_heading = match site {

@@ -549,6 +549,14 @@ fn turn_ticks(s: &Scenario) -> f64 {
 /// Derives the FSM model for `scenario` (arena I geometry, the scenario's
 /// controller, its N).
 pub fn derive(scenario: &Scenario, opts: &Options) -> Result<FsmModel, OdeError> {
+    // The model is the arena's and the controller's: how the robots start
+    // is not part of it (and a resting start names a site that the
+    // derivation's own empty arenas do not have).
+    let own = Scenario {
+        resting_on: None,
+        ..scenario.clone()
+    };
+    let scenario = &own;
     let (sx, sy, r_site) = site_of(scenario)?;
     let p = &scenario.params;
     let c = &p.controller;
@@ -1209,6 +1217,19 @@ mod tests {
     use super::*;
     use crate::equilibria::{equilibria, Stability};
     use roost_core::{Experiment, Profile};
+
+    #[test]
+    fn the_start_is_not_part_of_the_model() {
+        let sc = Scenario::preset(Experiment::I, 20, 0.3, Profile::Paper).unwrap();
+        let resting = Scenario {
+            resting_on: Some("white".into()),
+            ..sc.clone()
+        };
+        let json = |s: &Scenario| {
+            serde_json::to_string(&derive(s, &Options::default()).unwrap().derivation).unwrap()
+        };
+        assert_eq!(json(&resting), json(&sc));
+    }
 
     #[test]
     fn a_derivation_gives_the_same_bits_every_time() {

@@ -19,7 +19,7 @@
 //! p(t) = Σ_n Poisson(n; Λt) p(0) Pⁿ, summed here in steps of Λ·Δt ≤ 500 so
 //! that e^(−Λ·Δt) stays a normal double, each to a Poisson tail below 1e-13.
 
-use roost_core::metrics::CONSENSUS_FRACTION;
+use roost_core::metrics::{over_90, CONSENSUS_FRACTION};
 use roost_core::rng::Pcg32;
 use serde::Serialize;
 
@@ -213,6 +213,8 @@ pub struct Chain {
     rate: Vec<f64>,
     /// Total exit rate of each state.
     exit: Vec<f64>,
+    /// The uniformisation rate Λ: a little over the largest exit rate.
+    lambda: f64,
 }
 
 /// How a chain's distribution is reported: counts on black and white.
@@ -236,10 +238,6 @@ pub struct Forecast {
 }
 
 impl Forecast {
-    fn over(&self, k: usize) -> bool {
-        k as f64 > CONSENSUS_FRACTION * f64::from(self.robots)
-    }
-
     fn sum_where(&self, keep: impl Fn(usize, usize) -> bool) -> f64 {
         let m = self.robots as usize + 1;
         let mut s = 0.0;
@@ -253,18 +251,18 @@ impl Forecast {
 
     /// P(more than 90 % of N on black at the end).
     pub fn p_black(&self) -> f64 {
-        self.sum_where(|b, _| self.over(b))
+        let limit = CONSENSUS_FRACTION * f64::from(self.robots);
+        self.sum_where(|b, _| b as f64 > limit)
     }
 
     /// P(more than 90 % of N on white at the end).
     pub fn p_white(&self) -> f64 {
-        self.sum_where(|_, w| self.over(w))
+        self.p_white_over(CONSENSUS_FRACTION * f64::from(self.robots))
     }
 
-    /// P(more than 90 % of `of` robots on white at the end).
-    pub fn p_white_of(&self, of: u32) -> f64 {
-        let limit = CONSENSUS_FRACTION * f64::from(of);
-        self.sum_where(|_, w| w as f64 > limit)
+    /// P(more than `count` robots on white at the end).
+    pub fn p_white_over(&self, count: f64) -> f64 {
+        self.sum_where(|_, w| w as f64 > count)
     }
 
     /// P(more than 90 % of N on one site at the end).
@@ -439,6 +437,7 @@ impl Chain {
             exit.push(total);
         }
         first.push(to.len() as u32);
+        let lambda = exit.iter().copied().fold(0.0, f64::max) * 1.02;
         Ok(Chain {
             robots: n,
             informed,
@@ -448,6 +447,7 @@ impl Chain {
             to,
             rate,
             exit,
+            lambda,
         })
     }
 
@@ -481,14 +481,10 @@ impl Chain {
             .map(|(&t, &q)| (t as usize, q))
     }
 
-    fn over(&self, k: u32) -> bool {
-        f64::from(k) > CONSENSUS_FRACTION * f64::from(self.robots)
-    }
-
     /// Whether state s has a site with more than 90 % of N.
     pub fn is_consensus(&self, s: usize) -> bool {
         let (b, w) = self.counts(s);
-        self.over(b.max(w))
+        over_90(&[b, w], self.robots)
     }
 
     /// p ← p·P with P = I + Q/Λ; absorbing states keep their mass.
@@ -514,7 +510,7 @@ impl Chain {
     /// Advances the distribution p by t seconds (absorbing states, if
     /// given, keep what reaches them).
     pub fn advance(&self, p: &mut [f64], t: f64, absorbing: Option<&[bool]>) {
-        let lambda = self.exit.iter().copied().fold(0.0, f64::max) * 1.02;
+        let lambda = self.lambda;
         if lambda <= 0.0 || t <= 0.0 {
             return;
         }

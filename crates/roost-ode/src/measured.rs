@@ -119,14 +119,22 @@ impl Measured {
     /// Measures `runs` runs of `scenario` (seeds 1..=runs), looking every
     /// `every` ticks; the runs go to all cores and are summed in seed
     /// order, so the result does not depend on the thread count.
-    /// Errors: a scenario with informed robots (the rates are those of
-    /// uninformed swarms), no runs, `every` = 0.
+    /// Errors: a scenario with informed robots or the resting start (the
+    /// rates are those of uninformed swarms from the start area: see
+    /// [`measuring_scenario`]), no runs, `every` = 0.
     pub fn measure(scenario: &Scenario, runs: u32, every: u64) -> Result<Measured, OdeError> {
         if scenario.informed > 0.0 || !scenario.groups.is_empty() {
             return Err(OdeError::invalid(
                 "informed",
                 scenario.informed,
                 "0: the rates are measured in swarms without informed robots",
+            ));
+        }
+        if let Some(kind) = &scenario.resting_on {
+            return Err(OdeError::invalid(
+                "resting_on",
+                format!("{kind:?}"),
+                "none: the rates are measured in swarms that start in the start area",
             ));
         }
         if runs == 0 {
@@ -197,6 +205,30 @@ impl Measured {
         d.leave = d.ks.iter().map(|&k| at(&t.leave, k)).collect();
         FsmModel::from_derivation(d)
     }
+}
+
+/// The scenario the rates of `scenario` are measured in: its arena,
+/// controller and swarm size, without informed robots, every robot
+/// starting in the start area.
+pub fn measuring_scenario(scenario: &Scenario) -> Scenario {
+    Scenario {
+        informed: 0.0,
+        groups: Vec::new(),
+        resting_on: None,
+        ..scenario.clone()
+    }
+}
+
+/// The semi-empirical model of `scenario`: `derived` (its derived model)
+/// with the rates measured in `runs` runs of [`measuring_scenario`],
+/// looked at every `every` ticks.
+pub fn semi_empirical(
+    scenario: &Scenario,
+    derived: &FsmModel,
+    runs: u32,
+    every: u64,
+) -> Result<FsmModel, OdeError> {
+    Measured::measure(&measuring_scenario(scenario), runs, every)?.model(derived)
 }
 
 /// events/exposure per k, each k's window widened symmetrically until it

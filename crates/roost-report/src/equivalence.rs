@@ -179,7 +179,7 @@ impl FisherRejections {
 }
 
 /// P(X = k), k = 0..=n, for X ~ Binomial(n, p).
-fn binomial_pmf(n: u64, p: f64) -> Vec<f64> {
+pub(crate) fn binomial_pmf(n: u64, p: f64) -> Vec<f64> {
     let n_us = n as usize;
     if p <= 0.0 || p >= 1.0 {
         let mut v = vec![0.0; n_us + 1];

@@ -12,7 +12,7 @@ use std::path::Path;
 
 use roost_ode::fsm::{derive, FsmModel};
 use roost_ode::master::Chain;
-use roost_ode::measured::Measured;
+use roost_ode::measured::semi_empirical;
 use serde::Serialize;
 
 use crate::confront::{fsm_panel, load_conditions, white_fold, Condition};
@@ -142,7 +142,7 @@ fn sim_cells(c: &Condition) -> Vec<(f64, u32, u64, u64, Survival)> {
     let (rhos, idx) = c.data.strata();
     let mut out = Vec::new();
     for (j, &rho) in rhos.iter().enumerate() {
-        let informed = (rho * f64::from(c.robots)).round() as u32;
+        let informed = crate::stochastic::informed_of(rho, c.robots);
         let half = f64::from(c.robots - informed) / 2.0;
         let mut survived = 0;
         let mut times = Vec::new();
@@ -194,20 +194,12 @@ pub fn existence(path: &Path, s: &Settings) -> Result<Vec<ConditionExistence>, R
             context: ctx("the existence analysis"),
             cause,
         };
-        let fsm_scenario = roost_core::Scenario {
-            resting_on: None,
-            informed: 0.0,
-            groups: Vec::new(),
-            ..scenario.clone()
-        };
-        let derived = derive(&fsm_scenario, &s.fsm).map_err(ode)?;
+        let derived = derive(scenario, &s.fsm).map_err(ode)?;
         let mut models: Vec<(String, FsmModel)> = vec![("FSM, derived".into(), derived.clone())];
         if s.measure_runs > 0 {
-            let m = Measured::measure(&fsm_scenario, s.measure_runs, MEASURE_EVERY).map_err(ode)?;
-            models.push((
-                "FSM, measured rates".into(),
-                m.model(&derived).map_err(ode)?,
-            ));
+            let measured =
+                semi_empirical(scenario, &derived, s.measure_runs, MEASURE_EVERY).map_err(ode)?;
+            models.push(("FSM, measured rates".into(), measured));
         }
         let sims = sim_cells(c);
         let rhos: Vec<f64> = sims.iter().map(|x| x.0).collect();
@@ -228,17 +220,9 @@ pub fn existence(path: &Path, s: &Settings) -> Result<Vec<ConditionExistence>, R
                     let f = chain
                         .forecast_from(start, c.duration, s.grid, &target)
                         .map_err(ode)?;
-                    let m2 = c.robots as usize + 1;
-                    let survives: f64 = f
-                        .counts
-                        .iter()
-                        .enumerate()
-                        .filter(|(i, _)| (i % m2) as f64 > half)
-                        .map(|(_, p)| p)
-                        .sum();
                     mc.push(ModelCell {
                         model: format!("master, {name}, {}", pool.name()),
-                        survives,
+                        survives: f.p_white_over(half),
                         median_lifetime: f.median_time(),
                     });
                 }

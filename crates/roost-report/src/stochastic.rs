@@ -22,7 +22,7 @@ use roost_ode::master::{Chain, Forecast, Pool, RateTable, SiteRates};
 use serde::Serialize;
 
 use roost_core::Scenario;
-use roost_ode::measured::Measured;
+use roost_ode::measured::semi_empirical;
 
 use crate::confront::{load_conditions, Condition};
 use crate::markup::Table;
@@ -191,29 +191,10 @@ pub struct Solved {
 /// Exact two-sided binomial p (the sum of the probabilities no larger than
 /// the observed one's, with a relative tolerance for ties).
 pub fn binomial_two_sided(k: u64, n: u64, p: f64) -> f64 {
-    let pmf = pmf(n, p);
+    let pmf = crate::equivalence::binomial_pmf(n, p);
     let at = pmf[k as usize];
     let s: f64 = pmf.iter().filter(|&&x| x <= at * (1.0 + 1e-7)).sum();
     s.min(1.0)
-}
-
-fn pmf(n: u64, p: f64) -> Vec<f64> {
-    // By the recursion from the mode would be tidier; n ≤ a few hundred
-    // here, so log-space terms are exact enough.
-    let lg = |m: u64| (1..=m).map(|j| (j as f64).ln()).sum::<f64>();
-    let ln_n = lg(n);
-    (0..=n)
-        .map(|k| {
-            if p <= 0.0 {
-                f64::from(u8::from(k == 0))
-            } else if p >= 1.0 {
-                f64::from(u8::from(k == n))
-            } else {
-                (ln_n - lg(k) - lg(n - k) + k as f64 * p.ln() + (n - k) as f64 * (1.0 - p).ln())
-                    .exp()
-            }
-        })
-        .collect()
 }
 
 /// KS distance between a model's distribution over 0..m (probabilities
@@ -286,16 +267,18 @@ pub fn compare_cell(
     draws: u32,
     rng: &mut Pcg32,
 ) -> Cell {
+    use roost_core::metrics::{over_90, CONSENSUS_FRACTION};
     let n = f.robots;
-    let over = |k: u16| f64::from(k) > roost_core::metrics::CONSENSUS_FRACTION * f64::from(n);
     let runs = last.len() as u64;
-    let count = |p: &dyn Fn(&[u16; 2]) -> bool| last.iter().filter(|c| p(c)).count() as u64;
-    let black = count(&|c| over(c[0]));
-    let white = count(&|c| over(c[1]));
+    let count = |p: &dyn Fn(u32, u32) -> bool| {
+        last.iter()
+            .filter(|c| p(u32::from(c[0]), u32::from(c[1])))
+            .count() as u64
+    };
+    let black = count(&|b, _| over_90(&[b], n));
+    let white = count(&|_, w| over_90(&[w], n));
     let eligible = n - f.informed;
-    let over_eligible =
-        |k: u16| f64::from(k) > roost_core::metrics::CONSENSUS_FRACTION * f64::from(eligible);
-    let white_eligible = count(&|c| over_eligible(c[1]));
+    let white_eligible = count(&|_, w| over_90(&[w], eligible));
     let largest: Vec<usize> = last.iter().map(|c| usize::from(c[0].max(c[1]))).collect();
     // Times on the model's grid: cell g holds (t_{g-1}, t_g]; one more
     // cell for "never within the run".
@@ -332,7 +315,11 @@ pub fn compare_cell(
         black: Share::new(black, runs, f.p_black()),
         white: Share::new(white, runs, f.p_white()),
         consensus: Share::new(black + white, runs, f.p_consensus()),
-        white_eligible: Share::new(white_eligible, runs, f.p_white_of(eligible)),
+        white_eligible: Share::new(
+            white_eligible,
+            runs,
+            f.p_white_over(CONSENSUS_FRACTION * f64::from(eligible)),
+        ),
         largest: ks_against(&f.largest(), &largest, draws, rng),
         time: ks_against(&time_model, &cells, draws, rng),
         sim_median: median_of(t90),
@@ -343,7 +330,7 @@ pub fn compare_cell(
 }
 
 /// The informed robots of a cell: round(ρ_I N), as the scenario counts them.
-fn informed_of(rho: f64, robots: u32) -> u32 {
+pub(crate) fn informed_of(rho: f64, robots: u32) -> u32 {
     (rho * f64::from(robots)).round() as u32
 }
 
@@ -446,23 +433,11 @@ pub fn master_against_store(path: &Path, s: &Settings) -> Result<Vec<Solved>, Re
             out.push(solve_condition(c, DERIVED, &model, pool, s)?);
         }
         if s.measure_runs > 0 {
-            let uninformed = Scenario {
-                informed: 0.0,
-                groups: Vec::new(),
-                ..scenario.clone()
-            };
-            let ctx = || format!("measuring the rates of arena I, {}", c.label());
-            let m =
-                Measured::measure(&uninformed, s.measure_runs, MEASURE_EVERY).map_err(|cause| {
-                    ReportError::Ode {
-                        context: ctx(),
-                        cause,
-                    }
+            let measured = semi_empirical(scenario, &model, s.measure_runs, MEASURE_EVERY)
+                .map_err(|cause| ReportError::Ode {
+                    context: format!("measuring the rates of arena I, {}", c.label()),
+                    cause,
                 })?;
-            let measured = m.model(&model).map_err(|cause| ReportError::Ode {
-                context: ctx(),
-                cause,
-            })?;
             for &pool in &s.pools {
                 out.push(solve_condition(c, MEASURED, &measured, pool, s)?);
             }
