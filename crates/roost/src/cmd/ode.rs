@@ -432,11 +432,7 @@ impl FitFlags {
         Ok(set)
     }
     fn fsm_options(&self) -> roost_ode::fsm::Options {
-        roost_ode::fsm::Options {
-            packing: packing_of(self.packing),
-            seed: self.seed,
-            ..roost_ode::fsm::Options::default()
-        }
+        fsm_options(self.packing, self.seed)
     }
 }
 
@@ -973,11 +969,16 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
     Ok(())
 }
 
-fn packing_of(p: PackingArg) -> roost_ode::fsm::Packing {
-    match p {
-        PackingArg::Turnover => roost_ode::fsm::Packing::Turnover,
-        PackingArg::Deposit => roost_ode::fsm::Packing::Deposit,
-        PackingArg::Hex => roost_ode::fsm::Packing::Hex,
+/// The FSM derivation's options from the flags.
+fn fsm_options(packing: PackingArg, seed: u64) -> roost_ode::fsm::Options {
+    roost_ode::fsm::Options {
+        packing: match packing {
+            PackingArg::Turnover => roost_ode::fsm::Packing::Turnover,
+            PackingArg::Deposit => roost_ode::fsm::Packing::Deposit,
+            PackingArg::Hex => roost_ode::fsm::Packing::Hex,
+        },
+        seed,
+        ..roost_ode::fsm::Options::default()
     }
 }
 
@@ -1027,11 +1028,7 @@ fn existence_cmd(a: ExistenceArgs) -> Result<()> {
     let set = roost_report::stochastic::Settings {
         pools: pools_of(a.pool),
         grid: a.grid,
-        fsm: roost_ode::fsm::Options {
-            packing: packing_of(a.packing),
-            seed: a.seed,
-            ..roost_ode::fsm::Options::default()
-        },
+        fsm: fsm_options(a.packing, a.seed),
         measure_runs: a.measure,
         ..roost_report::stochastic::Settings::default()
     };
@@ -1062,11 +1059,7 @@ fn master_cmd(a: MasterArgs) -> Result<()> {
     use roost_report::stochastic;
     roost_ode::master::check_horizon(1.0, a.grid).map_err(flag)?;
     let pools = pools_of(a.pool);
-    let fsm = roost_ode::fsm::Options {
-        packing: packing_of(a.packing),
-        seed: a.seed,
-        ..roost_ode::fsm::Options::default()
-    };
+    let fsm = fsm_options(a.packing, a.seed);
     let t0 = std::time::Instant::now();
     let Some(store) = &a.store else {
         let Some(profile) = roost_core::Profile::from_name(&a.profile) else {
