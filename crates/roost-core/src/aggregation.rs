@@ -846,6 +846,8 @@ mod tests {
             stay_messages: 1,
             tick: 0,
             disturbed: true,
+            light: [0.0; 24],
+            blobs: &[],
         };
         brain.step(&mut Io::scripted(&script, accepts), cfg)
     }
@@ -997,6 +999,8 @@ mod tests {
                 stay_messages: heard,
                 tick,
                 disturbed: false,
+                light: [0.0; 24],
+                blobs: &[],
             };
             let (mut quiet_ticks, mut looks, mut longest) = (0, 0, 0);
             for seed in 0..40 {

@@ -34,6 +34,8 @@
 
 use crate::rng::Pcg32;
 use crate::scenario::{KindId, KindMask};
+use crate::sensors::camera::{Blob, Led};
+use crate::sensors::light::LIGHT_SENSORS;
 use crate::sensors::{Near, View};
 use crate::stamps::CountCache;
 use crate::state::{Motion, State};
@@ -52,8 +54,12 @@ impl Sensors {
     pub const GROUND: Sensors = Sensors(2);
     /// The range-and-bearing receiver: the Stay messages of neighbours.
     pub const RAB: Sensors = Sensors(4);
+    /// The 24 light sensors.
+    pub const LIGHT: Sensors = Sensors(8);
+    /// The coloured-blob omnidirectional camera.
+    pub const CAMERA: Sensors = Sensors(16);
     /// Every sensor.
-    pub const ALL: Sensors = Sensors(7);
+    pub const ALL: Sensors = Sensors(31);
 
     /// The union of two sets.
     pub const fn and(self, other: Sensors) -> Sensors {
@@ -85,10 +91,12 @@ impl Sensors {
 }
 
 /// Every sensor with its name, in order.
-pub const SENSOR_NAMES: [(Sensors, &str); 3] = [
+pub const SENSOR_NAMES: [(Sensors, &str); 5] = [
     (Sensors::PROXIMITY, "proximity"),
     (Sensors::GROUND, "ground"),
     (Sensors::RAB, "rab"),
+    (Sensors::LIGHT, "light"),
+    (Sensors::CAMERA, "camera"),
 ];
 
 /// A robot's behaviour. See the module documentation for the contract.
@@ -115,6 +123,18 @@ pub trait Controller: Clone + Send + Sync + 'static {
 
     /// One tick of control: read the senses, return the wheel command.
     fn step(&self, robot: &mut Self::Robot, io: &mut Io<'_, '_, Self>) -> Command;
+
+    /// Whether the controller sets LEDs ([`Controller::beacon`]): the LED
+    /// actuator. Without it every beacon stays off and the world keeps
+    /// none.
+    const LEDS: bool = false;
+
+    /// The colour of the robot's beacon LED at the end of a tick, seen by
+    /// other robots' cameras on the next (read only when
+    /// [`Controller::LEDS`]).
+    fn beacon(&self, _robot: &Self::Robot) -> Led {
+        Led::Off
+    }
 
     /// The state the robot broadcasts at the end of a tick: what its
     /// neighbours' receivers hear on the next one, and what the metrics
@@ -205,6 +225,17 @@ pub struct Fault {
     pub problem: String,
 }
 
+/// How a robot's step broke the controller contract: what the world turns
+/// into a [`Fault`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Misstep {
+    /// It read a sensor it did not declare.
+    Undeclared(Sensors),
+    /// It commanded wheels that move the centre faster than the cruise
+    /// speed (or are not finite).
+    TooFast(Motion),
+}
+
 /// One robot's inputs for one step of controller `C`: its senses, read
 /// lazily and memoised from the tick's snapshot (or from a [`Script`] in
 /// tests), and what the world knows of it. Reading a sensor outside
@@ -246,6 +277,10 @@ pub struct Script<'c> {
     pub readings: &'c [f64],
     /// Stay messages received.
     pub stay_messages: u32,
+    /// The light readings.
+    pub light: [f64; LIGHT_SENSORS],
+    /// The blobs the camera sees.
+    pub blobs: &'c [Blob],
     /// The tick.
     pub tick: u64,
     /// Whether the robot was disturbed since its last step.
@@ -430,6 +465,50 @@ impl<'v, 'a, C: Controller> Io<'v, 'a, C> {
                 count,
             } => view.stay_messages_kept(*i, limit, near, count),
             Source::Script(script) => script.stay_messages.min(limit),
+        }
+    }
+}
+
+impl<C: Controller> Io<'_, '_, C> {
+    /// The 24 light readings (ARGoS's `footbot_light` `rot_z_only`:
+    /// [`crate::sensors::light`]), sensor k at π/24 + k π/12
+    /// counter-clockwise from ahead, each in [0, 1].
+    pub fn light(&mut self) -> [f64; LIGHT_SENSORS] {
+        if !self.has(Sensors::LIGHT) {
+            return [0.0; LIGHT_SENSORS];
+        }
+        match &mut self.source {
+            Source::World { view, i, near, .. } => {
+                if view.fast(crate::fastpath::FastPath::LightGrid) {
+                    near.counters.hit(crate::fastpath::FastPath::LightGrid);
+                    view.light_readings(*i)
+                } else {
+                    view.light_readings_reference(*i)
+                }
+            }
+            Source::Script(script) => script.light,
+        }
+    }
+
+    /// The blobs the camera sees within the ground half range `half_range`
+    /// (m; [`crate::sensors::camera::ground_half_range`] of the aperture),
+    /// in the order of the robots' identities
+    /// ([`crate::sensors::camera`]).
+    pub fn camera(&mut self, half_range: f64) -> &[Blob] {
+        if !self.has(Sensors::CAMERA) {
+            return &[];
+        }
+        match &mut self.source {
+            Source::World { view, i, near, .. } => {
+                if view.fast(crate::fastpath::FastPath::CameraGrid) {
+                    near.counters.hit(crate::fastpath::FastPath::CameraGrid);
+                    view.blobs(*i, half_range, &mut near.blobs);
+                } else {
+                    near.blobs = view.blobs_reference(*i, half_range);
+                }
+                &near.blobs
+            }
+            Source::Script(script) => script.blobs,
         }
     }
 }

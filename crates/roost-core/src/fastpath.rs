@@ -53,10 +53,16 @@ pub enum FastPath {
     ContactsCrowded,
     /// Contacts are searched through the grid, not against every robot.
     ContactsGrid,
+    /// The light sensor tests for occlusion only the robots the grid
+    /// gathers near the low part of the ray, not every robot.
+    LightGrid,
+    /// The camera looks at the robots the grid gathers within its range,
+    /// not every robot, without an occlusion test (none can occlude).
+    CameraGrid,
 }
 
 /// Every fast path, in order.
-pub const ALL_PATHS: [FastPath; 15] = [
+pub const ALL_PATHS: [FastPath; 17] = [
     FastPath::ScanGrid,
     FastPath::ScanFront,
     FastPath::ScanClear,
@@ -72,6 +78,8 @@ pub const ALL_PATHS: [FastPath; 15] = [
     FastPath::Calendar,
     FastPath::ContactsCrowded,
     FastPath::ContactsGrid,
+    FastPath::LightGrid,
+    FastPath::CameraGrid,
 ];
 
 impl FastPath {
@@ -93,6 +101,8 @@ impl FastPath {
             FastPath::Calendar => "calendar",
             FastPath::ContactsCrowded => "contacts-crowded",
             FastPath::ContactsGrid => "contacts-grid",
+            FastPath::LightGrid => "light-grid",
+            FastPath::CameraGrid => "camera-grid",
         }
     }
 

@@ -2,8 +2,8 @@
 //!
 //! The pipeline of a tick, one module per stage: [`scenario`] (what is
 //! simulated) → [`world`] (robot columns) → `sensors` (proximity, ground,
-//! range-and-bearing) → a [`control::Controller`] (the probabilistic
-//! finite-state machine of [`aggregation`], or another) → [`wheels`] (the drive) → `physics` (contacts) → [`metrics`] (aggregates, Φ
+//! range-and-bearing, light, camera) → a [`control::Controller`] (the probabilistic
+//! finite-state machine of [`aggregation`], ARGoS's [`flocking`], or another) → [`wheels`] (the drive) → `physics` (contacts) → [`metrics`] (aggregates, Φ
 //! per kind, Phi_b, Phi_w) → [`run()`] (one run from start to end).
 //! [`params`] holds every constant and the two profiles; [`rng`] the
 //! version-stable random streams. The hot loop's own structures are
@@ -20,6 +20,8 @@ pub(crate) mod calendar;
 pub mod control;
 pub mod error;
 pub mod fastpath;
+pub mod flock;
+pub mod flocking;
 pub mod metrics;
 pub mod params;
 pub(crate) mod physics;
@@ -40,10 +42,13 @@ pub use batch::{Batched, Observations};
 pub use control::{Command, Controller, Fault, Io, Sensors};
 pub use error::{Classify, ErrorClass, ScenarioError};
 pub use fastpath::{Counters, FastPath, FastPaths};
+pub use flocking::Flocking;
 pub use params::{Params, Profile};
 pub use physics::{max_overlap, OVERLAP_TOLERANCE};
 pub use registry::{ControllerParam, ControllerSpec, ParamValue};
 pub use run::{run, run_observed, run_until, RunResult, Stepping};
-pub use scenario::{Colour, Experiment, Group, Kind, KindId, KindMask, Scenario, Site};
+pub use scenario::{Colour, Experiment, Group, Kind, KindId, KindMask, Light, Scenario, Site};
+pub use sensors::camera::{ground_half_range, Blob, Led};
+pub use sensors::light::LIGHT_SENSORS;
 pub use state::{Motion, State};
 pub use world::{Meddle, Swarm, World};

@@ -471,6 +471,20 @@ pub enum StartArea {
         /// Half the side of the square, m.
         half_side: f64,
     },
+    /// Centres uniform in the rectangle [x_min, x_max] × [y_min, y_max], m,
+    /// as ARGoS's `distribute` with `method="uniform"` places them
+    /// (flocking.argos: (4, 4) to (5, 5)); it must lie in the arena.
+    #[serde(rename = "rect")]
+    Rect {
+        /// Left edge, m.
+        x_min: f64,
+        /// Bottom edge, m.
+        y_min: f64,
+        /// Right edge, m.
+        x_max: f64,
+        /// Top edge, m.
+        y_max: f64,
+    },
 }
 
 /// The wall of a paper arena (docs/MODEL.md §5 and §8).

@@ -280,11 +280,11 @@ static REGISTRY: RwLock<Vec<Arc<dyn Runner>>> = RwLock::new(Vec::new());
 pub fn register(runner: Arc<dyn Runner>) -> Result<(), ScenarioError> {
     let name = runner.name().to_string();
     ControllerSpec::new(&name, Vec::new()).validate()?;
-    if name == AGGREGATION {
+    if name == AGGREGATION || name == crate::flocking::FLOCKING {
         return Err(ScenarioError::Invalid {
             field: "controller.name".into(),
             value: format!("{name:?}"),
-            expected: "a name other than the built-in aggregation".into(),
+            expected: "a name other than the built-in aggregation and flocking".into(),
         });
     }
     let mut registry = REGISTRY.write().unwrap_or_else(|e| e.into_inner());
@@ -301,11 +301,13 @@ pub fn register_native<C: Controller>(
     register(Arc::new(Native::new(name, make)))
 }
 
-/// Every controller name a scenario may give: `aggregation`, then the
+/// Every controller name a scenario may give: `aggregation`, `flocking`, then the
 /// registered ones in the order of registration.
 pub fn names() -> Vec<String> {
     let registry = REGISTRY.read().unwrap_or_else(|e| e.into_inner());
-    std::iter::once(AGGREGATION.to_string())
+    [AGGREGATION, crate::flocking::FLOCKING]
+        .into_iter()
+        .map(String::from)
         .chain(registry.iter().map(|r| r.name().to_string()))
         .collect()
 }
@@ -345,6 +347,9 @@ pub fn check(scenario: &Scenario) -> Result<(), ScenarioError> {
             },
             other => other,
         });
+    }
+    if spec.name == crate::flocking::FLOCKING {
+        return crate::flocking::Flocking::from_scenario(scenario).map(drop);
     }
     lookup(&spec.name)?.check(scenario)
 }

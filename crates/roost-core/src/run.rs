@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::control::Controller;
 use crate::error::ScenarioError;
+use crate::flock::{self, FlockResult};
 use crate::metrics::{self, Series};
 use crate::registry;
 use crate::scenario::{KindId, Scenario};
@@ -43,6 +44,10 @@ pub struct RunResult {
     pub first_tick_over_90: Option<u64>,
     /// The sampled time course.
     pub series: Series,
+    /// The flocking metrics, in a scenario with lights (docs/MODEL.md
+    /// §9.4).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flock: Option<FlockResult>,
     /// Wall time of the stepping alone (set-up excluded), s. Not part of
     /// the run's identity: it varies between machines.
     pub wall_seconds: f64,
@@ -97,6 +102,15 @@ pub fn run_until(
             stepping,
             &mut observe,
         )
+    } else if scenario.controller.name == crate::flocking::FLOCKING {
+        let controller = crate::flocking::Flocking::from_scenario(scenario)?;
+        let spatial = scenario.robots as usize >= crate::world::SPATIAL_LAYOUT_THRESHOLD;
+        drive(
+            World::with_controller(scenario, seed, controller, spatial)?,
+            scenario,
+            stepping,
+            &mut observe,
+        )
     } else {
         registry::lookup(&scenario.controller.name)?.run(scenario, seed, stepping, &mut observe)
     }
@@ -130,6 +144,9 @@ pub fn drive_with<C: Controller>(
     let mut counts = vec![0u32; sites];
     let mut first_over = None;
     let k = scenario.sample_every;
+    let lights = &scenario.arena.lights;
+    let mut flock = (!lights.is_empty()).then(FlockResult::new);
+    let range = flock::group_range(scenario);
     let start = Instant::now();
     for tick in 1..=scenario.ticks {
         before(&mut world).map_err(|f| ScenarioError::Controller(Box::new(f)))?;
@@ -149,10 +166,13 @@ pub fn drive_with<C: Controller>(
             if first_over.is_none() && metrics::over_90(&counts, scenario.robots) {
                 first_over = Some(tick);
             }
+            if let Some(flock) = &mut flock {
+                flock.push(tick, world.flock_snapshot(range), lights);
+            }
         }
     }
     let wall_seconds = start.elapsed().as_secs_f64();
-    Ok(Some(result(
+    let mut result = result(
         scenario,
         world.seed(),
         &site_kinds,
@@ -160,7 +180,9 @@ pub fn drive_with<C: Controller>(
         first_over,
         series,
         wall_seconds,
-    )))
+    );
+    result.flock = flock;
+    Ok(Some(result))
 }
 
 /// The run's result from its final counts and sampled series.
@@ -191,6 +213,7 @@ pub fn result(
         largest,
         first_tick_over_90: first_over,
         series,
+        flock: None,
         wall_seconds,
     }
 }

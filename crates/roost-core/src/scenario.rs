@@ -31,9 +31,9 @@ pub const MAX_TICKS: u64 = 1_000_000_000_000;
 /// bytes: its columns (poses, brain, broadcast state, control slot), its
 /// share of the neighbour grid (at most 8 cells per robot) and of the
 /// contact solver, and the scratch of the initial placement. Measured from
-/// `World::heap_bytes` (261 bytes per robot at N = 1,000 in arena III;
+/// `World::heap_bytes` (287 bytes per robot at N = 1,000 in arena III;
 /// a test keeps this bound above it).
-pub const BYTES_PER_ROBOT: u64 = 272;
+pub const BYTES_PER_ROBOT: u64 = 304;
 
 /// Memory a world needs regardless of its size (the grid's minimum of 4,096
 /// cells and small buffers), bytes.
@@ -200,7 +200,47 @@ pub struct SiteSpec {
     pub radius: f64,
 }
 
-/// A circular walled arena with its kinds and sites.
+/// A light in the arena (ARGoS's light entity), sensed by the robots'
+/// light sensors (docs/MODEL.md §9).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Light {
+    /// Centre x, m.
+    pub x: f64,
+    /// Centre y, m.
+    pub y: f64,
+    /// Height above the floor, m (flocking.argos: 0.5).
+    #[serde(default = "Light::default_height")]
+    pub height: f64,
+    /// Intensity: ARGoS divides the distance by it (flocking.argos: 3).
+    #[serde(default = "Light::default_intensity")]
+    pub intensity: f64,
+    /// The swarm has reached the light when its centroid is this close,
+    /// m (the flocking metrics).
+    #[serde(default = "Light::default_reach")]
+    pub reach: f64,
+    /// Who senses it: every robot (`None`), or the robots of one informed
+    /// group, by name (`"informed"`: the `informed` shorthand's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seen_by: Option<String>,
+}
+
+impl Light {
+    fn default_height() -> f64 {
+        0.5
+    }
+    fn default_intensity() -> f64 {
+        3.0
+    }
+    fn default_reach() -> f64 {
+        0.5
+    }
+}
+
+/// The most lights an arena may hold (a robot's set of lights is a byte).
+pub const MAX_LIGHTS: usize = 8;
+
+/// A circular walled arena with its kinds, sites and lights.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(into = "ArenaSpec", try_from = "ArenaSpec")]
 pub struct Arena {
@@ -210,6 +250,12 @@ pub struct Arena {
     pub kinds: Vec<Kind>,
     /// The aggregation sites.
     pub sites: Vec<Site>,
+    /// Whether the wall is there: `false` is an open arena (flocking.argos
+    /// has no walls), where the radius is only the edge of the modelled
+    /// floor: nothing senses it, and a robot that reaches it stops there.
+    pub walls: bool,
+    /// The lights.
+    pub lights: Vec<Light>,
 }
 
 /// An arena as files write it: kinds only when they are not the default
@@ -225,6 +271,20 @@ pub struct ArenaSpec {
     /// The sites.
     #[serde(default)]
     pub sites: Vec<SiteSpec>,
+    /// Whether the wall is there (default true).
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub walls: bool,
+    /// The lights.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub lights: Vec<Light>,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
 }
 
 impl From<Arena> for ArenaSpec {
@@ -251,6 +311,8 @@ impl From<Arena> for ArenaSpec {
             radius: a.radius,
             kinds: (!default).then_some(a.kinds),
             sites,
+            walls: a.walls,
+            lights: a.lights,
         }
     }
 }
@@ -259,7 +321,10 @@ impl TryFrom<ArenaSpec> for Arena {
     type Error = ScenarioError;
 
     fn try_from(spec: ArenaSpec) -> Result<Arena, ScenarioError> {
-        Arena::from_spec(spec.radius, spec.kinds, &spec.sites)
+        let mut arena = Arena::from_spec(spec.radius, spec.kinds, &spec.sites)?;
+        arena.walls = spec.walls;
+        arena.lights = spec.lights;
+        Ok(arena)
     }
 }
 
@@ -331,6 +396,8 @@ impl Arena {
             radius,
             kinds,
             sites,
+            walls: true,
+            lights: Vec::new(),
         })
     }
 
@@ -408,6 +475,8 @@ impl Arena {
             },
             kinds: Kind::best_of(n),
             sites,
+            walls: true,
+            lights: Vec::new(),
         }
     }
 }
@@ -516,6 +585,8 @@ impl Experiment {
             radius,
             kinds: Kind::defaults(),
             sites,
+            walls: true,
+            lights: Vec::new(),
         }
     }
 }
@@ -625,6 +696,57 @@ impl Scenario {
             resting_on: None,
         };
         scenario.apply_layout();
+        scenario.validate()?;
+        Ok(scenario)
+    }
+
+    /// ARGoS's flocking example (argos3-examples experiments/flocking.argos)
+    /// with N robots: an open arena (no walls; the floor modelled to 15 m
+    /// from the centre, inside ARGoS's 30 m square), the light at
+    /// (8.9, 2.7), 0.5 m up, intensity 3, and the flocking controller with
+    /// the example's parameters. Its 10 robots start uniform in the square
+    /// (4, 4) to (5, 5); N robots in the square of the same centre and N/10
+    /// times its area (1 m² cannot hold 50 foot-bots). 3,000 ticks (300 s),
+    /// sampled every 10.
+    ///
+    /// The light is sensed by the informed robots only, a proportion
+    /// `informed` of the swarm (identities 0 .. round(ρ_I N) − 1): at
+    /// ρ_I = 1 every robot, as in flocking.argos; below it, the others
+    /// only flock (the implicit leaders of docs/STUDIES.md).
+    pub fn flocking(robots: u32, informed: f64) -> Result<Scenario, ScenarioError> {
+        let half = 0.5 * (f64::from(robots) / 10.0).sqrt();
+        let scenario = Scenario {
+            arena: Arena {
+                radius: 15.0,
+                kinds: Kind::defaults(),
+                sites: Vec::new(),
+                walls: false,
+                lights: vec![Light {
+                    x: 8.9,
+                    y: 2.7,
+                    height: 0.5,
+                    intensity: 3.0,
+                    reach: Light::default_reach(),
+                    seen_by: Some("informed".into()),
+                }],
+            },
+            robots,
+            informed,
+            groups: Vec::new(),
+            profile: Profile::Paper,
+            params: Profile::Paper.params(),
+            start: StartArea::Rect {
+                x_min: 4.5 - half,
+                y_min: 4.5 - half,
+                x_max: 4.5 + half,
+                y_max: 4.5 + half,
+            },
+            ticks: 3_000,
+            sample_every: 10,
+            experiment: None,
+            controller: crate::registry::ControllerSpec::new(crate::flocking::FLOCKING, Vec::new()),
+            resting_on: None,
+        };
         scenario.validate()?;
         Ok(scenario)
     }
@@ -788,6 +910,94 @@ impl Scenario {
         }
     }
 
+    /// The lights each robot senses, by identity: bit l for light l.
+    pub fn light_masks(&self) -> Vec<u8> {
+        let groups = self.all_groups();
+        let counts = self.group_counts();
+        let mut masks = vec![0u8; self.robots as usize];
+        for (l, light) in self.arena.lights.iter().enumerate() {
+            let (lo, hi) = match &light.seen_by {
+                None => (0, self.robots as usize),
+                Some(name) => {
+                    let Some(g) = groups.iter().position(|g| g.name == *name) else {
+                        continue;
+                    };
+                    let lo: u32 = counts[..g].iter().sum();
+                    (lo as usize, (lo + counts[g]).min(self.robots) as usize)
+                }
+            };
+            for m in &mut masks[lo.min(hi)..hi] {
+                *m |= 1 << l;
+            }
+        }
+        masks
+    }
+
+    /// Checks the lights: at most [`MAX_LIGHTS`], inside the arena, height,
+    /// intensity and reach positive, `seen_by` naming a group.
+    fn validate_lights(&self) -> Result<(), ScenarioError> {
+        let lights = &self.arena.lights;
+        let fail = |field: String, value: String, expected: String| {
+            Err(ScenarioError::Invalid {
+                field,
+                value,
+                expected,
+            })
+        };
+        if lights.len() > MAX_LIGHTS {
+            return fail(
+                "arena.lights".into(),
+                format!("{} lights", lights.len()),
+                format!("at most {MAX_LIGHTS}"),
+            );
+        }
+        let groups = self.all_groups();
+        for (l, light) in lights.iter().enumerate() {
+            let at = |f: &str| format!("arena.lights[{l}].{f}");
+            for (f, v) in [("x", light.x), ("y", light.y)] {
+                if !v.is_finite() {
+                    return fail(at(f), number(v), "a finite number, m".into());
+                }
+            }
+            let d = light.x.hypot(light.y);
+            if d > self.arena.radius {
+                return fail(
+                    at("x"),
+                    format!("({}, {}), {d:.3} m from the centre", light.x, light.y),
+                    format!("a light inside the arena (radius {} m)", self.arena.radius),
+                );
+            }
+            for (f, v) in [
+                ("height", light.height),
+                ("intensity", light.intensity),
+                ("reach", light.reach),
+            ] {
+                if !(v.is_finite() && v > 0.0) {
+                    return fail(at(f), number(v), "a finite number > 0".into());
+                }
+            }
+            if let Some(name) = &light.seen_by {
+                if !groups.iter().any(|g| g.name == *name) {
+                    let names: Vec<String> =
+                        groups.iter().map(|g| format!("{:?}", g.name)).collect();
+                    return fail(
+                        at("seen_by"),
+                        format!("{name:?}"),
+                        format!(
+                            "an informed group of the scenario ({}), or no seen_by for every robot",
+                            if names.is_empty() {
+                                "it has none".to_string()
+                            } else {
+                                names.join(", ")
+                            }
+                        ),
+                    );
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// The mask the `informed` shorthand (and the viewer's informed
     /// toggle) gives: black, or the first kind when the arena has no black.
     pub fn informed_mask(&self) -> KindMask {
@@ -904,13 +1114,15 @@ impl Scenario {
                 .collect::<Vec<_>>()
                 .join(", ")
         };
-        if self.informed > 0.0 {
+        let lit =
+            |group: &str| (self.arena.lights.iter()).any(|l| l.seen_by.as_deref() == Some(group));
+        if self.informed > 0.0 && !lit("informed") {
             let black = self.arena.kind_named(Colour::Black.name());
             if !black.is_some_and(|b| self.arena.has_site_of(b)) {
                 return fail(
                     "informed".into(),
                     self.informed.to_string(),
-                    "an arena with a black site: the informed robots accept black only (declare [[groups]] for other kinds)".into(),
+                    "an arena with a black site (the informed robots accept black only; declare [[groups]] for other kinds), or a light with seen_by = \"informed\"".into(),
                 );
             }
         }
@@ -944,12 +1156,15 @@ impl Scenario {
                     format!("a proportion in [0, 1] (group {:?})", g.name),
                 );
             }
+            if g.accepts.is_empty() && lit(&g.name) {
+                continue;
+            }
             if g.accepts.is_empty() {
                 return fail(
                     at("accepts"),
                     "[]".into(),
                     format!(
-                        "at least one kind the group's robots may rest on (group {:?}; kinds: {})",
+                        "at least one kind the group's robots may rest on (group {:?}; kinds: {}), or a light the group sees",
                         g.name,
                         kinds()
                     ),
@@ -1363,6 +1578,47 @@ impl Scenario {
             }
         }
 
+        self.validate_lights()?;
+        if let StartArea::Rect {
+            x_min,
+            y_min,
+            x_max,
+            y_max,
+        } = self.start
+        {
+            let edges = [
+                ("start.x_min", x_min),
+                ("start.y_min", y_min),
+                ("start.x_max", x_max),
+                ("start.y_max", y_max),
+            ];
+            for (field, v) in edges {
+                if !v.is_finite() {
+                    return fail(field, number(v), "a finite number, m");
+                }
+            }
+            if x_max - x_min < robot.body_radius || y_max - y_min < robot.body_radius {
+                return fail(
+                    "start",
+                    format!("({x_min}, {y_min}) to ({x_max}, {y_max})"),
+                    "a rectangle at least one body radius wide and high, x_min < x_max, y_min < y_max",
+                );
+            }
+            let wall = self.arena.radius - robot.body_radius;
+            let corner = x_min
+                .abs()
+                .max(x_max.abs())
+                .hypot(y_min.abs().max(y_max.abs()));
+            if corner > wall {
+                return fail(
+                    "start",
+                    format!("({x_min}, {y_min}) to ({x_max}, {y_max})"),
+                    &format!(
+                        "a rectangle inside the arena: its far corner is {corner:.3} m from the centre, and centres may lie at most {wall:.3} m out"
+                    ),
+                );
+            }
+        }
         if let StartArea::Square { half_side } = self.start {
             positive("start.half_side", half_side)?;
             if half_side < robot.body_radius {
@@ -1397,6 +1653,12 @@ impl Scenario {
                 let h = half_side.min(wall);
                 4.0 * h * h
             }
+            StartArea::Rect {
+                x_min,
+                y_min,
+                x_max,
+                y_max,
+            } => ((x_max - x_min) * (y_max - y_min)).max(0.0),
         };
         let per_robot = std::f64::consts::PI * r * r;
         ((0.5 * area / per_robot).floor()).min(f64::from(u32::MAX)) as u32
@@ -1584,12 +1846,12 @@ mod tests {
             .to_string();
         assert!(
             e.starts_with("robots = 1000000000: expected at most 50000000 robots")
-                && e.contains("272 bytes")
-                && e.contains("253.3 GiB"),
+                && e.contains("304 bytes")
+                && e.contains("283.1 GiB"),
             "{e}"
         );
         let s = Scenario::preset(Experiment::I, MAX_ROBOTS, 0.0, Profile::Paper).unwrap();
-        assert!(s.memory_bytes() < 13 << 30);
+        assert!(s.memory_bytes() < 15 << 30);
     }
 
     #[test]

@@ -28,16 +28,29 @@ impl State {
 }
 
 /// The wheel command in force during a tick.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-#[repr(u8)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub enum Motion {
     /// Both wheels stopped.
     #[default]
-    Still = 0,
+    Still,
     /// Both wheels forward at cruise speed.
-    Forward = 1,
+    Forward,
     /// Turn counter-clockwise in place.
-    TurnLeft = 2,
+    TurnLeft,
     /// Turn clockwise in place.
-    TurnRight = 3,
+    TurnRight,
+    /// Any other pair of wheel speeds, m/s (ARGoS's
+    /// `SetLinearVelocity(left, right)` in m/s): the centre moves
+    /// (left + right) / 2 × 0.1 s along the heading the tick started with,
+    /// and the heading turns by (right − left) / wheel distance × 0.1 s, as
+    /// ARGoS's dynamics2d moves a foot-bot in one tick. The centre's speed
+    /// may not exceed the cruise speed (the world refuses a faster command:
+    /// sensing and contacts assume at most one step per tick).
+    Wheels {
+        /// Left wheel, m/s (single precision keeps a robot's control slot
+        /// small; 10⁻⁸ of a speed is 10⁻¹⁰ m a tick).
+        left: f32,
+        /// Right wheel, m/s.
+        right: f32,
+    },
 }

@@ -17,6 +17,8 @@ use crate::state::Motion;
 pub struct Drive {
     /// Distance per straight tick, m.
     pub step: f64,
+    /// The distance between the wheels, m.
+    pub wheel_distance: f64,
     /// cos of the heading change per turning tick.
     pub turn_cos: f64,
     /// sin of the heading change per turning tick.
@@ -24,10 +26,12 @@ pub struct Drive {
 }
 
 impl Drive {
-    /// From the step length (m) and the turn per tick (rad).
-    pub fn new(step: f64, turn: f64) -> Drive {
+    /// From the step length (m), the turn per tick (rad) and the wheel
+    /// distance (m).
+    pub fn new(step: f64, turn: f64, wheel_distance: f64) -> Drive {
         Drive {
             step,
+            wheel_distance,
             turn_cos: libm::cos(turn),
             turn_sin: libm::sin(turn),
         }
@@ -66,6 +70,35 @@ pub fn actuate(
             *hy = ny * inv;
             false
         }
+        Motion::Wheels { left, right } => {
+            let (left, right) = (f64::from(left), f64::from(right));
+            let dt = crate::params::TICK_SECONDS;
+            let advance = (left + right) / 2.0 * dt;
+            *x += advance * *hx;
+            *y += advance * *hy;
+            let turn = (right - left) / drive.wheel_distance * dt;
+            if turn != 0.0 {
+                let (s, c) = (libm::sin(turn), libm::cos(turn));
+                let nx = *hx * c - *hy * s;
+                let ny = *hx * s + *hy * c;
+                let inv = 1.0 / (nx * nx + ny * ny).sqrt();
+                *hx = nx * inv;
+                *hy = ny * inv;
+            }
+            advance != 0.0
+        }
+    }
+}
+
+/// Whether `motion` moves the centre by at most one cruise step, to
+/// within rounding: the bound sensing and contacts assume.
+pub fn within_cruise(motion: Motion, cruise: f64) -> bool {
+    match motion {
+        Motion::Wheels { left, right } => {
+            let mean = (f64::from(left) + f64::from(right)) / 2.0;
+            left.is_finite() && right.is_finite() && mean.abs() <= cruise * (1.0 + 1e-6)
+        }
+        _ => true,
     }
 }
 
@@ -141,7 +174,7 @@ mod tests {
     fn every_motion_is_the_differential_drive_in_closed_form() {
         let (speed, distance) = (0.10, 0.14);
         let dt = crate::params::TICK_SECONDS;
-        let drive = Drive::new(speed * dt, 2.0 * speed / distance * dt);
+        let drive = Drive::new(speed * dt, 2.0 * speed / distance * dt, distance);
         let mut rng = Pcg32::new(3, 7);
         for trial in 0..200 {
             let theta0 = std::f64::consts::TAU * rng.uniform();
@@ -178,8 +211,89 @@ mod tests {
     }
 
     #[test]
+    fn any_wheel_speeds_move_as_argos_dynamics2d_does_in_one_tick() {
+        // ARGoS sets the body's velocity once per tick from the heading the
+        // tick starts with (dynamics2d_differentialsteering_control.cpp):
+        // the centre goes straight along it, the heading turns at ω.
+        let (distance, dt) = (0.14, crate::params::TICK_SECONDS);
+        let drive = Drive::new(0.01, 2.0 * 0.1 / distance * dt, distance);
+        let mut rng = Pcg32::new(5, 9);
+        for trial in 0..2000 {
+            let theta = std::f64::consts::TAU * rng.uniform();
+            let (left, right) = (
+                (0.2 * rng.uniform() - 0.1) as f32,
+                (0.2 * rng.uniform() - 0.1) as f32,
+            );
+            let (mut x, mut y, mut hx, mut hy) = (0.3, -0.2, theta.cos(), theta.sin());
+            let moved = actuate(
+                &drive,
+                Motion::Wheels { left, right },
+                &mut x,
+                &mut y,
+                &mut hx,
+                &mut hy,
+            );
+            let (left, right) = (f64::from(left), f64::from(right));
+            let v = (left + right) / 2.0;
+            let (tx, ty) = (0.3 + v * dt * theta.cos(), -0.2 + v * dt * theta.sin());
+            let ttheta = theta + (right - left) / distance * dt;
+            assert!(
+                (x - tx).abs() < 1e-12 && (y - ty).abs() < 1e-12,
+                "trial {trial}"
+            );
+            assert!(
+                (hx - ttheta.cos()).abs() < 1e-12 && (hy - ttheta.sin()).abs() < 1e-12,
+                "trial {trial}"
+            );
+            assert_eq!(moved, v != 0.0);
+        }
+        // The four named motions are Wheels at ±cruise, to rounding.
+        for (m, (l, r)) in [
+            (Motion::Forward, (0.1f32, 0.1f32)),
+            (Motion::TurnLeft, (-0.1, 0.1)),
+        ] {
+            let (mut a, mut b) = ([0.0, 0.0, 0.6, 0.8], [0.0, 0.0, 0.6, 0.8]);
+            let [x, y, hx, hy] = &mut a;
+            actuate(&drive, m, x, y, hx, hy);
+            let [x, y, hx, hy] = &mut b;
+            actuate(&drive, Motion::Wheels { left: l, right: r }, x, y, hx, hy);
+            for k in 0..4 {
+                assert!((a[k] - b[k]).abs() < 1e-8, "{m:?}");
+            }
+        }
+        assert!(within_cruise(
+            Motion::Wheels {
+                left: 0.0,
+                right: 0.2
+            },
+            0.1
+        ));
+        assert!(!within_cruise(
+            Motion::Wheels {
+                left: 0.15,
+                right: 0.1
+            },
+            0.1
+        ));
+        assert!(within_cruise(
+            Motion::Wheels {
+                left: 0.1,
+                right: 0.1
+            },
+            0.1
+        ));
+        assert!(!within_cruise(
+            Motion::Wheels {
+                left: f32::NAN,
+                right: 0.1
+            },
+            0.1
+        ));
+    }
+
+    #[test]
     fn turning_keeps_headings_unit_and_position_fixed() {
-        let drive = Drive::new(0.01, 0.142857142857);
+        let drive = Drive::new(0.01, 0.142857142857, 0.14);
         let (mut x, mut y, mut hx, mut hy) = (1.0, 2.0, 1.0, 0.0);
         for _ in 0..100_000 {
             assert!(!actuate(

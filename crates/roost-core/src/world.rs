@@ -22,7 +22,7 @@ use rayon::prelude::*;
 
 use crate::aggregation::Aggregation;
 use crate::calendar::Calendar;
-use crate::control::{rab_changed, Controller, Fault, Io};
+use crate::control::{rab_changed, Controller, Fault, Io, Misstep};
 use crate::error::ScenarioError;
 use crate::fastpath::{Counters, FastPath, FastPaths};
 use crate::params::StartArea;
@@ -30,7 +30,8 @@ use crate::physics::{self, Contacts};
 use crate::poses::{PoseMut, Poses, PosesMut};
 use crate::rng::Pcg32;
 use crate::scenario::{KindId, KindMask, Scenario, ALL_KINDS};
-use crate::sensors::{Near, SensorConfig, View};
+use crate::sensors::camera::Led;
+use crate::sensors::{Near, Optics, SensorConfig, View};
 use crate::spatial::Grid;
 use crate::stamps::{CountCache, Stamps};
 use crate::state::{Motion, State};
@@ -80,6 +81,10 @@ pub struct Swarm {
     ids: Vec<u32>,
     /// States as broadcast at the end of the previous tick.
     broadcast: Vec<State>,
+    /// Each robot's beacon LED, as set at the end of the previous tick.
+    beacons: Vec<Led>,
+    /// The lights each robot senses (bit l: light l).
+    light_masks: Vec<u8>,
 }
 
 impl Swarm {
@@ -139,6 +144,17 @@ impl Swarm {
         &self.broadcast
     }
 
+    /// Each robot's beacon LED ([`Led::Off`] unless its controller lights
+    /// it).
+    pub fn beacons(&self) -> &[Led] {
+        &self.beacons
+    }
+
+    /// The lights each robot senses, as bit sets (bit l: light l).
+    pub fn light_masks(&self) -> &[u8] {
+        &self.light_masks
+    }
+
     /// Which robots are informed (in some informed group).
     pub fn informed(&self) -> &[bool] {
         &self.informed
@@ -161,6 +177,27 @@ impl Swarm {
                 }
             }
         }
+    }
+
+    /// The flocking metrics of the current snapshot ([`crate::flock`]),
+    /// groups at `range`, computed in identity order (the same bits in
+    /// either storage layout).
+    pub fn flock_snapshot(&self, range: f64) -> crate::flock::Snapshot {
+        let n = self.ids.len();
+        let mut by_id = vec![[0.0; 4]; n];
+        for (i, &id) in self.ids.iter().enumerate() {
+            let p = &self.poses;
+            by_id[id as usize] = [p.x[i], p.y[i], p.hx[i], p.hy[i]];
+        }
+        let col = |k: usize| by_id.iter().map(|r| r[k]).collect::<Vec<f64>>();
+        crate::flock::snapshot(
+            &col(0),
+            &col(1),
+            &col(2),
+            &col(3),
+            &self.scenario.arena.lights,
+            range,
+        )
     }
 
     /// The kind of every site, in order.
@@ -214,7 +251,8 @@ pub struct World<C: Controller = Aggregation> {
     last_due: usize,
     /// The robots the calendar said were due this tick, in index order.
     due: Vec<u32>,
-    /// Commands that override the controller (tele-operation), if any.
+    /// Commands that override the controller (tele-operation), by slot;
+    /// empty until the first.
     driven: Vec<Option<Motion>>,
     any_driven: bool,
     /// The fast paths on.
@@ -376,6 +414,12 @@ impl<C: Controller> World<C> {
                 }
             })
             .collect::<Result<_, _>>()?;
+        let light_masks = scenario.light_masks();
+        let beacons = if C::LEDS {
+            robots.iter().map(|r| controller.beacon(r)).collect()
+        } else {
+            vec![Led::Off; n]
+        };
         let broadcast = if resting.contains(&true) {
             robots.iter().map(|r| controller.broadcast(r)).collect()
         } else {
@@ -391,12 +435,16 @@ impl<C: Controller> World<C> {
             flipped: Vec::new(),
             near: Near::new(),
             sensors: SensorConfig::new(params),
-            drive: Drive::new(params.robot.step_length(), params.robot.turn_per_tick()),
+            drive: Drive::new(
+                params.robot.step_length(),
+                params.robot.turn_per_tick(),
+                params.robot.wheel_distance,
+            ),
             wall_limit: scenario.arena.radius - radius,
             robots,
             controller,
             slots: vec![Slot::default(); n],
-            driven: vec![None; n],
+            driven: Vec::new(),
             any_driven: false,
             paths: FastPaths::ALL,
             counters: Counters::default(),
@@ -412,6 +460,8 @@ impl<C: Controller> World<C> {
                     .collect(),
                 accepts: ids.iter().map(|&id| acceptance[id as usize]).collect(),
                 broadcast,
+                beacons,
+                light_masks: ids.iter().map(|&id| light_masks[id as usize]).collect(),
                 ids,
                 poses,
                 tick: 0,
@@ -487,7 +537,11 @@ impl<C: Controller> World<C> {
         let sw = &self.swarm;
         View {
             cfg: &self.sensors,
-            arena_radius: sw.scenario.arena.radius,
+            arena_radius: if sw.scenario.arena.walls {
+                sw.scenario.arena.radius
+            } else {
+                f64::INFINITY
+            },
             sites: &sw.scenario.arena.sites,
             kinds: &sw.scenario.arena.kinds,
             x: &sw.poses.x,
@@ -506,6 +560,11 @@ impl<C: Controller> World<C> {
                 None
             },
             separated: self.contacts.cap_hits() == 0,
+            optics: Optics {
+                lights: &sw.scenario.arena.lights,
+                light_masks: &sw.light_masks,
+                beacons: &sw.beacons,
+            },
         }
     }
 
@@ -613,6 +672,9 @@ impl<C: Controller> World<C> {
                 self.disturb(i, tick);
             }
             Meddle::Drive(motion) => {
+                if self.driven.is_empty() {
+                    self.driven = vec![None; self.slots.len()];
+                }
                 self.driven[i] = motion;
                 // Hand control back at once: a quiet robot must not keep
                 // the driven command.
@@ -800,16 +862,28 @@ impl<C: Controller> World<C> {
         self.slots = slots;
         self.near = near;
         self.calendar = calendar;
-        if let Some(&(i, sensor)) = faults.iter().min_by_key(|f| self.swarm.ids[f.0]) {
+        if let Some(&(i, misstep)) = faults.iter().min_by_key(|f| self.swarm.ids[f.0]) {
+            let (id, tick) = (self.swarm.ids[i], self.swarm.tick);
+            let (field, problem) = match misstep {
+                Misstep::Undeclared(sensor) => (
+                    format!("sensor {}", sensor.names().join(", ")),
+                    format!(
+                        "robot {id} read it at tick {tick}, but the controller declares only [{}]",
+                        C::SENSORS.names().join(", ")
+                    ),
+                ),
+                Misstep::TooFast(motion) => (
+                    "wheels".to_string(),
+                    format!(
+                        "robot {id} commanded {motion:?} at tick {tick}: expected finite wheel speeds whose mean is at most the cruise speed, {} m/s",
+                        self.swarm.scenario.params.robot.wheel_speed
+                    ),
+                ),
+            };
             self.fault = Some(Fault {
                 controller: self.controller.name().to_string(),
-                field: format!("sensor {}", sensor.names().join(", ")),
-                problem: format!(
-                    "robot {} read it at tick {}, but the controller declares only [{}]",
-                    self.swarm.ids[i],
-                    self.swarm.tick,
-                    C::SENSORS.names().join(", ")
-                ),
+                field,
+                problem,
             });
         }
         if self.any_driven {
@@ -862,7 +936,13 @@ impl<C: Controller> World<C> {
         let command = controller.step(robot, &mut io);
         slot.crowded = io.crowded();
         if let Some(sensor) = io.undeclared() {
-            near.fault.get_or_insert((i, sensor));
+            near.fault.get_or_insert((i, Misstep::Undeclared(sensor)));
+        }
+        if let Motion::Wheels { .. } = command.wheels {
+            if !wheels::within_cruise(command.wheels, view.cfg.cruise_speed) {
+                near.fault
+                    .get_or_insert((i, Misstep::TooFast(command.wheels)));
+            }
         }
         if !disturbed {
             near.counters.hit(FastPath::Undisturbed);
@@ -940,7 +1020,7 @@ impl<C: Controller> World<C> {
         slots: &mut [Slot],
         near: &mut Near,
         pool: Option<&Pool>,
-        faults: &mut Vec<(usize, crate::control::Sensors)>,
+        faults: &mut Vec<(usize, Misstep)>,
     ) -> usize {
         let view = self.view();
         let controller = &self.controller;
@@ -1073,6 +1153,11 @@ impl<C: Controller> World<C> {
                 &mut lists,
             ),
         }
+        if C::LEDS {
+            for (beacon, robot) in sw.beacons.iter_mut().zip(&self.robots) {
+                *beacon = controller.beacon(robot);
+            }
+        }
         self.moved = lists.moved;
         self.may_touch = lists.may_touch;
         self.flipped = lists.flipped;
@@ -1134,7 +1219,10 @@ impl<C: Controller> World<C> {
             + std::mem::size_of::<C::Robot>()
             + std::mem::size_of::<Slot>()
             + 1
+            + 1
+            + 1
             + 4)
+            + self.driven.len() * std::mem::size_of::<Option<Motion>>()
             + self.grid.heap_bytes()
             + self.contacts.heap_bytes()
             + self.stamps.as_ref().map_or(0, Stamps::heap_bytes)
@@ -1395,22 +1483,29 @@ fn place_robots(scenario: &Scenario, seed: u64, resting: &[bool]) -> Result<Pose
     let r = scenario.params.robot.body_radius;
     let wall = scenario.arena.radius - r;
     let mut rng = Pcg32::for_purpose(seed, 1);
+    // The start area's box: x in lo.0 .. hi.0, y in lo.1 .. hi.1.
     let (lo, hi) = match scenario.start {
-        StartArea::Disc => (-wall, wall),
+        StartArea::Disc => ((-wall, -wall), (wall, wall)),
         // Centres anywhere in the square, as ARGoS's `distribute` places them.
         StartArea::Square { half_side } => {
             let h = half_side.min(wall);
-            (-h, h)
+            ((-h, -h), (h, h))
         }
+        StartArea::Rect {
+            x_min,
+            y_min,
+            x_max,
+            y_max,
+        } => ((x_min, y_min), (x_max, y_max)),
     };
-    let extent = hi - lo;
+    let extent = (hi.0 - lo.0, hi.1 - lo.1);
     // The resting start's robots first (their own stream), so that the
     // others avoid them; the grid then spans their site too.
     let site = scenario.resting_site().filter(|_| resting.contains(&true));
-    let (glo, ghi) = site.map_or((lo, hi), |(s, _)| {
+    let (glo, ghi) = site.map_or((lo.0.min(lo.1), hi.0.max(hi.1)), |(s, _)| {
         (
-            lo.min(s.x - s.radius).min(s.y - s.radius),
-            hi.max(s.x + s.radius).max(s.y + s.radius),
+            lo.0.min(lo.1).min(s.x - s.radius).min(s.y - s.radius),
+            hi.0.max(hi.1).max(s.x + s.radius).max(s.y + s.radius),
         )
     });
     let mut scatter = Scatter::new(glo, ghi, n, r);
@@ -1431,8 +1526,8 @@ fn place_robots(scenario: &Scenario, seed: u64, resting: &[bool]) -> Result<Pose
                 scatter.len(),
             ));
         }
-        let px = lo + extent * rng.uniform();
-        let py = lo + extent * rng.uniform();
+        let px = lo.0 + extent.0 * rng.uniform();
+        let py = lo.1 + extent.1 * rng.uniform();
         if px * px + py * py > wall * wall {
             continue;
         }

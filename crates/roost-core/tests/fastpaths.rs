@@ -24,6 +24,7 @@ use roost_core::fastpath::{Counters, FastPath, FastPaths, ALL_PATHS};
 use roost_core::params::Params;
 use roost_core::rng::Pcg32;
 use roost_core::scenario::Group;
+use roost_core::Flocking;
 use roost_core::{Experiment, Meddle, Motion, Profile, Scenario, State, World};
 
 /// A second controller, on the public API only: walk straight, turn away
@@ -216,6 +217,10 @@ fn draw(case_seed: u64) -> Case {
             accepts: vec![s.arena.kinds[1].name.clone()],
         });
     }
+    // The flocking controller (light sensor and camera) in its open arena.
+    if !large && rng.chance(0.15) {
+        s = Scenario::flocking(n.min(60), rho).unwrap();
+    }
     // The plain stepping costs about N² per tick.
     let budget = 3.0e7 / f64::from(n.max(10)).powi(2);
     s.ticks = (budget as u64).clamp(20, 6000);
@@ -247,6 +252,11 @@ fn check(case_seed: u64) -> Counters {
         panic!("case {case_seed} drew an invalid scenario: {e}");
     }
     let spatial = case.scenario.robots > 1000;
+    if case.scenario.controller.name == roost_core::flocking::FLOCKING {
+        return compare(&case, case_seed, |s, seed| {
+            World::with_controller(s, seed, Flocking::from_scenario(s).unwrap(), spatial).unwrap()
+        });
+    }
     match &case.resting {
         Some(c) => compare(&case, case_seed, |s, seed| {
             World::with_controller(s, seed, c.clone(), spatial).unwrap()
@@ -422,9 +432,11 @@ fn each_path_alone_off_changes_no_bit_and_counts_only_when_on() {
             let without = case(FastPaths::ALL.with(path, false));
             assert_eq!(without.counters().unwrap().get(path), 0, "{}", path.name());
             // The authors' P_leave period (2 ticks) is too short for a
-            // calendar to pay; every other path is taken in both.
+            // calendar to pay; every other path but the light sensor's and
+            // the camera's (aggregation reads neither) is taken in both.
             let taken = all.counters().unwrap().get(path);
-            let expected = !(profile == Profile::Argos2018 && path == FastPath::Calendar);
+            let expected = !(profile == Profile::Argos2018 && path == FastPath::Calendar)
+                && !FLOCKING_ONLY.contains(&path);
             assert_eq!(
                 taken > 0,
                 expected,
@@ -441,4 +453,41 @@ fn each_path_alone_off_changes_no_bit_and_counts_only_when_on() {
             );
         }
     }
+}
+
+/// The paths only the flocking controller's sensors take.
+const FLOCKING_ONLY: [FastPath; 2] = [FastPath::LightGrid, FastPath::CameraGrid];
+
+/// The flocking preset with every path on and then each path off in turn:
+/// the same bits, the sensors' paths counted only where they are on.
+#[test]
+fn each_path_alone_off_changes_no_flocking_bit() {
+    let mut s = Scenario::flocking(30, 0.5).unwrap();
+    s.ticks = 1_500;
+    let case = |paths: FastPaths| {
+        let c = Flocking::from_scenario(&s).unwrap();
+        let mut w = World::with_controller(&s, 3, c, false).unwrap();
+        w.set_fast_paths(paths);
+        for _ in 0..s.ticks {
+            w.step();
+        }
+        w
+    };
+    let all = case(FastPaths::ALL);
+    for path in FLOCKING_ONLY {
+        assert!(all.counters().unwrap().get(path) > 0, "{}", path.name());
+    }
+    for path in ALL_PATHS {
+        let without = case(FastPaths::ALL.with(path, false));
+        assert_eq!(without.counters().unwrap().get(path), 0, "{}", path.name());
+        assert_eq!(all.xs(), without.xs(), "{} off", path.name());
+        assert_eq!(
+            all.heading_vectors(),
+            without.heading_vectors(),
+            "{} off",
+            path.name()
+        );
+    }
+    let plain = case(FastPaths::NONE);
+    assert_eq!(all.xs(), plain.xs());
 }

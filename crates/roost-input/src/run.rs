@@ -173,7 +173,7 @@ pub fn result_json(scenario: &Scenario, result: &RunResult) -> serde_json::Value
             })
         })
         .collect();
-    serde_json::json!({
+    let mut json = serde_json::json!({
         "roost_version": env!("CARGO_PKG_VERSION"),
         "phi_b": result.phi_b,
         "phi_w": result.phi_w,
@@ -194,6 +194,43 @@ pub fn result_json(scenario: &Scenario, result: &RunResult) -> serde_json::Value
         "first_tick_over_90": result.first_tick_over_90,
         "wall_seconds": result.wall_seconds,
         "robot_ticks_per_second": result.robot_ticks_per_second(),
+    });
+    if let (Some(flock), serde_json::Value::Object(map)) = (&result.flock, &mut json) {
+        map.insert("flock".into(), flock_json(scenario, flock));
+    }
+    json
+}
+
+/// The flocking metrics of a run with lights: the last sample, the light
+/// reached first and when, and the time course.
+fn flock_json(scenario: &Scenario, flock: &roost_core::flock::FlockResult) -> serde_json::Value {
+    let last = flock.last();
+    let lights: Vec<serde_json::Value> = (scenario.arena.lights.iter().enumerate())
+        .map(|(l, light)| {
+            serde_json::json!({
+                "x": light.x,
+                "y": light.y,
+                "reach": light.reach,
+                "seen_by": light.seen_by,
+                "distance": last.map(|s| s.light_distance[l]),
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "lights": lights,
+        "reached": flock.reached,
+        "reach_tick": flock.reach_tick,
+        "polarisation": last.map(|s| s.polarisation),
+        "cohesion": last.map(|s| s.cohesion),
+        "groups": last.map(|s| s.groups),
+        "largest_group": last.map(|s| s.largest_group),
+        "series": {
+            "ticks": flock.ticks,
+            "light_distance": flock.samples.iter().map(|s| s.light_distance.clone()).collect::<Vec<_>>(),
+            "polarisation": flock.samples.iter().map(|s| s.polarisation).collect::<Vec<_>>(),
+            "cohesion": flock.samples.iter().map(|s| s.cohesion).collect::<Vec<_>>(),
+            "groups": flock.samples.iter().map(|s| s.groups).collect::<Vec<_>>(),
+        },
     })
 }
 

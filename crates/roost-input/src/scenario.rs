@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use roost_core::params::{Params, Profile, StartArea};
 use roost_core::scenario::{
-    Arena, Experiment, Group, Kind, Scenario, SiteSpec, DEFAULT_SAMPLE_EVERY, DEFAULT_TICKS,
+    Arena, Experiment, Group, Kind, Light, Scenario, SiteSpec, DEFAULT_SAMPLE_EVERY, DEFAULT_TICKS,
     SCENARIO_VERSION,
 };
 use roost_core::{ControllerParam, ControllerSpec, ParamValue, ScenarioError};
@@ -53,6 +53,14 @@ pub fn read_scenario(path: &Path) -> Result<Scenario, ScenarioError> {
 /// [arena]
 /// preset = 1               # experiment I, II or III (1, 2, 3), or "best-of-4", for `robots` ...
 /// radius = 4.0             # ... or an explicit wall radius, m
+/// walls = false            # an open arena: the radius is the floor's edge, sensed by nothing
+/// [[arena.lights]]         # lights, for the light sensor (docs/MODEL.md §9)
+/// x = 8.9
+/// y = 2.7
+/// height = 0.5             # m (default 0.5)
+/// intensity = 3.0          # default 3
+/// reach = 0.5              # the swarm reaches it when its centroid is this close, m (default 0.5)
+/// seen_by = "informed"     # only this informed group senses it (default: every robot)
 /// [[arena.kinds]]          # kinds of site (default: black 0, white 1); with sites
 /// name = "red"
 /// reading = 0.25           # ground reading in [0, 1], off grey (0.498 ± tolerance)
@@ -62,7 +70,7 @@ pub fn read_scenario(path: &Path) -> Result<Scenario, ScenarioError> {
 /// y = 0.0
 /// radius = 0.9
 /// [start]
-/// kind = "disc"            # or kind = "square", half_side = 2.0
+/// kind = "disc"            # or kind = "square", half_side = 2.0, or kind = "rect", x_min, y_min, x_max, y_max
 /// [params.controller]      # any field of roost_core::params, by name
 /// a = 2.6
 /// ```
@@ -334,6 +342,8 @@ struct ArenaFile {
     radius: Option<f64>,
     kinds: Option<Vec<Kind>>,
     sites: Option<Vec<SiteSpec>>,
+    walls: Option<bool>,
+    lights: Option<Vec<Light>>,
 }
 
 #[derive(Serialize)]
@@ -385,6 +395,10 @@ pub enum ArenaPreset {
     Paper(Experiment),
     /// n sites of n kinds on a ring ([`Arena::best_of`]).
     BestOf(u8),
+    /// ARGoS's flocking example ([`Scenario::flocking`]): an open arena
+    /// with a light sensed by the informed robots, and the flocking
+    /// controller.
+    Flocking,
 }
 
 impl ArenaPreset {
@@ -402,6 +416,7 @@ impl ArenaPreset {
                 "I" | "1" => paper(1),
                 "II" | "2" => paper(2),
                 "III" | "3" => paper(3),
+                "flocking" => Some(ArenaPreset::Flocking),
                 other => {
                     let n: u8 = other.strip_prefix("best-of-")?.parse().ok()?;
                     (2..=roost_core::scenario::MAX_BEST_OF as u8)
@@ -418,12 +433,13 @@ impl ArenaPreset {
         match self {
             ArenaPreset::Paper(e) => e.roman().to_string(),
             ArenaPreset::BestOf(n) => format!("best-of-{n}"),
+            ArenaPreset::Flocking => "flocking".to_string(),
         }
     }
 
     /// What the presets accept, for error messages.
     pub const EXPECTED: &'static str =
-        "an arena \"I\", \"II\", \"III\" (or 1, 2, 3), or \"best-of-n\" with 2 ≤ n ≤ 6";
+        "an arena \"I\", \"II\", \"III\" (or 1, 2, 3), \"best-of-n\" with 2 ≤ n ≤ 6, or \"flocking\"";
 
     /// The preset's scenario with N robots, rho_I and a profile.
     pub fn scenario(
@@ -435,6 +451,13 @@ impl ArenaPreset {
         match self {
             ArenaPreset::Paper(e) => Scenario::preset(e, robots, informed, profile),
             ArenaPreset::BestOf(n) => Scenario::best_of(usize::from(n), robots, informed, profile),
+            ArenaPreset::Flocking => {
+                let mut s = Scenario::flocking(robots, informed)?;
+                s.profile = profile;
+                s.params = profile.params();
+                s.validate()?;
+                Ok(s)
+            }
         }
     }
 }
@@ -461,6 +484,8 @@ impl ScenarioFile {
             radius: None,
             kinds: None,
             sites: None,
+            walls: None,
+            lights: None,
         });
         let preset = match &arena_file.preset {
             None => None,
@@ -481,6 +506,8 @@ impl ScenarioFile {
                     radius: 0.0,
                     kinds: Kind::defaults(),
                     sites: Vec::new(),
+                    walls: true,
+                    lights: Vec::new(),
                 },
                 robots,
                 informed: 0.0,
@@ -527,7 +554,14 @@ impl ScenarioFile {
             }
             (None, None) => {}
         }
-        if arena_file.radius.is_some() {
+        if let Some(walls) = arena_file.walls {
+            scenario.arena.walls = walls;
+        }
+        if let Some(lights) = arena_file.lights {
+            scenario.arena.lights = lights;
+        }
+        if arena_file.radius.is_some() || !scenario.arena.walls || !scenario.arena.lights.is_empty()
+        {
             scenario.experiment = None;
         }
         scenario.informed = self.informed.unwrap_or(0.0);

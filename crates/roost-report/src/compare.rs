@@ -461,6 +461,16 @@ pub fn setup_difference(s: &Scenario, r: &ReferenceSetup) -> Option<String> {
             "the arena disc".into(),
             format!("the square of half side {} m", r.start_half_side),
         ),
+        StartArea::Rect {
+            x_min,
+            y_min,
+            x_max,
+            y_max,
+        } => differ(
+            "start",
+            format!("the rectangle ({x_min}, {y_min}) to ({x_max}, {y_max})"),
+            format!("the square of half side {} m", r.start_half_side),
+        ),
     }
 }
 

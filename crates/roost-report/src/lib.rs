@@ -17,6 +17,7 @@ pub mod confront;
 pub mod equivalence;
 pub mod existence;
 pub mod figures;
+pub mod flock_compare;
 pub mod html;
 pub mod load;
 pub mod markup;

@@ -190,6 +190,35 @@ const fn nullable(mut c: Column) -> Column {
     c
 }
 
+/// A per-run metric ([`Source::Metric`]): nullable, one tidy column.
+const fn metric(
+    name: &'static str,
+    domain: Domain,
+    of: fn(&RunResult) -> Datum,
+    doc: &'static str,
+) -> Column {
+    Column {
+        name,
+        domain,
+        nullable: true,
+        timing: false,
+        source: Source::Metric { of },
+        tidy: Tidy::Scalar,
+        v1_name: None,
+        doc,
+    }
+}
+
+/// A flocking metric of a run: NULL in a run without lights.
+fn flock(r: &RunResult, f: impl Fn(&roost_core::flock::FlockResult) -> Datum) -> Datum {
+    r.flock.as_ref().map_or(Datum::Null, f)
+}
+
+/// A flocking metric of a run's last sample.
+fn flock_last(r: &RunResult, f: impl Fn(&roost_core::flock::Snapshot) -> Datum) -> Datum {
+    flock(r, |fl| fl.last().map_or(Datum::Null, &f))
+}
+
 const fn tidy(mut c: Column, tidy: Tidy) -> Column {
     c.tidy = tidy;
     c
@@ -471,6 +500,48 @@ pub const RUN_COLUMNS: &[Column] = &[
             Tidy::SiteKinds,
         )
     },
+    metric(
+        "flock_light",
+        Domain::UInt { lo: 0, hi: 255 },
+        |r| flock(r, |f| f.reached.map_or(Datum::Null, |l| Datum::UInt(u64::from(l)))),
+        "the light whose reach the centroid entered first (index into the arena's lights; NULL: none, or no lights)",
+    ),
+    metric(
+        "flock_reach_tick",
+        Domain::UInt { lo: 0, hi: I64 },
+        |r| flock(r, |f| f.reach_tick.map_or(Datum::Null, Datum::UInt)),
+        "the first sampled tick the centroid was within a light's reach (NULL: never, or no lights)",
+    ),
+    metric(
+        "flock_light_distance",
+        Domain::Real { lo: 0.0, hi: f64::INFINITY },
+        |r| flock_last(r, |s| s.light_distance.first().map_or(Datum::Null, |&d| Datum::Real(d))),
+        "the centroid's distance to light 0 at the last tick, m",
+    ),
+    metric(
+        "flock_polarisation",
+        Domain::Real { lo: 0.0, hi: 1.0 },
+        |r| flock_last(r, |s| Datum::Real(s.polarisation.clamp(0.0, 1.0))),
+        "|mean heading vector| at the last tick, 0 to 1",
+    ),
+    metric(
+        "flock_cohesion",
+        Domain::Real { lo: 0.0, hi: f64::INFINITY },
+        |r| flock_last(r, |s| Datum::Real(s.cohesion)),
+        "mean distance to the centroid at the last tick, m",
+    ),
+    metric(
+        "flock_groups",
+        Domain::UInt { lo: 0, hi: I64 },
+        |r| flock_last(r, |s| Datum::UInt(u64::from(s.groups))),
+        "connected components at camera range at the last tick",
+    ),
+    metric(
+        "flock_largest_group",
+        Domain::Real { lo: 0.0, hi: 1.0 },
+        |r| flock_last(r, |s| Datum::Real(s.largest_group)),
+        "the share of the swarm in the largest of them",
+    ),
     #[cfg(feature = "test-metric")]
     Column {
         name: "test_double_ticks",

@@ -189,6 +189,8 @@ mod tests {
             stay_messages: 0,
             tick,
             disturbed: false,
+            light: [0.0; 24],
+            blobs: &[],
         }
     }
 

@@ -27,7 +27,9 @@
 //! look its kind up ([`View::kind`]): one byte per site, the same work for
 //! two kinds as for eight.
 
+pub mod camera;
 pub mod ground;
+pub mod light;
 pub mod proximity;
 pub mod rab;
 
@@ -38,10 +40,11 @@ use std::f64::consts::PI;
 
 use crate::fastpath::{Counters, FastPath, FastPaths};
 use crate::params::{Params, Perception};
-use crate::scenario::{Kind, KindId, Site};
+use crate::scenario::{Kind, KindId, Light, Site};
 use crate::spatial::Grid;
 use crate::stamps::{AroundMemo, Stamps};
 use crate::state::State;
+use camera::Led;
 
 /// Constants derived once from the parameters for fast sensing.
 #[derive(Clone, Debug)]
@@ -63,6 +66,8 @@ pub struct SensorConfig {
     pub(crate) perception: Perception,
     /// Centre distance under which two robots may touch by the end of a tick.
     pub(crate) contact_reach: f64,
+    /// The cruise wheel speed, m/s: the fastest a centre may move.
+    pub(crate) cruise_speed: f64,
     pub(crate) rab_range: f64,
     pub(crate) line_of_sight: bool,
     pub(crate) rab_noise: f64,
@@ -102,6 +107,7 @@ impl SensorConfig {
             ground_reach,
             perception: params.controller.perception,
             contact_reach: 2.0 * robot.body_radius + 2.0 * robot.step_length() + 1e-9,
+            cruise_speed: robot.wheel_speed,
             rab_range: params.rab.range,
             line_of_sight: params.rab.line_of_sight,
             rab_noise: params.rab.distance_noise,
@@ -162,6 +168,19 @@ pub struct View<'a> {
     /// contact resolution so far converged), so the nearest senders need
     /// no line-of-sight test.
     pub separated: bool,
+    /// What the light sensor and the camera see.
+    pub optics: Optics<'a>,
+}
+
+/// The lights and LEDs of a snapshot.
+#[derive(Clone, Copy)]
+pub struct Optics<'a> {
+    /// The arena's lights.
+    pub lights: &'a [Light],
+    /// The lights each robot senses (bit l: light l), by slot.
+    pub light_masks: &'a [u8],
+    /// Each robot's beacon LED, as set at the end of the previous tick.
+    pub beacons: &'a [Led],
 }
 
 impl View<'_> {
@@ -188,9 +207,11 @@ pub struct Near {
     pub around: AroundMemo,
     /// The fast paths taken on this thread since they were last collected.
     pub counters: Counters,
-    /// The first robot whose controller read an undeclared sensor, and the
-    /// sensor.
-    pub fault: Option<(usize, crate::control::Sensors)>,
+    /// The first robot whose controller broke the contract this tick, and
+    /// how.
+    pub fault: Option<(usize, crate::control::Misstep)>,
+    /// The blobs of the last camera read.
+    pub blobs: Vec<camera::Blob>,
 }
 
 impl Near {
@@ -218,6 +239,9 @@ pub(crate) mod fixture {
         pub(crate) grid: Grid,
         pub(crate) sites: Vec<Site>,
         pub(crate) kinds: Vec<Kind>,
+        pub(crate) lights: Vec<Light>,
+        pub(crate) light_masks: Vec<u8>,
+        pub(crate) beacons: Vec<Led>,
     }
 
     impl Fixture {
@@ -251,7 +275,23 @@ pub(crate) mod fixture {
                     },
                 ],
                 kinds: Kind::defaults(),
+                lights: Vec::new(),
+                light_masks: vec![0; robots.len()],
+                beacons: vec![Led::Off; robots.len()],
             }
+        }
+
+        /// The same robots with `lights`, each sensed by every robot.
+        pub(crate) fn with_lights(mut self, lights: Vec<Light>) -> Fixture {
+            self.light_masks = vec![u8::MAX; self.x.len()];
+            self.lights = lights;
+            self
+        }
+
+        /// The same robots with these beacons lit.
+        pub(crate) fn with_beacons(mut self, beacons: Vec<Led>) -> Fixture {
+            self.beacons = beacons;
+            self
         }
 
         pub(crate) fn view(&self) -> View<'_> {
@@ -273,6 +313,11 @@ pub(crate) mod fixture {
                 stamps: None,
                 separated: crate::physics::max_overlap(&self.x, &self.y, self.cfg.body_radius)
                     < crate::physics::OVERLAP_TOLERANCE,
+                optics: Optics {
+                    lights: &self.lights,
+                    light_masks: &self.light_masks,
+                    beacons: &self.beacons,
+                },
             }
         }
     }

@@ -130,6 +130,8 @@ fn kinds_scenario(
                 }
             })
             .collect(),
+        walls: true,
+        lights: Vec::new(),
     };
     s.experiment = None;
     s.params.controller.ground_tolerance = 0.045;

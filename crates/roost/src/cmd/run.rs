@@ -262,14 +262,23 @@ fn write_summary(
             params.join(", ")
         )?;
     }
-    writeln!(
-        out,
-        "after {} ticks ({} s): Phi_b = {:.3}, Phi_w = {:.3}",
-        result.ticks,
-        result.ticks as f64 / 10.0,
-        result.phi_b,
-        result.phi_w
-    )?;
+    if scenario.arena.sites.is_empty() {
+        writeln!(
+            out,
+            "after {} ticks ({} s)",
+            result.ticks,
+            result.ticks as f64 / 10.0
+        )?;
+    } else {
+        writeln!(
+            out,
+            "after {} ticks ({} s): Phi_b = {:.3}, Phi_w = {:.3}",
+            result.ticks,
+            result.ticks as f64 / 10.0,
+            result.phi_b,
+            result.phi_w
+        )?;
+    }
     for (k, (site, count)) in scenario
         .arena
         .sites
@@ -286,9 +295,35 @@ fn write_summary(
             site.radius
         )?;
     }
-    match result.first_tick_over_90 {
-        Some(t) => writeln!(out, "largest aggregate first above 90 % at tick {t}")?,
-        None => writeln!(out, "largest aggregate never above 90 %")?,
+    if let Some(flock) = &result.flock {
+        let last = flock.last().expect("a run samples its last tick");
+        for (l, light) in scenario.arena.lights.iter().enumerate() {
+            writeln!(
+                out,
+                "  light {l} at ({:+.2}, {:+.2}): centroid {:.2} m from it",
+                light.x, light.y, last.light_distance[l]
+            )?;
+        }
+        match (flock.reached, flock.reach_tick) {
+            (Some(l), Some(t)) => {
+                writeln!(out, "centroid first within reach of light {l} at tick {t}")?
+            }
+            _ => writeln!(out, "centroid never within reach of a light")?,
+        }
+        writeln!(
+            out,
+            "polarisation {:.3}, cohesion {:.2} m, {} group(s), the largest {:.0} % of the swarm",
+            last.polarisation,
+            last.cohesion,
+            last.groups,
+            100.0 * last.largest_group
+        )?;
+    }
+    if !scenario.arena.sites.is_empty() {
+        match result.first_tick_over_90 {
+            Some(t) => writeln!(out, "largest aggregate first above 90 % at tick {t}")?,
+            None => writeln!(out, "largest aggregate never above 90 %")?,
+        }
     }
     writeln!(
         out,
