@@ -435,8 +435,8 @@ fn each_path_alone_off_changes_no_bit_and_counts_only_when_on() {
             // calendar to pay; every other path but the light sensor's and
             // the camera's (aggregation reads neither) is taken in both.
             let taken = all.counters().unwrap().get(path);
-            let expected = !(profile == Profile::Argos2018 && path == FastPath::Calendar)
-                && !FLOCKING_ONLY.contains(&path);
+            let calendar_off = profile == Profile::Argos2018 && path == FastPath::Calendar;
+            let expected = !(calendar_off || FLOCKING_ONLY.contains(&path));
             assert_eq!(
                 taken > 0,
                 expected,
