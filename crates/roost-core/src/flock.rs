@@ -29,6 +29,8 @@ pub struct Snapshot {
     pub groups: u32,
     /// The share of the swarm in the largest component.
     pub largest_group: f64,
+    /// The centroid, m.
+    pub centroid: (f64, f64),
 }
 
 /// The flocking metrics of a run: the sampled time course, the last
@@ -44,17 +46,28 @@ pub struct FlockResult {
     pub reached: Option<u32>,
     /// The first sampled tick at which it did.
     pub reach_tick: Option<u64>,
+    /// The centroid at the start, m.
+    pub start: (f64, f64),
 }
 
 impl FlockResult {
-    /// An empty record.
-    pub fn new() -> FlockResult {
+    /// An empty record of a swarm whose centroid starts at `start`.
+    pub fn new(start: (f64, f64)) -> FlockResult {
         FlockResult {
             ticks: Vec::new(),
             samples: Vec::new(),
             reached: None,
             reach_tick: None,
+            start,
         }
+    }
+
+    /// The direction the centroid moved in from the start to the last
+    /// sample, degrees counter-clockwise from +x, in (−180, 180].
+    pub fn bearing(&self) -> Option<f64> {
+        let (x, y) = self.last()?.centroid;
+        let (dx, dy) = (x - self.start.0, y - self.start.1);
+        (dx != 0.0 || dy != 0.0).then(|| libm::atan2(dy, dx).to_degrees())
     }
 
     /// The last sample.
@@ -74,12 +87,6 @@ impl FlockResult {
         }
         self.ticks.push(tick);
         self.samples.push(snapshot);
-    }
-}
-
-impl Default for FlockResult {
-    fn default() -> Self {
-        FlockResult::new()
     }
 }
 
@@ -120,6 +127,7 @@ pub fn snapshot(
         cohesion,
         groups,
         largest_group: largest as f64 / nf,
+        centroid: (cx, cy),
     }
 }
 
@@ -237,13 +245,14 @@ mod tests {
     #[test]
     fn the_first_light_within_reach_is_kept() {
         let lights = [light(0.0, 0.0), light(5.0, 0.0)];
-        let mut r = FlockResult::new();
+        let mut r = FlockResult::new((0.0, 0.0));
         let at = |d0: f64, d1: f64| Snapshot {
             light_distance: vec![d0, d1],
             polarisation: 0.0,
             cohesion: 0.0,
             groups: 1,
             largest_group: 1.0,
+            centroid: (0.0, -1.0),
         };
         r.push(10, at(3.0, 2.0), &lights);
         assert_eq!(r.reached, None);
@@ -251,5 +260,6 @@ mod tests {
         r.push(30, at(0.1, 4.9), &lights);
         assert_eq!((r.reached, r.reach_tick), (Some(1), Some(20)));
         assert_eq!(r.ticks, vec![10, 20, 30]);
+        assert_eq!(r.bearing(), Some(-90.0));
     }
 }

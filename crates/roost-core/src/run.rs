@@ -145,8 +145,9 @@ pub fn drive_with<C: Controller>(
     let mut first_over = None;
     let k = scenario.sample_every;
     let lights = &scenario.arena.lights;
-    let mut flock = (!lights.is_empty()).then(FlockResult::new);
     let range = flock::group_range(scenario);
+    let mut flock =
+        (!lights.is_empty()).then(|| FlockResult::new(world.flock_snapshot(range).centroid));
     let start = Instant::now();
     for tick in 1..=scenario.ticks {
         before(&mut world).map_err(|f| ScenarioError::Controller(Box::new(f)))?;

@@ -237,6 +237,10 @@ impl Light {
     }
 }
 
+/// The distance of the conflict preset's lights from the start, m: the
+/// flocking preset's, from (4.5, 4.5) to (8.9, 2.7).
+pub const CONFLICT_DISTANCE: f64 = 4.753_946;
+
 /// The most lights an arena may hold (a robot's set of lights is a byte).
 pub const MAX_LIGHTS: usize = 8;
 
@@ -751,6 +755,60 @@ impl Scenario {
         Ok(scenario)
     }
 
+    /// Couzin et al.'s conflict (Nature 433, 2005) for foot-bots: the
+    /// flocking preset's swarm, starting in the square of N/10 m² at the
+    /// centre, and two lights 4.75 m out (the flocking preset's distance) at
+    /// ±θ/2 from +x. A proportion `informed` of the swarm is informed, in
+    /// two groups: "A" (3/5 of the informed, robots first) senses only the
+    /// light at +θ/2, "B" (2/5) only the one at −θ/2; the rest only flock.
+    /// `theta` is in degrees, 0 to 180.
+    pub fn flocking_conflict(
+        robots: u32,
+        informed: f64,
+        theta: f64,
+    ) -> Result<Scenario, ScenarioError> {
+        if !(0.0..=180.0).contains(&theta) {
+            return Err(ScenarioError::Invalid {
+                field: "arena".into(),
+                value: format!("conflict-{theta}"),
+                expected:
+                    "conflict-θ with θ, the angle between the two lights, in 0 to 180 degrees"
+                        .into(),
+            });
+        }
+        let mut s = Scenario::flocking(robots, 0.0)?;
+        let half = 0.5 * (f64::from(robots) / 10.0).sqrt();
+        s.start = StartArea::Rect {
+            x_min: -half,
+            y_min: -half,
+            x_max: half,
+            y_max: half,
+        };
+        let light = |angle: f64, group: &str| Light {
+            x: CONFLICT_DISTANCE * libm::cos(angle.to_radians()),
+            y: CONFLICT_DISTANCE * libm::sin(angle.to_radians()),
+            height: 0.5,
+            intensity: 3.0,
+            reach: Light::default_reach(),
+            seen_by: Some(group.into()),
+        };
+        s.arena.lights = vec![light(theta / 2.0, "A"), light(-theta / 2.0, "B")];
+        s.groups = vec![
+            Group {
+                name: "A".into(),
+                proportion: 0.6 * informed,
+                accepts: Vec::new(),
+            },
+            Group {
+                name: "B".into(),
+                proportion: 0.4 * informed,
+                accepts: Vec::new(),
+            },
+        ];
+        s.validate()?;
+        Ok(s)
+    }
+
     /// An estimate (an upper bound) of the memory a world of this scenario
     /// needs, bytes: [`BYTES_PER_ROBOT`] per robot plus [`BYTES_PER_WORLD`].
     pub fn memory_bytes(&self) -> u64 {
@@ -977,14 +1035,16 @@ impl Scenario {
                 }
             }
             if let Some(name) = &light.seen_by {
-                if !groups.iter().any(|g| g.name == *name) {
+                // "informed" names the shorthand's group even at rho_I = 0
+                // (then no robot senses the light).
+                if name != "informed" && !groups.iter().any(|g| g.name == *name) {
                     let names: Vec<String> =
                         groups.iter().map(|g| format!("{:?}", g.name)).collect();
                     return fail(
                         at("seen_by"),
                         format!("{name:?}"),
                         format!(
-                            "an informed group of the scenario ({}), or no seen_by for every robot",
+                            "\"informed\" or an informed group of the scenario ({}), or no seen_by for every robot",
                             if names.is_empty() {
                                 "it has none".to_string()
                             } else {

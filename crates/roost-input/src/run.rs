@@ -220,6 +220,8 @@ fn flock_json(scenario: &Scenario, flock: &roost_core::flock::FlockResult) -> se
         "lights": lights,
         "reached": flock.reached,
         "reach_tick": flock.reach_tick,
+        "bearing": flock.bearing(),
+        "centroid": last.map(|s| [s.centroid.0, s.centroid.1]),
         "polarisation": last.map(|s| s.polarisation),
         "cohesion": last.map(|s| s.cohesion),
         "groups": last.map(|s| s.groups),

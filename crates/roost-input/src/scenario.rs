@@ -399,6 +399,9 @@ pub enum ArenaPreset {
     /// with a light sensed by the informed robots, and the flocking
     /// controller.
     Flocking,
+    /// Couzin's conflict with the lights θ degrees apart
+    /// ([`Scenario::flocking_conflict`]).
+    Conflict(u8),
 }
 
 impl ArenaPreset {
@@ -417,6 +420,10 @@ impl ArenaPreset {
                 "II" | "2" => paper(2),
                 "III" | "3" => paper(3),
                 "flocking" => Some(ArenaPreset::Flocking),
+                other if other.starts_with("conflict-") => {
+                    let theta: u8 = other.strip_prefix("conflict-")?.parse().ok()?;
+                    (theta <= 180).then_some(ArenaPreset::Conflict(theta))
+                }
                 other => {
                     let n: u8 = other.strip_prefix("best-of-")?.parse().ok()?;
                     (2..=roost_core::scenario::MAX_BEST_OF as u8)
@@ -434,12 +441,13 @@ impl ArenaPreset {
             ArenaPreset::Paper(e) => e.roman().to_string(),
             ArenaPreset::BestOf(n) => format!("best-of-{n}"),
             ArenaPreset::Flocking => "flocking".to_string(),
+            ArenaPreset::Conflict(theta) => format!("conflict-{theta}"),
         }
     }
 
     /// What the presets accept, for error messages.
     pub const EXPECTED: &'static str =
-        "an arena \"I\", \"II\", \"III\" (or 1, 2, 3), \"best-of-n\" with 2 ≤ n ≤ 6, or \"flocking\"";
+        "an arena \"I\", \"II\", \"III\" (or 1, 2, 3), \"best-of-n\" with 2 ≤ n ≤ 6, \"flocking\", or \"conflict-θ\" with θ in 0 to 180 degrees (whole degrees)";
 
     /// The preset's scenario with N robots, rho_I and a profile.
     pub fn scenario(
@@ -451,8 +459,13 @@ impl ArenaPreset {
         match self {
             ArenaPreset::Paper(e) => Scenario::preset(e, robots, informed, profile),
             ArenaPreset::BestOf(n) => Scenario::best_of(usize::from(n), robots, informed, profile),
-            ArenaPreset::Flocking => {
-                let mut s = Scenario::flocking(robots, informed)?;
+            ArenaPreset::Flocking | ArenaPreset::Conflict(_) => {
+                let mut s = match self {
+                    ArenaPreset::Conflict(theta) => {
+                        Scenario::flocking_conflict(robots, informed, f64::from(theta))?
+                    }
+                    _ => Scenario::flocking(robots, informed)?,
+                };
                 s.profile = profile;
                 s.params = profile.params();
                 s.validate()?;
@@ -495,9 +508,16 @@ impl ScenarioFile {
                 expected: ArenaPreset::EXPECTED.into(),
             })?),
         };
+        // The conflict preset makes its informed groups from rho_I.
+        let conflict = matches!(preset, Some(ArenaPreset::Conflict(_)));
+        let preset_informed = if conflict {
+            self.informed.unwrap_or(0.0)
+        } else {
+            0.0
+        };
         let mut scenario = match preset {
             Some(p) => {
-                let mut s = p.scenario(robots.max(1), 0.0, profile)?;
+                let mut s = p.scenario(robots.max(1), preset_informed, profile)?;
                 s.robots = robots;
                 s
             }
@@ -564,8 +584,14 @@ impl ScenarioFile {
         {
             scenario.experiment = None;
         }
-        scenario.informed = self.informed.unwrap_or(0.0);
-        scenario.groups = self.groups.unwrap_or_default();
+        if !conflict {
+            scenario.informed = self.informed.unwrap_or(0.0);
+        }
+        if let Some(groups) = self.groups {
+            scenario.groups = groups;
+        } else if !conflict {
+            scenario.groups = Vec::new();
+        }
         scenario.ticks = self.ticks.unwrap_or(DEFAULT_TICKS);
         scenario.sample_every = self.sample_every.unwrap_or(DEFAULT_SAMPLE_EVERY);
         if let Some(start) = self.start {

@@ -337,21 +337,41 @@ impl FlockTests {
         ]
     }
 
+    /// The quantities whose 90 % interval is not inside its margin.
+    pub fn outside_margins(&self) -> Vec<&'static str> {
+        let within = [
+            (
+                "reached",
+                self.reach_difference
+                    .is_some_and(|d| d.within(SHARE_MARGIN)),
+            ),
+            (
+                "time to reach",
+                self.restricted_mean.0.within(TIME_MARGIN * self.window),
+            ),
+            (
+                "polarisation",
+                self.polarisation.difference.within(POLARISATION_MARGIN),
+            ),
+            (
+                "cohesion",
+                self.cohesion
+                    .difference
+                    .within(COHESION_MARGIN * self.cohesion.means.1),
+            ),
+        ];
+        within
+            .iter()
+            .filter(|(_, w)| !w)
+            .map(|(name, _)| *name)
+            .collect()
+    }
+
     /// Different, equivalent or undecided (the module's criterion).
     pub fn verdict(&self) -> Verdict {
         if self.p_values().iter().any(|&p| p < SIGNIFICANCE) {
-            return Verdict::Different;
-        }
-        let reach = self
-            .reach_difference
-            .is_some_and(|d| d.within(SHARE_MARGIN));
-        let time = self.restricted_mean.0.within(TIME_MARGIN * self.window);
-        let polarisation = self.polarisation.difference.within(POLARISATION_MARGIN);
-        let cohesion = self
-            .cohesion
-            .difference
-            .within(COHESION_MARGIN * self.cohesion.means.1);
-        if reach && time && polarisation && cohesion {
+            Verdict::Different
+        } else if self.outside_margins().is_empty() {
             Verdict::Equivalent
         } else {
             Verdict::Undecided

@@ -531,6 +531,12 @@ pub const RUN_COLUMNS: &[Column] = &[
         "mean distance to the centroid at the last tick, m",
     ),
     metric(
+        "flock_bearing",
+        Domain::Real { lo: -180.0, hi: 180.0 },
+        |r| flock(r, |f| f.bearing().map_or(Datum::Null, Datum::Real)),
+        "the direction the centroid moved in from the start to the last tick, degrees counter-clockwise from +x",
+    ),
+    metric(
         "flock_groups",
         Domain::UInt { lo: 0, hi: I64 },
         |r| flock_last(r, |s| Datum::UInt(u64::from(s.groups))),
