@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use std::process::{Command, Output};
 
 mod compare;
+mod flocking;
 mod guard;
 mod limits;
 mod ode;

@@ -1,0 +1,181 @@
+//! Flocking from the command line: the flocking.argos preset runs from
+//! README's command, its JSON carries the flocking metrics, and bad
+//! flocking input exits 2 naming the field.
+
+use crate::{roost_cmd, scratch};
+
+fn repo(path: &str) -> String {
+    format!("{}/../../{path}", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn the_flocking_preset_runs_and_reaches_the_light() {
+    let out = roost_cmd(&[
+        "run",
+        "--scenario",
+        &repo("scenarios/flocking.toml"),
+        "--seed",
+        "3",
+        "--json",
+    ])
+    .output()
+    .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let flock = &json["flock"];
+    assert_eq!(json["controller"]["name"], "flocking");
+    // flocking.argos's ten robots reach the light in 200 to 250 s in
+    // ARGoS (200 runs, tests/data/argos/flocking-N10.jsonl).
+    let reach = flock["reach_tick"].as_u64().expect("reached");
+    assert!((1500..=2500).contains(&reach), "{reach}");
+    assert_eq!(flock["reached"], 0);
+    assert!(flock["lights"][0]["distance"].as_f64().unwrap() < 0.5);
+    assert_eq!(flock["groups"], 1);
+    assert_eq!(flock["series"]["ticks"].as_array().unwrap().len(), 300);
+    let cohesion = flock["cohesion"].as_f64().unwrap();
+    assert!((0.55..0.8).contains(&cohesion), "{cohesion}");
+}
+
+fn bad(name: &str, text: &str, field: &str) {
+    let dir = scratch("flocking", name);
+    let file = dir.join("s.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = roost_cmd(&["run", "--scenario", file.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{name}: {stderr}");
+    assert!(
+        stderr.contains(field) && !stderr.contains("panicked"),
+        "{name}: {stderr}"
+    );
+}
+
+const HEAD: &str = "version = 1\nrobots = 10\nticks = 100\n[start]\nkind = \"rect\"\nx_min = 4\ny_min = 4\nx_max = 5\ny_max = 5\n[controller]\nname = \"flocking\"\n";
+
+#[test]
+fn bad_flocking_input_exits_2_naming_the_field() {
+    bad(
+        "sites-no-light",
+        &format!("{HEAD}[arena]\nradius = 15\n[[arena.sites]]\ncolour = \"black\"\nx = 0\ny = 0\nradius = 1\n"),
+        "arena.lights = none: expected at least one light",
+    );
+    bad(
+        "light-outside",
+        &format!("{HEAD}[arena]\nradius = 15\nwalls = false\n[[arena.lights]]\nx = 20\ny = 2.7\n"),
+        "arena.lights[0].x",
+    );
+    bad(
+        "camera-zero",
+        &format!("{HEAD}[controller.params]\ncamera_aperture = 0\n[arena]\nradius = 15\nwalls = false\n[[arena.lights]]\nx = 8.9\ny = 2.7\n"),
+        "controller.params.camera_aperture = 0",
+    );
+    bad(
+        "too-fast",
+        &format!("{HEAD}[controller.params]\nmax_speed = 15\n[arena]\nradius = 15\nwalls = false\n[[arena.lights]]\nx = 8.9\ny = 2.7\n"),
+        "controller.params.max_speed = 15",
+    );
+    bad(
+        "theta",
+        "version = 1\nrobots = 10\ninformed = 0.5\n[arena]\npreset = \"conflict-200\"\n",
+        "arena.preset = \"conflict-200\"",
+    );
+    bad(
+        "seen-by",
+        &format!("{HEAD}[arena]\nradius = 15\nwalls = false\n[[arena.lights]]\nx = 8.9\ny = 2.7\nseen_by = \"nobody\"\n"),
+        "arena.lights[0].seen_by = \"nobody\"",
+    );
+}
+
+#[test]
+fn a_flocking_sweep_compares_with_the_argos_references() {
+    let dir = scratch("flocking", "compare");
+    let plan = dir.join("plan.toml");
+    std::fs::write(
+        &plan,
+        "version = 1\nname = \"fp\"\nmaster_seed = 1\nreplicates = 40\n[base]\narena = \"flocking\"\ninformed = 1.0\nticks = 3000\nsample_every = 10\n[axes]\nrobots = [10]\n",
+    )
+    .unwrap();
+    let store = dir.join("s.sqlite");
+    let out = roost_cmd(&[
+        "sweep",
+        "--plan",
+        plan.to_str().unwrap(),
+        "--store",
+        store.to_str().unwrap(),
+    ])
+    .output()
+    .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = roost_cmd(&[
+        "compare",
+        "--store",
+        store.to_str().unwrap(),
+        "--reference",
+        &repo("tests/data/argos/flocking-N10.jsonl"),
+        "--out",
+        dir.join("cmp").to_str().unwrap(),
+    ])
+    .output()
+    .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        text.contains("flocking-N10") && text.contains("40 / 200"),
+        "{text}"
+    );
+    let csv = std::fs::read_to_string(dir.join("cmp/compare-flocking.csv")).unwrap();
+    assert!(
+        csv.lines().count() == 2 && csv.contains("Δ cohesion"),
+        "{csv}"
+    );
+    // A store without flocking cells is refused, naming the nearest.
+    let aggregation = dir.join("a.sqlite");
+    let agg_plan = dir.join("agg.toml");
+    std::fs::write(
+        &agg_plan,
+        "version = 1\nname = \"agg\"\nmaster_seed = 1\nreplicates = 1\n[base]\nticks = 50\n[axes]\nrobots = [10]\n",
+    )
+    .unwrap();
+    let out = roost_cmd(&[
+        "sweep",
+        "--plan",
+        agg_plan.to_str().unwrap(),
+        "--store",
+        aggregation.to_str().unwrap(),
+    ])
+    .output()
+    .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = roost_cmd(&[
+        "compare",
+        "--store",
+        aggregation.to_str().unwrap(),
+        "--reference",
+        &repo("tests/data/argos/flocking-N10.jsonl"),
+    ])
+    .output()
+    .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("controller: aggregation here, flocking there"),
+        "{stderr}"
+    );
+}
