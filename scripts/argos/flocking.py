@@ -2,7 +2,7 @@
 """Runs ARGoS's foot-bot flocking example (argos3-examples), K runs with N
 robots, and writes one JSON line per run with roost's flocking metrics:
 the reference data `roost compare` sets roost's `flocking` controller
-against (docs/VALIDATION.md §7).
+against (docs/VALIDATION.md §4).
 
 Standard library only. ARGoS, the example controller and roost's logging
 loop functions (flocking/flocking_log.cpp) are built outside roost (see

@@ -1,4 +1,4 @@
-//! The metrics of a moving group (docs/MODEL.md §9.4), sampled every K
+//! The metrics of a moving group (docs/MODEL.md §10.4), sampled every K
 //! ticks in a scenario with lights, whatever its controller:
 //!
 //! - the distance from the swarm's centroid to each light, and the first

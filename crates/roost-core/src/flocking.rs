@@ -1,6 +1,6 @@
 //! ARGoS's foot-bot flocking controller (argos3-examples
 //! `controllers/footbot_flocking`), step for step, as the second built-in
-//! client of the controller API (docs/MODEL.md §9).
+//! client of the controller API (docs/MODEL.md §10).
 //!
 //! Each robot lights its beacon and steers by the sum of two vectors:
 //! - **to the light**: the sum of its 24 light readings as polar vectors,

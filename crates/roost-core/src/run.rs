@@ -45,7 +45,7 @@ pub struct RunResult {
     /// The sampled time course.
     pub series: Series,
     /// The flocking metrics, in a scenario with lights (docs/MODEL.md
-    /// §9.4).
+    /// §10.4).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub flock: Option<FlockResult>,
     /// Wall time of the stepping alone (set-up excluded), s. Not part of

@@ -201,7 +201,7 @@ pub struct SiteSpec {
 }
 
 /// A light in the arena (ARGoS's light entity), sensed by the robots'
-/// light sensors (docs/MODEL.md §9).
+/// light sensors (docs/MODEL.md §10).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Light {

@@ -54,7 +54,7 @@ pub fn read_scenario(path: &Path) -> Result<Scenario, ScenarioError> {
 /// preset = 1               # experiment I, II or III (1, 2, 3), or "best-of-4", for `robots` ...
 /// radius = 4.0             # ... or an explicit wall radius, m
 /// walls = false            # an open arena: the radius is the floor's edge, sensed by nothing
-/// [[arena.lights]]         # lights, for the light sensor (docs/MODEL.md §9)
+/// [[arena.lights]]         # lights, for the light sensor (docs/MODEL.md §10)
 /// x = 8.9
 /// y = 2.7
 /// height = 0.5             # m (default 0.5)

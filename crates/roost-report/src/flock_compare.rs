@@ -1,4 +1,4 @@
-//! Flocking against a reference simulator (docs/VALIDATION.md §7): a
+//! Flocking against a reference simulator (docs/VALIDATION.md §4): a
 //! store's runs of the `flocking` controller against ARGoS running
 //! argos3-examples' foot-bot flocking (scripts/argos/flocking.py), with the
 //! aggregation comparison's tests and criterion:

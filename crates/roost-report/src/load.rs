@@ -46,7 +46,31 @@ pub fn record(r: &RunRow) -> RunRecord {
         winner: r.winner.clone(),
         cell: r.cell.clone(),
         variant: 0,
+        flock: flock_record(r),
     }
+}
+
+/// The `flock_*` metrics of a stored run, if it had lights.
+fn flock_record(r: &RunRow) -> Option<crate::study::FlockRecord> {
+    use roost_store::record::Datum;
+    let get = |name: &str| r.metrics.iter().find(|(n, _)| *n == name).map(|(_, v)| v);
+    let real = |name: &str| match get(name) {
+        Some(Datum::Real(x)) => Some(*x),
+        _ => None,
+    };
+    let uint = |name: &str| match get(name) {
+        Some(Datum::UInt(x)) => Some(*x),
+        _ => None,
+    };
+    Some(crate::study::FlockRecord {
+        polarisation: real("flock_polarisation")?,
+        cohesion: real("flock_cohesion")?,
+        light_distance: real("flock_light_distance")?,
+        groups: uint("flock_groups")? as u32,
+        reach_tick: uint("flock_reach_tick"),
+        light: uint("flock_light").map(|l| l as u32),
+        bearing: real("flock_bearing"),
+    })
 }
 
 /// The axis values of a stored cell in the plan's axis order (`order`;

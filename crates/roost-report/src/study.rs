@@ -50,6 +50,27 @@ pub struct RunRecord {
     /// Index of the run's variant in [`Study::variants`]: what its cell
     /// varies besides arena, N and rho_I (profile, parameters).
     pub variant: u16,
+    /// The flocking metrics of a run with lights.
+    pub flock: Option<FlockRecord>,
+}
+
+/// The flocking metrics of one stored run (the `flock_*` columns).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct FlockRecord {
+    /// First sampled tick with the centroid within a light's reach.
+    pub reach_tick: Option<u64>,
+    /// The light reached first.
+    pub light: Option<u32>,
+    /// Final distance from the centroid to light 0, m.
+    pub light_distance: f64,
+    /// Final polarisation.
+    pub polarisation: f64,
+    /// Final cohesion, m.
+    pub cohesion: f64,
+    /// Final number of groups at camera range.
+    pub groups: u32,
+    /// The bearing of the centroid's displacement, degrees.
+    pub bearing: Option<f64>,
 }
 
 impl RunRecord {

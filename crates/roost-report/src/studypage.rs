@@ -92,6 +92,88 @@ pub fn cell_table(s: &Survey) -> Table {
     t
 }
 
+/// The flocking metrics per cell (docs/MODEL.md §10.4), if the study's
+/// runs have them: the share whose centroid reached a light, the median
+/// time of those that did, the median final distance to light 0, mean
+/// polarisation and cohesion, the share ending split, the median bearing.
+pub fn flock_table(study: &Study, s: &Survey) -> Option<Table> {
+    if !study.runs.iter().any(|r| r.flock.is_some()) {
+        return None;
+    }
+    let mut columns: Vec<String> = s.axes.iter().map(|a| a.key.clone()).collect();
+    for c in [
+        "runs",
+        "reached a light (%)",
+        "CI lo",
+        "CI hi",
+        "median time to reach, of those reaching (s)",
+        "median final distance to light 0 (m)",
+        "mean polarisation",
+        "mean cohesion (m)",
+        "split at the end (%)",
+        "CI lo",
+        "CI hi",
+        "median bearing (°)",
+    ] {
+        columns.push(c.to_string());
+    }
+    let mut t = Table {
+        title: "Study: flocking per cell".into(),
+        columns,
+        rows: Vec::new(),
+    };
+    let median = |mut v: Vec<f64>| -> String {
+        if v.is_empty() {
+            return String::new();
+        }
+        v.sort_by(f64::total_cmp);
+        let m = v.len() / 2;
+        let x = if v.len() % 2 == 1 {
+            v[m]
+        } else {
+            (v[m - 1] + v[m]) / 2.0
+        };
+        format!("{x:.2}")
+    };
+    for c in &s.cells {
+        let runs: Vec<crate::study::FlockRecord> = study
+            .runs
+            .iter()
+            .filter(|r| r.cell == c.key)
+            .filter_map(|r| r.flock)
+            .collect();
+        let n = runs.len() as u64;
+        let mean = |f: fn(&crate::study::FlockRecord) -> f64| {
+            if n == 0 {
+                String::new()
+            } else {
+                format!("{:.3}", runs.iter().map(f).sum::<f64>() / n as f64)
+            }
+        };
+        let reached = Proportion::new(
+            runs.iter().filter(|r| r.reach_tick.is_some()).count() as u64,
+            n,
+        );
+        let split = Proportion::new(runs.iter().filter(|r| r.groups > 1).count() as u64, n);
+        let mut row = c.values.clone();
+        row.push(n.to_string());
+        row.extend(pct3(&reached));
+        row.push(median(
+            runs.iter()
+                .filter_map(|r| r.reach_tick)
+                .map(|t| t as f64 / 10.0)
+                .collect(),
+        ));
+        row.push(median(runs.iter().map(|r| r.light_distance).collect()));
+        row.push(mean(|r| r.polarisation));
+        row.push(mean(|r| r.cohesion));
+        row.extend(pct3(&split));
+        row.push(median(runs.iter().filter_map(|r| r.bearing).collect()));
+        t.rows.push(row);
+    }
+    Some(t)
+}
+
 /// Each share pooled by the value of each varying axis (its main effect).
 pub fn effects_table(s: &Survey) -> Table {
     let mut columns = vec!["axis".to_string(), "value".to_string(), "runs".to_string()];
@@ -596,6 +678,12 @@ pub fn study_section(study: &Study, out: &Path) -> Result<StudySection, ReportEr
         ));
     }
     blocks.push(Block::Table(cells, Some("data/study-cells.csv".into())));
+    if let Some(flock) = flock_table(study, &s) {
+        put(&mut files, "data/study-flocking.csv", &flock.to_csv())?;
+        text.push_str(&flock.to_text());
+        text.push('\n');
+        blocks.push(Block::Table(flock, Some("data/study-flocking.csv".into())));
+    }
     Ok(StudySection {
         blocks,
         files,

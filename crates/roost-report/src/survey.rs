@@ -498,6 +498,7 @@ mod tests {
             winner,
             cell: cell.into(),
             variant: 0,
+            flock: None,
         }
     }
 

@@ -133,6 +133,7 @@ pub fn run(
         winner,
         cell: format!("arena={};robots={robots};informed={rho}", arena.roman()),
         variant: 0,
+        flock: None,
     };
     (rec, series)
 }

@@ -562,6 +562,7 @@ mod tests {
                     winner,
                     cell: String::new(),
                     variant: 0,
+                    flock: None,
                 }
             })
             .collect();

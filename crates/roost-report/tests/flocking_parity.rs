@@ -3,7 +3,7 @@
 //! and 50 against the committed references (tests/data/argos/flocking-*,
 //! scripts/argos/flocking.py), with `roost compare`'s flocking tests. The
 //! real controller must keep every difference inside its equivalence
-//! margin (docs/VALIDATION.md §7; its time to the light differs from
+//! margin (docs/VALIDATION.md §4; its time to the light differs from
 //! ARGoS's by 2 %, which these sample sizes detect, so the test asks for
 //! the margins, not for "no difference"); two perturbations of its
 //! parameters, at N = 10, must not.

@@ -191,6 +191,10 @@ impl Session {
             "arena": sc.experiment.map(|e| e.number()),
             "radius": sc.arena.radius,
             "sites": sites,
+            "walls": sc.arena.walls,
+            "lights": sc.arena.lights.iter().map(|l| {
+                serde_json::json!({"x": l.x, "y": l.y, "reach": l.reach, "seen_by": l.seen_by})
+            }).collect::<Vec<_>>(),
             "kinds": sc.arena.kinds,
             "robots": sc.robots,
             "informed": sc.informed,

@@ -1,7 +1,7 @@
 //! The foot-bot's coloured-blob omnidirectional camera, as ARGoS's
 //! `colored_blob_omnidirectional_camera` `rot_z_only` sensor computes it
 //! (argos3 `colored_blob_omnidirectional_camera_rotzonly_sensor.cpp`,
-//! docs/MODEL.md §9), and the LEDs it sees.
+//! docs/MODEL.md §10), and the LEDs it sees.
 //!
 //! The camera sits [`CAMERA_ELEVATION`] above the robot's centre and looks
 //! down at a mirror: it sees the lit LEDs of other robots inside the

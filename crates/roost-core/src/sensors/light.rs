@@ -1,6 +1,6 @@
 //! The foot-bot light sensor: 24 readings of the arena's lights, as
 //! ARGoS's `footbot_light` `rot_z_only` sensor computes them
-//! (argos3 `footbot_light_rotzonly_sensor.cpp`, docs/MODEL.md §9).
+//! (argos3 `footbot_light_rotzonly_sensor.cpp`, docs/MODEL.md §10).
 //!
 //! For each light the robot senses and sees, the ray from the robot's
 //! origin (on the floor) to the light gives a distance d (in 3-D, divided

@@ -5,7 +5,7 @@
 'use strict';
 
 const COLOURS = { state: ['#3b82f6', '#f59e0b', '#a855f7'], informed: '#ef4444', driven: '#22d3ee',
-  heading: '#ffffff', selected: '#fde047', floor: '#808080', wall: '#4b5563', bg: '#1e2228' };
+  heading: '#ffffff', selected: '#fde047', floor: '#808080', wall: '#4b5563', bg: '#1e2228', light: '#facc15' };
 // Frame layout version 2: a 44-byte fixed header, then one f32 Phi per kind.
 const FLAG_INFORMED = 4, FLAG_DRIVEN = 8, FRAME_VERSION = 2, FIXED_HEADER = 44, HISTORY_MAX = 4000;
 // Chart lines of kinds other than black and white: their floor greys would
@@ -202,7 +202,17 @@ function draw() {
   const [cx, cy] = toCanvas(0, 0);
   ctx.beginPath(); ctx.arc(cx, cy, sc.radius * k, 0, 2 * Math.PI);
   ctx.fillStyle = COLOURS.floor; ctx.fill();
-  ctx.lineWidth = Math.max(2, 0.08 * k); ctx.strokeStyle = COLOURS.wall; ctx.stroke();
+  if (sc.walls !== false) {
+    ctx.lineWidth = Math.max(2, 0.08 * k); ctx.strokeStyle = COLOURS.wall; ctx.stroke();
+  }
+  // Lights: a yellow disc, its reach as a ring.
+  for (const l of sc.lights || []) {
+    const [lx, ly] = toCanvas(l.x, l.y);
+    ctx.beginPath(); ctx.arc(lx, ly, l.reach * k, 0, 2 * Math.PI);
+    ctx.lineWidth = 1; ctx.strokeStyle = COLOURS.light; ctx.stroke();
+    ctx.beginPath(); ctx.arc(lx, ly, Math.max(4, 0.12 * k), 0, 2 * Math.PI);
+    ctx.fillStyle = COLOURS.light; ctx.fill();
+  }
   for (const s of sc.sites) {
     const [sx, sy] = toCanvas(s.x, s.y);
     ctx.beginPath(); ctx.arc(sx, sy, s.radius * k, 0, 2 * Math.PI);

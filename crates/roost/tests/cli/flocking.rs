@@ -179,3 +179,47 @@ fn a_flocking_sweep_compares_with_the_argos_references() {
         "{stderr}"
     );
 }
+
+#[test]
+fn a_flocking_study_reports_its_metrics_per_cell() {
+    let dir = scratch("flocking", "study");
+    let plan = dir.join("plan.toml");
+    std::fs::write(
+        &plan,
+        "version = 1\nname = \"fs\"\nmaster_seed = 1\nreplicates = 4\n[base]\narena = \"flocking\"\nticks = 2600\nsample_every = 10\n[axes]\nrobots = [10]\ninformed = [0.0, 1.0]\n",
+    )
+    .unwrap();
+    let out_dir = dir.join("out");
+    let out = roost_cmd(&[
+        "study",
+        "--plan",
+        plan.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ])
+    .output()
+    .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(out_dir.join("report/data/study-flocking.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 2, "{csv}");
+    // Nobody senses the light: nobody reaches it; everybody: all four do.
+    assert_eq!(
+        (rows[0][1], rows[0][2], rows[0][3]),
+        ("0.0", "4", "0.0"),
+        "{csv}"
+    );
+    assert_eq!(
+        (rows[1][1], rows[1][2], rows[1][3]),
+        ("1.0", "4", "100.0"),
+        "{csv}"
+    );
+}
