@@ -5,7 +5,7 @@
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use roost_core::{KindId, Scenario, World};
+use roost_core::{Flocking, KindId, Scenario, Swarm, World};
 
 use crate::frame::{self, Header};
 use crate::protocol::{Command, Speed};
@@ -15,9 +15,72 @@ use crate::MAX_ROBOTS;
 /// Speed a session starts with: real time, 10 ticks per second.
 pub const DEFAULT_SPEED: Speed = Speed::TicksPerSecond(10);
 
+/// A live world of one of the built-in controllers: the paper's
+/// aggregation, or ARGoS's flocking (a controller registered by another
+/// program plays from its recordings).
+enum LiveWorld {
+    Aggregation(World),
+    Flocking(World<Flocking>),
+}
+
+impl LiveWorld {
+    fn new(scenario: &Scenario, seed: u64) -> Result<LiveWorld, String> {
+        let name = &scenario.controller.name;
+        if name == roost_core::flocking::FLOCKING {
+            let c = Flocking::from_scenario(scenario).map_err(|e| e.to_string())?;
+            let spatial = scenario.robots as usize >= roost_core::world::SPATIAL_LAYOUT_THRESHOLD;
+            World::with_controller(scenario, seed, c, spatial)
+                .map(LiveWorld::Flocking)
+                .map_err(|e| e.to_string())
+        } else {
+            World::new(scenario, seed)
+                .map(LiveWorld::Aggregation)
+                .map_err(|e| e.to_string())
+        }
+    }
+
+    fn step(&mut self) {
+        match self {
+            LiveWorld::Aggregation(w) => w.step(),
+            LiveWorld::Flocking(w) => w.step(),
+        }
+    }
+
+    fn place(&mut self, i: usize, x: f64, y: f64) {
+        match self {
+            LiveWorld::Aggregation(w) => w.place(i, x, y),
+            LiveWorld::Flocking(w) => w.place(i, x, y),
+        }
+    }
+
+    fn drive(&mut self, i: usize, motion: Option<roost_core::Motion>) {
+        match self {
+            LiveWorld::Aggregation(w) => w.drive(i, motion),
+            LiveWorld::Flocking(w) => w.drive(i, motion),
+        }
+    }
+
+    fn set_informed(&mut self, i: usize, informed: bool) {
+        match self {
+            LiveWorld::Aggregation(w) => w.set_informed(i, informed),
+            LiveWorld::Flocking(w) => w.set_informed(i, informed),
+        }
+    }
+}
+
+impl std::ops::Deref for LiveWorld {
+    type Target = Swarm;
+    fn deref(&self) -> &Swarm {
+        match self {
+            LiveWorld::Aggregation(w) => w.swarm(),
+            LiveWorld::Flocking(w) => w.swarm(),
+        }
+    }
+}
+
 enum Source {
     Live {
-        world: Box<World>,
+        world: Box<LiveWorld>,
         scenario: Box<Scenario>,
         colours: Vec<KindId>,
         counts: Vec<u32>,
@@ -128,8 +191,8 @@ impl Session {
         }
     }
 
-    /// The live world (`None` in a replay).
-    pub fn world(&self) -> Option<&World> {
+    /// What anyone sees of the live world (`None` in a replay).
+    pub fn world(&self) -> Option<&Swarm> {
         match &self.source {
             Source::Live { world, .. } => Some(world),
             Source::Replay { .. } => None,
@@ -258,7 +321,7 @@ impl Session {
         Ok(robot as usize)
     }
 
-    fn live_world(&mut self, what: &str) -> Result<&mut World, String> {
+    fn live_world(&mut self, what: &str) -> Result<&mut LiveWorld, String> {
         match &mut self.source {
             Source::Live { world, .. } => Ok(world),
             Source::Replay { .. } => Err(format!("{what}: a replay is read-only")),
@@ -469,7 +532,7 @@ pub use roost_core::world::PLACE_REACH;
 fn live_source(scenario: Scenario, seed: u64) -> Result<(Source, usize), String> {
     check_robots(&scenario)?;
     scenario.validate().map_err(|e| e.to_string())?;
-    let world = World::new(&scenario, seed).map_err(|e| e.to_string())?;
+    let world = LiveWorld::new(&scenario, seed)?;
     let colours = world.site_kinds();
     let counts = vec![0; colours.len()];
     let n = world.len();
@@ -505,6 +568,37 @@ mod tests {
     fn frames_have_the_documented_size() {
         let mut s = session(50);
         assert_eq!(s.frame().len(), frame::header_len(2) + 6 * 50);
+    }
+
+    #[test]
+    fn a_flocking_run_plays_live_with_its_light_and_its_informed_robots() {
+        let scenario = Scenario::flocking(10, 0.3).unwrap();
+        let mut s = Session::live(scenario.clone(), 2).unwrap();
+        let d: serde_json::Value = serde_json::from_str(&s.describe()).unwrap();
+        assert_eq!(d["walls"], false);
+        assert_eq!(d["lights"][0]["x"], 8.9);
+        assert_eq!(d["informed_total"], 3);
+        let before = s.world().unwrap().xs().to_vec();
+        cmd(&mut s, r#"{"type":"step","ticks":200}"#).unwrap();
+        assert_eq!(s.tick(), 200);
+        // The same bits as a run of the flocking controller outside the viewer.
+        let mut w = World::with_controller(
+            &scenario,
+            2,
+            Flocking::from_scenario(&scenario).unwrap(),
+            false,
+        )
+        .unwrap();
+        for _ in 0..200 {
+            w.step();
+        }
+        assert_eq!(s.world().unwrap().xs(), w.xs());
+        assert_ne!(s.world().unwrap().xs(), &before[..]);
+        assert_eq!(
+            s.world().unwrap().informed().iter().filter(|&&b| b).count(),
+            3
+        );
+        assert_eq!(s.frame().len(), frame::header_len(2) + 6 * 10);
     }
 
     #[test]
