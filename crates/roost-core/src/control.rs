@@ -162,6 +162,9 @@ pub struct Command {
     pub rab_first: u64,
     /// Ticks between such checks after the first.
     pub rab_every: u32,
+    /// The wheel speeds (left, right), m/s, of [`Motion::Wheels`] (unused
+    /// otherwise).
+    pub speeds: [f32; 2],
 }
 
 impl Command {
@@ -173,6 +176,17 @@ impl Command {
             until: 0,
             rab_first: 0,
             rab_every: 0,
+            speeds: [0.0; 2],
+        }
+    }
+
+    /// Drive with wheel speeds `left` and `right`, m/s ([`Motion::Wheels`]);
+    /// step again next tick.
+    #[inline]
+    pub fn wheels(left: f64, right: f64) -> Command {
+        Command {
+            speeds: [left as f32, right as f32],
+            ..Command::drive(Motion::Wheels)
         }
     }
 
@@ -185,6 +199,7 @@ impl Command {
             until: tick,
             rab_first: 0,
             rab_every: 0,
+            speeds: [0.0; 2],
         }
     }
 
@@ -233,7 +248,7 @@ pub enum Misstep {
     Undeclared(Sensors),
     /// It commanded wheels that move the centre faster than the cruise
     /// speed (or are not finite).
-    TooFast(Motion),
+    TooFast([f32; 2]),
 }
 
 /// One robot's inputs for one step of controller `C`: its senses, read

@@ -249,10 +249,7 @@ impl Controller for Flocking {
         if left == 0.0 && right == 0.0 {
             Command::drive(Motion::Still)
         } else {
-            Command::drive(Motion::Wheels {
-                left: (left / 100.0) as f32,
-                right: (right / 100.0) as f32,
-            })
+            Command::wheels(left / 100.0, right / 100.0)
         }
     }
 
@@ -342,13 +339,7 @@ mod tests {
         light[8] = 0.3;
         light[9] = 0.3;
         let cmd = step(&c, &mut b, light, &[]);
-        assert_eq!(
-            cmd.wheels,
-            Motion::Wheels {
-                left: -0.1,
-                right: 0.1
-            }
-        );
+        assert_eq!((cmd.wheels, cmd.speeds), (Motion::Wheels, [-0.1, 0.1]));
         assert_eq!(b.turning, Turning::Hard);
         // A neighbour 40 cm ahead pushes it back: the vector points behind,
         // so it turns in place; one 120 cm ahead pulls it forward.
@@ -360,7 +351,7 @@ mod tests {
         };
         let mut b = Boid::default();
         let cmd = step(&c, &mut b, [0.0; 24], &[near]);
-        assert!(matches!(cmd.wheels, Motion::Wheels { left, right } if left == -right));
+        assert!(cmd.wheels == Motion::Wheels && cmd.speeds[0] == -cmd.speeds[1]);
         let far = Blob {
             distance: 1.2,
             ..near
@@ -368,13 +359,8 @@ mod tests {
         let mut b = Boid::default();
         let pull = (c.lennard_jones(120.0) / 100.0) as f32;
         assert!(pull > 0.0);
-        assert_eq!(
-            step(&c, &mut b, [0.0; 24], &[far]).wheels,
-            Motion::Wheels {
-                left: pull,
-                right: pull
-            }
-        );
+        let cmd = step(&c, &mut b, [0.0; 24], &[far]);
+        assert_eq!((cmd.wheels, cmd.speeds), (Motion::Wheels, [pull, pull]));
         // Beyond 1.8 × 75 cm, or another colour: ignored, so it stands.
         let beyond = Blob {
             distance: 1.36,

@@ -31,9 +31,9 @@ pub const MAX_TICKS: u64 = 1_000_000_000_000;
 /// bytes: its columns (poses, brain, broadcast state, control slot), its
 /// share of the neighbour grid (at most 8 cells per robot) and of the
 /// contact solver, and the scratch of the initial placement. Measured from
-/// `World::heap_bytes` (287 bytes per robot at N = 1,000 in arena III;
+/// `World::heap_bytes` (271 bytes per robot at N = 1,000 in arena III;
 /// a test keeps this bound above it).
-pub const BYTES_PER_ROBOT: u64 = 304;
+pub const BYTES_PER_ROBOT: u64 = 288;
 
 /// Memory a world needs regardless of its size (the grid's minimum of 4,096
 /// cells and small buffers), bytes.
@@ -1906,8 +1906,8 @@ mod tests {
             .to_string();
         assert!(
             e.starts_with("robots = 1000000000: expected at most 50000000 robots")
-                && e.contains("304 bytes")
-                && e.contains("283.1 GiB"),
+                && e.contains("288 bytes")
+                && e.contains("268.2 GiB"),
             "{e}"
         );
         let s = Scenario::preset(Experiment::I, MAX_ROBOTS, 0.0, Profile::Paper).unwrap();

@@ -28,29 +28,27 @@ impl State {
 }
 
 /// The wheel command in force during a tick.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+#[repr(u8)]
 pub enum Motion {
     /// Both wheels stopped.
     #[default]
-    Still,
+    Still = 0,
     /// Both wheels forward at cruise speed.
-    Forward,
+    Forward = 1,
     /// Turn counter-clockwise in place.
-    TurnLeft,
+    TurnLeft = 2,
     /// Turn clockwise in place.
-    TurnRight,
-    /// Any other pair of wheel speeds, m/s (ARGoS's
-    /// `SetLinearVelocity(left, right)` in m/s): the centre moves
-    /// (left + right) / 2 × 0.1 s along the heading the tick started with,
-    /// and the heading turns by (right − left) / wheel distance × 0.1 s, as
-    /// ARGoS's dynamics2d moves a foot-bot in one tick. The centre's speed
-    /// may not exceed the cruise speed (the world refuses a faster command:
-    /// sensing and contacts assume at most one step per tick).
-    Wheels {
-        /// Left wheel, m/s (single precision keeps a robot's control slot
-        /// small; 10⁻⁸ of a speed is 10⁻¹⁰ m a tick).
-        left: f32,
-        /// Right wheel, m/s.
-        right: f32,
-    },
+    TurnRight = 3,
+    /// Any other pair of wheel speeds, given beside the command
+    /// ([`crate::Command::wheels`]: left and right, m/s, ARGoS's
+    /// `SetLinearVelocity` in m/s): the centre moves (left + right) / 2 ×
+    /// 0.1 s along the heading the tick started with, and the heading turns
+    /// by (right − left) / wheel distance × 0.1 s, as ARGoS's dynamics2d
+    /// moves a foot-bot in one tick. The centre's speed may not exceed the
+    /// cruise speed (the world refuses a faster command: sensing and
+    /// contacts assume at most one step per tick). The speeds are kept
+    /// apart, in single precision (10⁻⁸ of a speed is 10⁻¹⁰ m a tick), so
+    /// that the command stays one byte in every robot's control slot.
+    Wheels = 4,
 }

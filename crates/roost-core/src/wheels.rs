@@ -40,10 +40,11 @@ impl Drive {
 
 /// Applies one tick of `motion` to a robot's pose. Returns whether the
 /// footprint moved.
-#[inline]
+#[inline(always)]
 pub fn actuate(
     drive: &Drive,
     motion: Motion,
+    [left, right]: [f32; 2],
     x: &mut f64,
     y: &mut f64,
     hx: &mut f64,
@@ -70,36 +71,45 @@ pub fn actuate(
             *hy = ny * inv;
             false
         }
-        Motion::Wheels { left, right } => {
-            let (left, right) = (f64::from(left), f64::from(right));
-            let dt = crate::params::TICK_SECONDS;
-            let advance = (left + right) / 2.0 * dt;
-            *x += advance * *hx;
-            *y += advance * *hy;
-            let turn = (right - left) / drive.wheel_distance * dt;
-            if turn != 0.0 {
-                let (s, c) = (libm::sin(turn), libm::cos(turn));
-                let nx = *hx * c - *hy * s;
-                let ny = *hx * s + *hy * c;
-                let inv = 1.0 / (nx * nx + ny * ny).sqrt();
-                *hx = nx * inv;
-                *hy = ny * inv;
-            }
-            advance != 0.0
-        }
+        Motion::Wheels => wheels_tick(drive, left, right, x, y, hx, hy),
     }
 }
 
-/// Whether `motion` moves the centre by at most one cruise step, to
-/// within rounding: the bound sensing and contacts assume.
-pub fn within_cruise(motion: Motion, cruise: f64) -> bool {
-    match motion {
-        Motion::Wheels { left, right } => {
-            let mean = (f64::from(left) + f64::from(right)) / 2.0;
-            left.is_finite() && right.is_finite() && mean.abs() <= cruise * (1.0 + 1e-6)
-        }
-        _ => true,
+/// One tick of any wheel speeds (m/s): out of line, so that the foot-bot's
+/// four named motions inline into the tick loop alone.
+#[inline(never)]
+fn wheels_tick(
+    drive: &Drive,
+    left: f32,
+    right: f32,
+    x: &mut f64,
+    y: &mut f64,
+    hx: &mut f64,
+    hy: &mut f64,
+) -> bool {
+    let (left, right) = (f64::from(left), f64::from(right));
+    let dt = crate::params::TICK_SECONDS;
+    let advance = (left + right) / 2.0 * dt;
+    *x += advance * *hx;
+    *y += advance * *hy;
+    let turn = (right - left) / drive.wheel_distance * dt;
+    if turn != 0.0 {
+        let (s, c) = (libm::sin(turn), libm::cos(turn));
+        let nx = *hx * c - *hy * s;
+        let ny = *hx * s + *hy * c;
+        let inv = 1.0 / (nx * nx + ny * ny).sqrt();
+        *hx = nx * inv;
+        *hy = ny * inv;
     }
+    advance != 0.0
+}
+
+/// Whether wheel speeds (left, right), m/s, move the centre by at most
+/// one cruise step, to within rounding: the bound sensing and contacts
+/// assume.
+pub fn within_cruise([left, right]: [f32; 2], cruise: f64) -> bool {
+    let mean = (f64::from(left) + f64::from(right)) / 2.0;
+    left.is_finite() && right.is_finite() && mean.abs() <= cruise * (1.0 + 1e-6)
 }
 
 /// The foot-bot motion that wheel speeds `(left, right)` (m/s) command,
@@ -188,7 +198,7 @@ mod tests {
                     2 => (Motion::TurnLeft, (-speed, speed)),
                     _ => (Motion::TurnRight, (speed, -speed)),
                 };
-                let moved = actuate(&drive, motion, &mut x, &mut y, &mut hx, &mut hy);
+                let moved = actuate(&drive, motion, [0.0; 2], &mut x, &mut y, &mut hx, &mut hy);
                 assert_eq!(
                     moved,
                     motion == Motion::Forward,
@@ -227,7 +237,8 @@ mod tests {
             let (mut x, mut y, mut hx, mut hy) = (0.3, -0.2, theta.cos(), theta.sin());
             let moved = actuate(
                 &drive,
-                Motion::Wheels { left, right },
+                Motion::Wheels,
+                [left, right],
                 &mut x,
                 &mut y,
                 &mut hx,
@@ -254,41 +265,17 @@ mod tests {
         ] {
             let (mut a, mut b) = ([0.0, 0.0, 0.6, 0.8], [0.0, 0.0, 0.6, 0.8]);
             let [x, y, hx, hy] = &mut a;
-            actuate(&drive, m, x, y, hx, hy);
+            actuate(&drive, m, [0.0; 2], x, y, hx, hy);
             let [x, y, hx, hy] = &mut b;
-            actuate(&drive, Motion::Wheels { left: l, right: r }, x, y, hx, hy);
+            actuate(&drive, Motion::Wheels, [l, r], x, y, hx, hy);
             for k in 0..4 {
                 assert!((a[k] - b[k]).abs() < 1e-8, "{m:?}");
             }
         }
-        assert!(within_cruise(
-            Motion::Wheels {
-                left: 0.0,
-                right: 0.2
-            },
-            0.1
-        ));
-        assert!(!within_cruise(
-            Motion::Wheels {
-                left: 0.15,
-                right: 0.1
-            },
-            0.1
-        ));
-        assert!(within_cruise(
-            Motion::Wheels {
-                left: 0.1,
-                right: 0.1
-            },
-            0.1
-        ));
-        assert!(!within_cruise(
-            Motion::Wheels {
-                left: f32::NAN,
-                right: 0.1
-            },
-            0.1
-        ));
+        assert!(within_cruise([0.0, 0.2], 0.1));
+        assert!(!within_cruise([0.15, 0.1], 0.1));
+        assert!(within_cruise([0.1, 0.1], 0.1));
+        assert!(!within_cruise([f32::NAN, 0.1], 0.1));
     }
 
     #[test]
@@ -299,6 +286,7 @@ mod tests {
             assert!(!actuate(
                 &drive,
                 Motion::TurnLeft,
+                [0.0; 2],
                 &mut x,
                 &mut y,
                 &mut hx,
@@ -310,7 +298,15 @@ mod tests {
         // 44 turning ticks ≈ 2 pi (44 × 0.142857 = 6.2857).
         let (mut hx, mut hy) = (1.0, 0.0);
         for _ in 0..44 {
-            actuate(&drive, Motion::TurnRight, &mut x, &mut y, &mut hx, &mut hy);
+            actuate(
+                &drive,
+                Motion::TurnRight,
+                [0.0; 2],
+                &mut x,
+                &mut y,
+                &mut hx,
+                &mut hy,
+            );
         }
         assert!((libm::atan2(hy, hx) + (6.2857142857 - 2.0 * std::f64::consts::PI)).abs() < 1e-6);
     }

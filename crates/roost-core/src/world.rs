@@ -872,10 +872,10 @@ impl<C: Controller> World<C> {
                         C::SENSORS.names().join(", ")
                     ),
                 ),
-                Misstep::TooFast(motion) => (
+                Misstep::TooFast([left, right]) => (
                     "wheels".to_string(),
                     format!(
-                        "robot {id} commanded {motion:?} at tick {tick}: expected finite wheel speeds whose mean is at most the cruise speed, {} m/s",
+                        "robot {id} commanded wheel speeds ({left}, {right}) m/s at tick {tick}: expected finite speeds whose mean is at most the cruise speed, {} m/s",
                         self.swarm.scenario.params.robot.wheel_speed
                     ),
                 ),
@@ -938,10 +938,11 @@ impl<C: Controller> World<C> {
         if let Some(sensor) = io.undeclared() {
             near.fault.get_or_insert((i, Misstep::Undeclared(sensor)));
         }
-        if let Motion::Wheels { .. } = command.wheels {
-            if !wheels::within_cruise(command.wheels, view.cfg.cruise_speed) {
+        if command.wheels == Motion::Wheels {
+            slot.speeds = command.speeds;
+            if !wheels::within_cruise(command.speeds, view.cfg.cruise_speed) {
                 near.fault
-                    .get_or_insert((i, Misstep::TooFast(command.wheels)));
+                    .get_or_insert((i, Misstep::TooFast(command.speeds)));
             }
         }
         if !disturbed {
@@ -1304,7 +1305,7 @@ impl Actuation {
         }
         *broadcast = state;
         let PoseMut { x, y, hx, hy } = pose;
-        if wheels::actuate(&self.drive, slot.motion, x, y, hx, hy) {
+        if wheels::actuate(&self.drive, slot.motion, slot.speeds, x, y, hx, hy) {
             physics::clamp_to_wall(x, y, self.wall_limit);
             lists.moved.push(i as u32);
             if slot.crowded || !self.crowded_only {
@@ -1368,6 +1369,8 @@ struct Slot {
     since: u64,
     /// Its last count of Stay messages, for reuse.
     count: CountCache,
+    /// The wheel speeds of [`Motion::Wheels`], m/s.
+    speeds: [f32; 2],
 }
 
 impl Slot {
@@ -1395,6 +1398,7 @@ impl Default for Slot {
             next_check: 0,
             since: 0,
             count: CountCache::default(),
+            speeds: [0.0; 2],
         }
     }
 }

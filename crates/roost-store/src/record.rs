@@ -125,6 +125,9 @@ pub enum Source {
 pub enum Tidy {
     /// One column of the same name.
     Scalar,
+    /// One column of the same name, left out when no run has a value (a
+    /// behaviour's metrics, such as flocking's, in a store of another).
+    IfAny,
     /// Not in the tidy table (timestamps, JSON the table expands).
     Hidden,
     /// The run key, `<cell>;rep=<replicate>`.
@@ -190,7 +193,8 @@ const fn nullable(mut c: Column) -> Column {
     c
 }
 
-/// A per-run metric ([`Source::Metric`]): nullable, one tidy column.
+/// A behaviour's per-run metric ([`Source::Metric`]): nullable, one tidy
+/// column where some run has it ([`Tidy::IfAny`]).
 const fn metric(
     name: &'static str,
     domain: Domain,
@@ -203,7 +207,7 @@ const fn metric(
         nullable: true,
         timing: false,
         source: Source::Metric { of },
-        tidy: Tidy::Scalar,
+        tidy: Tidy::IfAny,
         v1_name: None,
         doc,
     }
@@ -791,6 +795,16 @@ pub fn tidy_runs(rows: &[RunRow]) -> Vec<TidyColumn> {
                 data: scalar(c, rows),
                 nullable: c.nullable,
             }),
+            Tidy::IfAny => {
+                let data = scalar(c, rows);
+                if (0..rows.len()).any(|i| !data.csv(i).is_empty()) {
+                    out.push(TidyColumn {
+                        name: c.name.into(),
+                        data,
+                        nullable: c.nullable,
+                    });
+                }
+            }
             Tidy::Axes => {
                 for key in axis_keys(rows) {
                     out.push(axis_column(rows, key));

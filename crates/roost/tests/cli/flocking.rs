@@ -136,6 +136,31 @@ fn a_flocking_sweep_compares_with_the_argos_references() {
         text.contains("flocking-N10") && text.contains("40 / 200"),
         "{text}"
     );
+    // The export carries the flocking metrics (and an aggregation
+    // store's does not: tests/cli/sweep.rs).
+    let runs = dir.join("runs.csv");
+    let out = roost_cmd(&[
+        "export",
+        "--store",
+        store.to_str().unwrap(),
+        "--format",
+        "csv",
+        "--out",
+        runs.to_str().unwrap(),
+    ])
+    .output()
+    .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&runs).unwrap();
+    let header = text.lines().next().unwrap();
+    assert!(
+        header.contains(",flock_reach_tick,") && header.contains(",flock_cohesion,"),
+        "{header}"
+    );
     let csv = std::fs::read_to_string(dir.join("cmp/compare-flocking.csv")).unwrap();
     assert!(
         csv.lines().count() == 2 && csv.contains("Δ cohesion"),
