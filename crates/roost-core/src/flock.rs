@@ -179,21 +179,10 @@ pub fn components(x: &[f64], y: &[f64], range: f64) -> (u32, u32) {
 mod tests {
     use super::*;
 
-    fn light(x: f64, y: f64) -> Light {
-        Light {
-            x,
-            y,
-            height: 0.5,
-            intensity: 3.0,
-            reach: 0.5,
-            seen_by: None,
-        }
-    }
-
     #[test]
     fn aligned_robots_are_polarised_and_opposite_ones_are_not() {
         let (x, y) = ([0.0, 1.0, 2.0, 3.0], [0.0; 4]);
-        let s = snapshot(&x, &y, &[1.0; 4], &[0.0; 4], &[light(1.5, 4.0)], 1.6);
+        let s = snapshot(&x, &y, &[1.0; 4], &[0.0; 4], &[Light::at(1.5, 4.0)], 1.6);
         assert_eq!(s.polarisation, 1.0);
         assert_eq!(s.cohesion, (1.5 + 0.5 + 0.5 + 1.5) / 4.0);
         assert_eq!(s.light_distance, vec![4.0]);
@@ -244,7 +233,7 @@ mod tests {
 
     #[test]
     fn the_first_light_within_reach_is_kept() {
-        let lights = [light(0.0, 0.0), light(5.0, 0.0)];
+        let lights = [Light::at(0.0, 0.0), Light::at(5.0, 0.0)];
         let mut r = FlockResult::new((0.0, 0.0));
         let at = |d0: f64, d1: f64| Snapshot {
             light_distance: vec![d0, d1],

@@ -226,6 +226,19 @@ pub struct Light {
 }
 
 impl Light {
+    /// A light at (x, y) with the defaults of flocking.argos (0.5 m up,
+    /// intensity 3), a reach of 0.5 m, sensed by every robot.
+    pub fn at(x: f64, y: f64) -> Light {
+        Light {
+            x,
+            y,
+            height: Light::default_height(),
+            intensity: Light::default_intensity(),
+            reach: Light::default_reach(),
+            seen_by: None,
+        }
+    }
+
     fn default_height() -> f64 {
         0.5
     }
@@ -726,12 +739,8 @@ impl Scenario {
                 sites: Vec::new(),
                 walls: false,
                 lights: vec![Light {
-                    x: 8.9,
-                    y: 2.7,
-                    height: 0.5,
-                    intensity: 3.0,
-                    reach: Light::default_reach(),
                     seen_by: Some("informed".into()),
+                    ..Light::at(8.9, 2.7)
                 }],
             },
             robots,
@@ -785,12 +794,11 @@ impl Scenario {
             y_max: half,
         };
         let light = |angle: f64, group: &str| Light {
-            x: CONFLICT_DISTANCE * libm::cos(angle.to_radians()),
-            y: CONFLICT_DISTANCE * libm::sin(angle.to_radians()),
-            height: 0.5,
-            intensity: 3.0,
-            reach: Light::default_reach(),
             seen_by: Some(group.into()),
+            ..Light::at(
+                CONFLICT_DISTANCE * libm::cos(angle.to_radians()),
+                CONFLICT_DISTANCE * libm::sin(angle.to_radians()),
+            )
         };
         s.arena.lights = vec![light(theta / 2.0, "A"), light(-theta / 2.0, "B")];
         s.groups = vec![

@@ -159,17 +159,6 @@ mod tests {
     use crate::sensors::fixture::Fixture;
     use crate::state::State;
 
-    fn light(x: f64, y: f64) -> Light {
-        Light {
-            x,
-            y,
-            height: 0.5,
-            intensity: 3.0,
-            reach: 0.5,
-            seen_by: None,
-        }
-    }
-
     /// ARGoS's numbers, computed by hand from its source: a robot at the
     /// origin heading +x, a light 2 m ahead at 0.5 m, intensity 3: d =
     /// √4.25 / 3 = 0.68718, exp(−2d) = 0.25298; a = 0 lies between sensors
@@ -177,7 +166,7 @@ mod tests {
     #[test]
     fn readings_follow_argos_formula() {
         let f = Fixture::new(&[(0.0, 0.0, 0.0)], vec![State::RandomWalk])
-            .with_lights(vec![light(2.0, 0.0)]);
+            .with_lights(vec![Light::at(2.0, 0.0)]);
         let r = f.view().light_readings(0);
         let peak = (-2.0 * 4.25f64.sqrt() / 3.0).exp() * (1.0 - 2.0 * (PI / 24.0) / PI);
         assert!(
@@ -194,7 +183,7 @@ mod tests {
         }
         // Beyond 2.5 intensity-scaled metres: nothing at all.
         let far = Fixture::new(&[(0.0, 0.0, 0.0)], vec![State::RandomWalk])
-            .with_lights(vec![light(7.6, 0.0)]);
+            .with_lights(vec![Light::at(7.6, 0.0)]);
         assert!(far.view().light_readings(0).iter().all(|&v| v == 0.0));
     }
 
@@ -203,7 +192,7 @@ mod tests {
         // Heading +y: the light 2 m along +x is at −90°, between sensors
         // 17 (−97.5°) and 18 (−82.5°).
         let f = Fixture::new(&[(0.0, 0.0, PI / 2.0)], vec![State::RandomWalk])
-            .with_lights(vec![light(2.0, 0.0)]);
+            .with_lights(vec![Light::at(2.0, 0.0)]);
         let r = f.view().light_readings(0);
         assert!((r[17] - r[18]).abs() < 1e-12 && r[17] > 0.2, "{r:?}");
         let best = (0..24).max_by(|&a, &b| r[a].total_cmp(&r[b])).unwrap();
@@ -218,7 +207,7 @@ mod tests {
         let states = vec![State::RandomWalk; 2];
         for (bx, hidden) in [(0.4, true), (1.2, false), (-0.4, false)] {
             let f = Fixture::new(&[(0.0, 0.0, 0.0), (bx, 0.0, 0.0)], states.clone())
-                .with_lights(vec![light(2.0, 0.0)]);
+                .with_lights(vec![Light::at(2.0, 0.0)]);
             let v = f.view();
             let r = v.light_readings(0);
             assert_eq!(r.iter().all(|&x| x == 0.0), hidden, "blocker at {bx}");
@@ -239,7 +228,10 @@ mod tests {
                     )
                 })
                 .collect();
-            let lights = vec![light(3.5 * rng.uniform() - 1.7, 2.0), light(-2.0, -1.0)];
+            let lights = vec![
+                Light::at(3.5 * rng.uniform() - 1.7, 2.0),
+                Light::at(-2.0, -1.0),
+            ];
             let mut f = Fixture::new(&robots, vec![State::RandomWalk; 40]).with_lights(lights);
             f.light_masks = (0..40).map(|k| (k % 4) as u8).collect();
             let v = f.view();
