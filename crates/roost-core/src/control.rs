@@ -485,9 +485,9 @@ impl<'v, 'a, C: Controller> Io<'v, 'a, C> {
 }
 
 impl<C: Controller> Io<'_, '_, C> {
-    /// The 24 light readings (ARGoS's `footbot_light` `rot_z_only`:
-    /// [`crate::sensors::light`]), sensor k at π/24 + k π/12
-    /// counter-clockwise from ahead, each in [0, 1].
+    /// The 24 light readings (ARGoS's `footbot_light` `rot_z_only`,
+    /// docs/MODEL.md §10.2), sensor k at π/24 + k π/12 counter-clockwise
+    /// from ahead, each in [0, 1].
     pub fn light(&mut self) -> [f64; LIGHT_SENSORS] {
         if !self.has(Sensors::LIGHT) {
             return [0.0; LIGHT_SENSORS];
@@ -506,9 +506,8 @@ impl<C: Controller> Io<'_, '_, C> {
     }
 
     /// The blobs the camera sees within the ground half range `half_range`
-    /// (m; [`crate::sensors::camera::ground_half_range`] of the aperture),
-    /// in the order of the robots' identities
-    /// ([`crate::sensors::camera`]).
+    /// (m; [`crate::ground_half_range`] of the aperture), in the order of
+    /// the robots' identities (docs/MODEL.md §10.2).
     pub fn camera(&mut self, half_range: f64) -> &[Blob] {
         if !self.has(Sensors::CAMERA) {
             return &[];
