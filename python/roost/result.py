@@ -84,6 +84,12 @@ class RunResult:
     """The kind (name) of each site, e.g. "black" or "white"."""
     scenario_toml: str = field(repr=False)
     """The resolved scenario, as a scenario file (reads back to the same run)."""
+    flock: Optional[Dict[str, Any]] = field(default=None, repr=False)
+    """The flocking metrics of a run with lights, as ``roost run --json``
+    gives them (docs/MODEL.md §10.4): per light its final ``distance``,
+    ``reached``, ``reach_tick``, ``bearing``, ``polarisation``,
+    ``cohesion``, ``groups``, ``largest_group`` and their ``series``;
+    None without lights."""
 
     @property
     def final_counts(self) -> List[int]:
@@ -117,6 +123,7 @@ class RunResult:
             "first_tick_over_90": self.first_tick_over_90,
             "wall_seconds": self.wall_seconds,
             "robot_ticks_per_second": self.robot_ticks_per_second,
+            **({"flock": json.loads(json.dumps(self.flock))} if self.flock is not None else {}),
         }
 
     def to_pandas(self) -> Any:
@@ -229,6 +236,7 @@ def run(
         series_ticks=raw["ticks"],
         colours=tuple(raw["colours"]),
         scenario_toml=raw["scenario_toml"],
+        flock=j.get("flock"),
     )
 
 

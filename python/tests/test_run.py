@@ -294,3 +294,18 @@ def test_sizes_beyond_their_bounds_raise_value_errors_not_panics() -> None:
             roost.run(arena=1, robots=5, ticks=10, threads=threads)
         with pytest.raises(ValueError, match=rf"^threads = {threads}: expected at most"):
             roost.World(arena=1, robots=5, threads=threads)
+
+
+def test_a_flocking_run_carries_the_flocking_metrics_as_the_cli_does(cli: Cli) -> None:
+    scenario = Path(__file__).resolve().parents[2] / "scenarios" / "flocking.toml"
+    j = cli.json("run", "--scenario", str(scenario), "--seed", "3", "--json")
+    r = roost.run(scenario=str(scenario), seed=3)
+    assert r.flock == j["flock"]
+    assert r.to_dict()["flock"] == j["flock"]
+    # flocking.argos's ten robots reach the light in 200 to 250 s in ARGoS.
+    assert 1500 <= r.flock["reach_tick"] <= 2500
+    assert r.flock["lights"][0]["distance"] < 0.5
+    # A run without lights has none.
+    assert roost.run(robots=5, ticks=100).flock is None
+    assert "flock" not in roost.run(robots=5, ticks=100).to_dict()
+
