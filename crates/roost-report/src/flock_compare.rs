@@ -29,7 +29,7 @@ use crate::equivalence::{
     Verdict, PERMUTATIONS, SHARE_MARGIN, TIME_MARGIN, Z90,
 };
 use crate::markup::Table;
-use crate::reference::ReferenceError;
+use crate::reference::{condition_name, parse_lines, ReferenceError};
 use crate::stats::fisher_exact;
 
 /// The margin for the difference in mean final polarisation.
@@ -160,71 +160,45 @@ pub fn is_flocking(path: &Path) -> bool {
 impl FlockReference {
     /// Reads and checks a flocking reference file.
     pub fn read(path: &Path) -> Result<FlockReference, ReferenceError> {
-        let fail = |message: String| ReferenceError {
+        let text = roost_io::read_text(path).map_err(|e| ReferenceError {
             path: path.to_path_buf(),
-            message,
-        };
-        let text = roost_io::read_text(path).map_err(|e| fail(format!("cannot read: {e}")))?;
-        let mut lines = text
-            .lines()
-            .enumerate()
-            .filter(|(_, l)| !l.trim().is_empty());
-        let (_, first) = lines.next().ok_or_else(|| fail("empty file".into()))?;
-        #[derive(Deserialize)]
-        #[serde(deny_unknown_fields)]
-        struct Header {
-            setup: FlockSetup,
-        }
-        let setup = serde_json::from_str::<Header>(first)
-            .map_err(|e| fail(format!("line 1: {e} (expected {{\"setup\": {{...}}}})")))?
-            .setup;
-        if setup.robots == 0 || setup.ticks == 0 || setup.sample_every == 0 {
-            return Err(fail(
-                "line 1: setup.robots, ticks and sample_every: expected ≥ 1".into(),
-            ));
-        }
-        let mut runs = Vec::new();
-        let mut seeds = std::collections::BTreeSet::new();
-        for (k, line) in lines {
-            let at = |m: String| fail(format!("line {}: {m}", k + 1));
-            let run: FlockRun = serde_json::from_str(line).map_err(|e| at(e.to_string()))?;
-            if run.reach_tick.is_some_and(|t| t > setup.ticks) {
-                return Err(at(format!(
-                    "reach_tick = {}: expected a tick ≤ {}",
-                    run.reach_tick.unwrap_or(0),
-                    setup.ticks
-                )));
-            }
-            if !(0.0..=1.0).contains(&run.polarisation)
-                || !run.cohesion.is_finite()
-                || run.cohesion < 0.0
-            {
-                return Err(at(format!(
-                    "polarisation = {}, cohesion = {}: expected a polarisation in [0, 1] and a cohesion ≥ 0",
-                    run.polarisation, run.cohesion
-                )));
-            }
-            if !seeds.insert(run.seed) {
-                return Err(at(format!(
-                    "seed = {}: expected a seed not used before",
-                    run.seed
-                )));
-            }
-            runs.push(run);
-        }
-        if runs.is_empty() {
-            return Err(fail("no runs after the set-up line".into()));
-        }
+            message: format!("cannot read: {e}"),
+        })?;
+        let (setup, runs) =
+            parse_lines(&text, path, check_setup, check_run, |r: &FlockRun| r.seed)?;
         Ok(FlockReference {
             path: path.to_path_buf(),
-            name: path
-                .file_name()
-                .map(|n| n.to_string_lossy().trim_end_matches(".jsonl").to_string())
-                .unwrap_or_default(),
+            name: condition_name(path),
             setup,
             runs,
         })
     }
+}
+
+fn check_setup(s: &FlockSetup) -> Result<(), String> {
+    if s.robots == 0 || s.ticks == 0 || s.sample_every == 0 {
+        return Err(format!(
+            "robots = {}, ticks = {}, sample_every = {}: expected each ≥ 1",
+            s.robots, s.ticks, s.sample_every
+        ));
+    }
+    Ok(())
+}
+
+fn check_run(run: &FlockRun, setup: &FlockSetup) -> Result<(), String> {
+    if let Some(t) = run.reach_tick.filter(|&t| t > setup.ticks) {
+        return Err(format!(
+            "reach_tick = {t}: expected a tick ≤ {}",
+            setup.ticks
+        ));
+    }
+    if !(0.0..=1.0).contains(&run.polarisation) || !run.cohesion.is_finite() || run.cohesion < 0.0 {
+        return Err(format!(
+            "polarisation = {}, cohesion = {}: expected a polarisation in [0, 1] and a cohesion ≥ 0",
+            run.polarisation, run.cohesion
+        ));
+    }
+    Ok(())
 }
 
 /// What one flocking run ended with, in either simulator.

@@ -132,54 +132,78 @@ impl Reference {
     /// Parses and checks the text of a reference file; `path` names it
     /// (and gives the condition's name).
     pub fn parse(text: &str, path: &Path) -> Result<Reference, ReferenceError> {
-        let fail = |message: String| ReferenceError {
-            path: path.to_path_buf(),
-            message,
-        };
-        let mut lines = text
-            .lines()
-            .enumerate()
-            .filter(|(_, l)| !l.trim().is_empty());
-        let (_, first) = lines
-            .next()
-            .ok_or_else(|| fail("empty file: expected a {\"setup\": ...} line first".into()))?;
-        #[derive(Deserialize)]
-        #[serde(deny_unknown_fields)]
-        struct Header {
-            setup: ReferenceSetup,
-        }
-        let setup = serde_json::from_str::<Header>(first)
-            .map_err(|e| fail(format!("line 1: {e} (expected {{\"setup\": {{...}}}})")))?
-            .setup;
-        check_setup(&setup).map_err(|m| fail(format!("line 1: setup.{m}")))?;
-        let mut runs = Vec::new();
-        let mut seeds = std::collections::BTreeSet::new();
-        for (k, line) in lines {
-            let at = |m: String| fail(format!("line {}: {m}", k + 1));
-            let run: ReferenceRun = serde_json::from_str(line).map_err(|e| at(e.to_string()))?;
-            check_run(&run, &setup).map_err(at)?;
-            if !seeds.insert(run.seed) {
-                return Err(at(format!(
-                    "seed = {}: expected a seed not used before",
-                    run.seed
-                )));
-            }
-            runs.push(run);
-        }
-        if runs.is_empty() {
-            return Err(fail("no runs after the set-up line".into()));
-        }
-        let name = path
-            .file_name()
-            .map(|n| n.to_string_lossy().trim_end_matches(".jsonl").to_string())
-            .unwrap_or_default();
+        let (setup, runs) = parse_lines(text, path, check_setup, check_run, |r: &ReferenceRun| {
+            r.seed
+        })?;
         Ok(Reference {
             path: path.to_path_buf(),
-            name,
+            name: condition_name(path),
             setup,
             runs,
         })
     }
+}
+
+/// The condition's name of a reference file: its name without `.jsonl`.
+pub(crate) fn condition_name(path: &Path) -> String {
+    path.file_name()
+        .map(|n| n.to_string_lossy().trim_end_matches(".jsonl").to_string())
+        .unwrap_or_default()
+}
+
+/// The lines of a reference file (aggregation's or flocking's): a
+/// `{"setup": ...}` line checked by `check_setup`, then one run a line,
+/// each checked by `check_run` against the set-up, no seed twice, at least
+/// one run. Errors name the file, the line and the field.
+pub(crate) fn parse_lines<S, R>(
+    text: &str,
+    path: &Path,
+    check_setup: impl Fn(&S) -> Result<(), String>,
+    check_run: impl Fn(&R, &S) -> Result<(), String>,
+    seed: impl Fn(&R) -> u64,
+) -> Result<(S, Vec<R>), ReferenceError>
+where
+    S: serde::de::DeserializeOwned,
+    R: serde::de::DeserializeOwned,
+{
+    let fail = |message: String| ReferenceError {
+        path: path.to_path_buf(),
+        message,
+    };
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    let (_, first) = lines
+        .next()
+        .ok_or_else(|| fail("empty file: expected a {\"setup\": ...} line first".into()))?;
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Header<S> {
+        setup: S,
+    }
+    let setup = serde_json::from_str::<Header<S>>(first)
+        .map_err(|e| fail(format!("line 1: {e} (expected {{\"setup\": {{...}}}})")))?
+        .setup;
+    check_setup(&setup).map_err(|m| fail(format!("line 1: setup.{m}")))?;
+    let mut runs = Vec::new();
+    let mut seeds = std::collections::BTreeSet::new();
+    for (k, line) in lines {
+        let at = |m: String| fail(format!("line {}: {m}", k + 1));
+        let run: R = serde_json::from_str(line).map_err(|e| at(e.to_string()))?;
+        check_run(&run, &setup).map_err(at)?;
+        if !seeds.insert(seed(&run)) {
+            return Err(at(format!(
+                "seed = {}: expected a seed not used before",
+                seed(&run)
+            )));
+        }
+        runs.push(run);
+    }
+    if runs.is_empty() {
+        return Err(fail("no runs after the set-up line".into()));
+    }
+    Ok((setup, runs))
 }
 
 fn check_setup(s: &ReferenceSetup) -> Result<(), String> {
