@@ -124,6 +124,12 @@ pub trait Controller: Clone + Send + Sync + 'static {
     /// One tick of control: read the senses, return the wheel command.
     fn step(&self, robot: &mut Self::Robot, io: &mut Io<'_, '_, Self>) -> Command;
 
+    /// Whether the controller commands any wheel speeds
+    /// ([`Command::wheels`], [`Motion::Wheels`]): the differential-drive
+    /// actuator. Without it the world actuates the foot-bot's four named
+    /// motions only, and refuses a [`Motion::Wheels`] command as a fault.
+    const WHEELS: bool = false;
+
     /// Whether the controller sets LEDs ([`Controller::beacon`]): the LED
     /// actuator. Without it every beacon stays off and the world keeps
     /// none.
@@ -249,6 +255,8 @@ pub enum Misstep {
     /// It commanded wheels that move the centre faster than the cruise
     /// speed (or are not finite).
     TooFast([f32; 2]),
+    /// It commanded wheel speeds without declaring [`Controller::WHEELS`].
+    UndeclaredWheels,
 }
 
 /// One robot's inputs for one step of controller `C`: its senses, read

@@ -211,6 +211,7 @@ impl Flocking {
 impl Controller for Flocking {
     type Robot = Boid;
     const SENSORS: Sensors = Sensors::LIGHT.and(Sensors::CAMERA);
+    const WHEELS: bool = true;
     const LEDS: bool = true;
 
     fn name(&self) -> &str {

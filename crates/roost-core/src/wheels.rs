@@ -38,13 +38,15 @@ impl Drive {
     }
 }
 
-/// Applies one tick of `motion` to a robot's pose. Returns whether the
-/// footprint moved.
+/// Applies one tick of `motion` to a robot's pose, with `speeds` (left,
+/// right, m/s) for [`Motion::Wheels`] when the controller declares them
+/// (`None`: it does not, and such a command leaves the pose as it is).
+/// Returns whether the footprint moved.
 #[inline(always)]
 pub fn actuate(
     drive: &Drive,
     motion: Motion,
-    [left, right]: [f32; 2],
+    speeds: Option<[f32; 2]>,
     x: &mut f64,
     y: &mut f64,
     hx: &mut f64,
@@ -71,7 +73,9 @@ pub fn actuate(
             *hy = ny * inv;
             false
         }
-        Motion::Wheels => wheels_tick(drive, left, right, x, y, hx, hy),
+        Motion::Wheels => {
+            speeds.is_some_and(|[left, right]| wheels_tick(drive, left, right, x, y, hx, hy))
+        }
     }
 }
 
@@ -198,7 +202,7 @@ mod tests {
                     2 => (Motion::TurnLeft, (-speed, speed)),
                     _ => (Motion::TurnRight, (speed, -speed)),
                 };
-                let moved = actuate(&drive, motion, [0.0; 2], &mut x, &mut y, &mut hx, &mut hy);
+                let moved = actuate(&drive, motion, None, &mut x, &mut y, &mut hx, &mut hy);
                 assert_eq!(
                     moved,
                     motion == Motion::Forward,
@@ -238,7 +242,7 @@ mod tests {
             let moved = actuate(
                 &drive,
                 Motion::Wheels,
-                [left, right],
+                Some([left, right]),
                 &mut x,
                 &mut y,
                 &mut hx,
@@ -265,9 +269,9 @@ mod tests {
         ] {
             let (mut a, mut b) = ([0.0, 0.0, 0.6, 0.8], [0.0, 0.0, 0.6, 0.8]);
             let [x, y, hx, hy] = &mut a;
-            actuate(&drive, m, [0.0; 2], x, y, hx, hy);
+            actuate(&drive, m, None, x, y, hx, hy);
             let [x, y, hx, hy] = &mut b;
-            actuate(&drive, Motion::Wheels, [l, r], x, y, hx, hy);
+            actuate(&drive, Motion::Wheels, Some([l, r]), x, y, hx, hy);
             for k in 0..4 {
                 assert!((a[k] - b[k]).abs() < 1e-8, "{m:?}");
             }
@@ -286,7 +290,7 @@ mod tests {
             assert!(!actuate(
                 &drive,
                 Motion::TurnLeft,
-                [0.0; 2],
+                None,
                 &mut x,
                 &mut y,
                 &mut hx,
@@ -301,7 +305,7 @@ mod tests {
             actuate(
                 &drive,
                 Motion::TurnRight,
-                [0.0; 2],
+                None,
                 &mut x,
                 &mut y,
                 &mut hx,

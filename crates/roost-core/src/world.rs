@@ -872,6 +872,12 @@ impl<C: Controller> World<C> {
                         C::SENSORS.names().join(", ")
                     ),
                 ),
+                Misstep::UndeclaredWheels => (
+                    "wheels".to_string(),
+                    format!(
+                        "robot {id} commanded wheel speeds at tick {tick}, but the controller does not declare the wheels actuator (Controller::WHEELS)"
+                    ),
+                ),
                 Misstep::TooFast([left, right]) => (
                     "wheels".to_string(),
                     format!(
@@ -940,7 +946,9 @@ impl<C: Controller> World<C> {
         }
         if command.wheels == Motion::Wheels {
             slot.speeds = command.speeds;
-            if !wheels::within_cruise(command.speeds, view.cfg.cruise_speed) {
+            if !C::WHEELS {
+                near.fault.get_or_insert((i, Misstep::UndeclaredWheels));
+            } else if !wheels::within_cruise(command.speeds, view.cfg.cruise_speed) {
                 near.fault
                     .get_or_insert((i, Misstep::TooFast(command.speeds)));
             }
@@ -1134,7 +1142,7 @@ impl<C: Controller> World<C> {
                         hy: &mut poses.hy[i],
                     };
                     let state = controller.broadcast(&self.robots[i]);
-                    act.one(
+                    act.one::<C>(
                         i,
                         &self.slots[i],
                         state,
@@ -1284,7 +1292,7 @@ impl Actuation {
     /// listing it if it moved (and if it may touch another, and if its
     /// Stay-ness changed).
     #[inline(always)]
-    fn one(
+    fn one<C: Controller>(
         self,
         i: usize,
         slot: &Slot,
@@ -1305,7 +1313,10 @@ impl Actuation {
         }
         *broadcast = state;
         let PoseMut { x, y, hx, hy } = pose;
-        if wheels::actuate(&self.drive, slot.motion, slot.speeds, x, y, hx, hy) {
+        // Without the wheels actuator the tick loop has no call to make
+        // (callgrind: 3 % of an aggregated run with it).
+        let speeds = C::WHEELS.then_some(slot.speeds);
+        if wheels::actuate(&self.drive, slot.motion, speeds, x, y, hx, hy) {
             physics::clamp_to_wall(x, y, self.wall_limit);
             lists.moved.push(i as u32);
             if slot.crowded || !self.crowded_only {
@@ -1331,7 +1342,7 @@ impl Actuation {
         let each = slots.iter().zip(robots).zip(broadcast.iter_mut());
         for (k, (((slot, robot), broadcast), pose)) in each.zip(poses.iter_mut()).enumerate() {
             let state = controller.broadcast(robot);
-            self.one(offset + k, slot, state, broadcast, pose, lists);
+            self.one::<C>(offset + k, slot, state, broadcast, pose, lists);
         }
     }
 }

@@ -119,3 +119,75 @@ fn reading_an_undeclared_sensor_stops_the_run_naming_controller_and_sensor() {
         roost_core::Classify::class(&err)
     );
 }
+
+/// Commands wheel speeds (left, right) = (`left`, 0.1 m/s) from tick 50,
+/// with or without declaring the wheels actuator.
+#[derive(Clone)]
+struct Wheeler<const DECLARED: bool> {
+    left: f64,
+}
+
+impl<const DECLARED: bool> Controller for Wheeler<DECLARED> {
+    type Robot = ();
+    const SENSORS: Sensors = Sensors::NONE;
+    const WHEELS: bool = DECLARED;
+    fn name(&self) -> &str {
+        if DECLARED {
+            "wheeler"
+        } else {
+            "undeclared-wheeler"
+        }
+    }
+    fn robot(&self, _: u32, _: Pcg32) {}
+    fn step(&self, _: &mut (), io: &mut Io<'_, '_, Self>) -> Command {
+        if io.tick() >= 50 {
+            Command::wheels(self.left, 0.1)
+        } else {
+            Command::drive(Motion::Forward)
+        }
+    }
+    fn broadcast(&self, _: &()) -> State {
+        State::RandomWalk
+    }
+}
+
+#[test]
+fn wheel_speeds_stop_the_run_when_undeclared_or_faster_than_cruise() {
+    roost_core::registry::register_native("wheeler", |s| {
+        Ok(Wheeler::<true> {
+            left: s.controller.number("left", 0.1, -10.0, 10.0)?,
+        })
+    })
+    .unwrap();
+    roost_core::registry::register_native("undeclared-wheeler", |_| {
+        Ok(Wheeler::<false> { left: 0.1 })
+    })
+    .unwrap();
+    let run = |s: &Scenario| {
+        let mut ticks = 0;
+        let r = roost_core::run_observed(s, 4, roost_core::Stepping::Serial, |w| ticks = w.tick());
+        (r, ticks)
+    };
+    // Declared, at cruise speed: it runs to the end.
+    let (ok, _) = run(&scenario("wheeler", vec![]));
+    assert!(ok.is_ok(), "{ok:?}");
+    // Declared, but faster than cruise on average.
+    let (err, ticks) = run(&scenario("wheeler", vec![number("left", 0.3)]));
+    let msg = err.unwrap_err().to_string();
+    assert!(
+        msg.starts_with(
+            "controller wheeler: wheels: robot 0 commanded wheel speeds (0.3, 0.1) m/s at tick 50"
+        ),
+        "{msg}"
+    );
+    assert!(msg.contains("at most the cruise speed"), "{msg}");
+    assert!((49..=51).contains(&ticks), "{ticks}");
+    // Undeclared: refused at the first such command, whatever the speeds.
+    let (err, ticks) = run(&scenario("undeclared-wheeler", vec![]));
+    let msg = err.unwrap_err().to_string();
+    assert!(
+        msg.starts_with("controller undeclared-wheeler: wheels: robot 0 commanded wheel speeds at tick 50, but the controller does not declare the wheels actuator"),
+        "{msg}"
+    );
+    assert!((49..=51).contains(&ticks), "{ticks}");
+}
