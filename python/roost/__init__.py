@@ -30,7 +30,12 @@ from .store import Store, open_store
 from .study import calibrate, compare, paper, study
 from .sweeps import SweepSummary, plan_info, sweep
 
+#: The colours of a robot's beacon LED, by the index a Python controller's
+#: ``leds`` reply and its ``blob_colour`` observations use.
+LED_COLOURS = ("off", "red", "green", "blue", "yellow", "white")
+
 __all__ = [
+    "LED_COLOURS",
     "RobotIndexError",
     "RunResult",
     "Snapshot",

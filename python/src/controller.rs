@@ -15,6 +15,7 @@ use roost_core::batch::{Batched, Observations};
 use roost_core::control::{Fault, Sensors};
 use roost_core::registry::{self, Observe, Runner};
 use roost_core::run::{RunResult, Stepping};
+use roost_core::{ground_half_range, Led, LIGHT_SENSORS};
 use roost_core::{
     ControllerParam, ControllerSpec, Motion, ParamValue, Scenario, ScenarioError, State, World,
 };
@@ -28,8 +29,15 @@ pub struct PyController {
     pub name: String,
     pub sensors: Sensors,
     pub params: Vec<ControllerParam>,
+    /// The camera's ground half range, m, from the `camera_aperture`
+    /// parameter (degrees).
+    camera_half_range: f64,
     object: Py<PyAny>,
 }
+
+/// The camera aperture, degrees, without a `camera_aperture` parameter:
+/// flocking.argos's.
+const DEFAULT_APERTURE: f64 = 80.0;
 
 fn bad(field: &str, value: String, expected: &str) -> PyErr {
     PyValueError::new_err(format!("controller.{field} = {value}: expected {expected}"))
@@ -117,10 +125,24 @@ impl PyController {
         }
         let spec = ControllerSpec::new(&full, params);
         spec.validate().map_err(crate::scenario_err)?;
+        let aperture = match spec.params.iter().find(|p| p.name == "camera_aperture") {
+            None => DEFAULT_APERTURE,
+            Some(p) => match p.value {
+                ParamValue::Number(a) if a > 0.0 && a <= 89.0 => a,
+                ref v => {
+                    return Err(bad(
+                        "params.camera_aperture",
+                        v.to_string(),
+                        "the camera's aperture in degrees, in (0, 89]",
+                    ))
+                }
+            },
+        };
         Ok(PyController {
             name: full,
             sensors,
             params: spec.params,
+            camera_half_range: ground_half_range(aperture.to_radians()),
             object: object.clone().unbind(),
         })
     }
@@ -138,7 +160,12 @@ impl PyController {
     /// A world of `scenario` and `seed` run by this controller.
     pub fn world(&self, scenario: &Scenario, seed: u64) -> Result<World<Batched>, ScenarioError> {
         let spatial = scenario.robots as usize >= roost_core::world::SPATIAL_LAYOUT_THRESHOLD;
-        let batched = Batched::new(&self.name, self.sensors, scenario.robots);
+        let batched = Batched::new(
+            &self.name,
+            self.sensors,
+            self.camera_half_range,
+            scenario.robots,
+        );
         World::with_controller(scenario, seed, batched, spatial)
     }
 
@@ -151,7 +178,7 @@ impl PyController {
         world: &mut World<Batched>,
         obs: &mut Observations,
     ) -> Result<(), Fault> {
-        world.observe(self.sensors, obs);
+        world.observe(self.sensors, self.camera_half_range, obs);
         let fault = |field: &str, problem: String| Fault {
             controller: self.name.clone(),
             field: field.into(),
@@ -167,20 +194,60 @@ impl PyController {
             .bind(py)
             .call1((dict,))
             .map_err(|e| fault("__call__", format!("raised {}", describe(py, &e))))?;
-        let (wheels, resting) = match reply.cast::<pyo3::types::PyTuple>() {
-            Ok(t) if t.len() == 2 => (
-                t.get_item(0).expect("len 2"),
-                Some(t.get_item(1).expect("len 2")),
-            ),
-            _ => (reply, None),
-        };
+        let (wheels, resting, leds) = reply_parts(reply).map_err(|p| fault("reply", p))?;
         let speed = world.scenario().params.robot.wheel_speed;
         let motions = wheels_of(&wheels, n, speed).map_err(|p| fault("wheels", p))?;
         let states = match resting {
             None => vec![State::RandomWalk; n],
             Some(r) => resting_of(&r, n).map_err(|p| fault("resting", p))?,
         };
-        world.command(&motions, &states)
+        let beacons = match leds {
+            None => None,
+            Some(l) => Some(leds_of(&l, n).map_err(|p| fault("leds", p))?),
+        };
+        world.command(&motions, &states, beacons.as_deref())
+    }
+}
+
+/// The parts of a reply: the wheels, and the resting flags and the LED
+/// colours if given. A reply is the wheels alone, a tuple (wheels,
+/// resting), or a dict with `wheels` and optionally `resting` and `leds`.
+#[allow(clippy::type_complexity)]
+fn reply_parts<'py>(
+    reply: Bound<'py, PyAny>,
+) -> Result<
+    (
+        Bound<'py, PyAny>,
+        Option<Bound<'py, PyAny>>,
+        Option<Bound<'py, PyAny>>,
+    ),
+    String,
+> {
+    if let Ok(d) = reply.cast::<PyDict>() {
+        let mut parts = [None, None, None];
+        for (k, v) in d.iter() {
+            let key: String = k.extract().unwrap_or_default();
+            match ["wheels", "resting", "leds"].iter().position(|&n| n == key) {
+                Some(p) => parts[p] = Some(v),
+                None => {
+                    return Err(format!(
+                        "a dict with key {}: expected the keys wheels, resting and leds",
+                        k.repr().map_or_else(|_| "?".into(), |r| r.to_string())
+                    ))
+                }
+            }
+        }
+        let [wheels, resting, leds] = parts;
+        let wheels = wheels.ok_or("a dict without `wheels`: expected the wheels at least")?;
+        return Ok((wheels, resting, leds));
+    }
+    match reply.cast::<pyo3::types::PyTuple>() {
+        Ok(t) if t.len() == 2 => Ok((
+            t.get_item(0).expect("len 2"),
+            Some(t.get_item(1).expect("len 2")),
+            None,
+        )),
+        _ => Ok((reply, None, None)),
     }
 }
 
@@ -230,12 +297,34 @@ fn observations<'py>(
             PyArray1::from_slice(py, &obs.stay_messages),
         )?;
     }
+    if sensors.contains(Sensors::LIGHT) {
+        d.set_item(
+            "light",
+            PyArray1::from_slice(py, &obs.light).reshape([n, LIGHT_SENSORS])?,
+        )?;
+    }
+    if sensors.contains(Sensors::CAMERA) {
+        d.set_item("blob_robot", PyArray1::from_slice(py, &obs.blob_robot))?;
+        d.set_item("blob_seen", PyArray1::from_slice(py, &obs.blob_seen))?;
+        d.set_item("blob_colour", PyArray1::from_slice(py, &obs.blob_colour))?;
+        d.set_item(
+            "blob_distance",
+            PyArray1::from_slice(py, &obs.blob_distance),
+        )?;
+        d.set_item("blob_angle", PyArray1::from_slice(py, &obs.blob_angle))?;
+    }
     Ok(d)
 }
 
-/// The checked wheel speeds: a float64 array of shape (N, 2), each row
-/// one of the foot-bot's four motions (s the cruise speed).
-fn wheels_of(reply: &Bound<'_, PyAny>, n: usize, s: f64) -> Result<Vec<Motion>, String> {
+/// The checked wheel speeds: a float64 array of shape (N, 2), m/s, each
+/// row's mean at most the cruise speed s. A row that is one of the
+/// foot-bot's four motions is that motion (the same bits as a built-in
+/// controller commanding it); any other is [`Motion::Wheels`].
+fn wheels_of(
+    reply: &Bound<'_, PyAny>,
+    n: usize,
+    s: f64,
+) -> Result<Vec<(Motion, [f32; 2])>, String> {
     let array = reply.cast::<PyUntypedArray>().map_err(|_| {
         format!(
             "a {}: expected a numpy float64 array of shape ({n}, 2)",
@@ -262,14 +351,53 @@ fn wheels_of(reply: &Bound<'_, PyAny>, n: usize, s: f64) -> Result<Vec<Motion>, 
                 "row {i} = ({l}, {r}): expected finite wheel speeds"
             ));
         }
-        out.push(roost_core::wheels::motion_of(l, r, s).ok_or_else(|| {
-            format!(
-                "row {i} = ({l}, {r}) m/s: expected one of the foot-bot's four motions, s = {s} m/s: \
-                 (0, 0) still, (s, s) forward, (-s, s) turn left, (s, -s) turn right"
-            )
-        })?);
+        let command = match roost_core::wheels::motion_of(l, r, s) {
+            Some(motion) => (motion, [0.0; 2]),
+            None => {
+                let speeds = [l as f32, r as f32];
+                if !roost_core::wheels::within_cruise(speeds, s) {
+                    return Err(format!(
+                        "row {i} = ({l}, {r}) m/s: expected wheel speeds whose mean is at most the cruise speed, {s} m/s"
+                    ));
+                }
+                (Motion::Wheels, speeds)
+            }
+        };
+        out.push(command);
     }
     Ok(out)
+}
+
+/// The checked LED colours: one integer per robot, an index in
+/// `roost.LED_COLOURS` (0 off, 1 red, 2 green, 3 blue, 4 yellow, 5 white).
+fn leds_of(reply: &Bound<'_, PyAny>, n: usize) -> Result<Vec<Led>, String> {
+    let codes: Vec<i64> = reply.extract().map_err(|_| {
+        format!(
+            "a {}: expected {n} integers, each an index in roost.LED_COLOURS",
+            type_name(reply)
+        )
+    })?;
+    if codes.len() != n {
+        return Err(format!(
+            "{} entries: expected {n}, one per robot",
+            codes.len()
+        ));
+    }
+    codes
+        .iter()
+        .enumerate()
+        .map(|(i, &c)| {
+            usize::try_from(c)
+                .ok()
+                .and_then(|c| Led::ALL.get(c).copied())
+                .ok_or_else(|| {
+                    format!(
+                        "row {i} = {c}: expected an index in roost.LED_COLOURS, 0 to {}",
+                        Led::ALL.len() - 1
+                    )
+                })
+        })
+        .collect()
 }
 
 /// The checked resting flags: a bool array of shape (N,); a resting robot

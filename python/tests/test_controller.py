@@ -94,7 +94,7 @@ def test_observations_carry_the_declared_sensors_only() -> None:
         (lambda o: np.zeros((len(o["informed"]) - 1, 2)), "wheels", "shape [11, 2]: expected (12, 2)"),
         (lambda o: np.zeros((len(o["informed"]), 2), dtype=np.int64), "wheels", "dtype int64: expected float64"),
         (lambda o: np.full((len(o["informed"]), 2), np.nan), "wheels", "row 0 = (NaN, NaN): expected finite"),
-        (lambda o: np.full((len(o["informed"]), 2), 0.05), "wheels", "expected one of the foot-bot's four motions"),
+        (lambda o: np.full((len(o["informed"]), 2), 0.15), "wheels", "row 0 = (0.15, 0.15) m/s: expected wheel speeds whose mean is at most the cruise speed, 0.1 m/s"),
         (lambda o: [[0.0, 0.0]] * len(o["informed"]), "wheels", "a list: expected a numpy float64 array"),
         (lambda o: 1 / 0, "__call__", "raised ZeroDivisionError"),
         (lambda o: (np.zeros((len(o["informed"]), 2)), np.ones(3, dtype=bool)), "resting", "shape [3]"),
@@ -181,3 +181,139 @@ def test_ctrl_c_during_a_python_controller_raises_keyboard_interrupt() -> None:
     with pytest.raises(KeyboardInterrupt):
         w.step(20_000)
     assert 0 < w.tick < 20_000
+
+
+FLOCKING = ROOT / "scenarios" / "flocking.toml"
+
+
+class Flock:
+    """ARGoS's foot-bot flocking example (docs/MODEL.md §10.3) in numpy:
+    the light vector, the Lennard-Jones pull of the red LEDs it sees, and
+    the hard, soft and no-turn wheel logic; every robot lights red."""
+
+    name = "flock"
+    sensors = ("light", "camera")
+    params = {"camera_aperture": 80.0}
+
+    def __init__(self) -> None:
+        self.hard, self.soft, self.none = np.radians([90.0, 70.0, 10.0])
+        self.turning = None  # 0 none, 1 soft, 2 hard
+        self.seen: list = []
+
+    def __call__(self, obs):
+        n = len(obs["informed"])
+        if self.turning is None:
+            self.turning = np.zeros(n, dtype=int)
+        self.seen.append(obs)
+        angles = np.pi / 24 + np.arange(24) * np.pi / 12
+        lx, ly = obs["light"] @ np.cos(angles), obs["light"] @ np.sin(angles)
+        norm = np.hypot(lx, ly)
+        scale = np.where(norm > 0, 0.25 * 10.0 / np.where(norm > 0, norm, 1.0), 0.0)
+        lx, ly = lx * scale, ly * scale
+        d = obs["blob_distance"] * 100.0
+        near = (obs["blob_colour"] == roost.LED_COLOURS.index("red")) & (d < 75.0 * 1.8)
+        x = (75.0 / d[near]) ** 2
+        f = -1000.0 / d[near] * (x * x - x)
+        who, a = obs["blob_robot"][near], obs["blob_angle"][near]
+        fx = np.bincount(who, f * np.cos(a), n)
+        fy = np.bincount(who, f * np.sin(a), n)
+        count = np.maximum(np.bincount(who, minlength=n), 1)
+        fx, fy = fx / count, fy / count
+        flen = np.hypot(fx, fy)
+        cap = np.where(flen > 10.0, 10.0 / np.where(flen > 0, flen, 1.0), 1.0)
+        vx, vy = lx + fx * cap, ly + fy * cap
+        angle = np.arctan2(vy, vx)
+        base = np.minimum(np.hypot(vx, vy), 10.0)
+        off = np.abs(angle)
+        mode = self.turning
+        mode = np.where((mode == 2) & (off <= self.soft), 1, mode)
+        mode = np.where((mode == 1) & (off > self.hard), 2, np.where((mode == 1) & (off <= self.none), 0, mode))
+        mode = np.where((mode == 0) & (off > self.hard), 2, np.where((mode == 0) & (off > self.none), 1, mode))
+        self.turning = mode
+        factor = (self.hard - off) / self.hard
+        s1 = np.select([mode == 0, mode == 1], [base, base * factor], -10.0)
+        s2 = np.select([mode == 0, mode == 1], [base, base * (2.0 - factor)], 10.0)
+        left = np.where(angle > 0, s1, s2) / 100.0
+        right = np.where(angle > 0, s2, s1) / 100.0
+        return {"wheels": np.column_stack([left, right]), "leds": np.full(n, roost.LED_COLOURS.index("red"))}
+
+
+def test_a_python_flocking_controller_sees_lights_and_leds_and_reaches_the_light() -> None:
+    c = Flock()
+    w = roost.World(scenario=str(FLOCKING), seed=3, controller=c)
+    p0, h0 = w.positions, w.headings
+    w.step(1)
+    # The poses the next tick's observations are made in.
+    p, h = w.positions, w.headings
+    w.step(1)
+    first, second = c.seen
+    assert first["light"].shape == (10, 24)
+    assert ((first["light"] >= 0) & (first["light"] <= 1)).all()
+    # The light is 4.4 m away; in the packed start a few robots stand in
+    # others' shadow. Those that read it point their light vector at it.
+    lit = first["light"].max(axis=1) > 0
+    assert lit.sum() >= 5
+    angles = np.pi / 24 + np.arange(24) * np.pi / 12
+    sensed = np.arctan2(first["light"] @ np.sin(angles), first["light"] @ np.cos(angles)) + h0
+    true = np.arctan2(2.7 - p0[:, 1], 8.9 - p0[:, 0])
+    assert (np.abs(np.angle(np.exp(1j * (sensed - true))))[lit] < 0.15).all()
+    # LEDs start off: no camera sees a robot before its first reply.
+    assert len(first["blob_robot"]) == 0
+    # A tick later every lit robot within the camera's square is a blob,
+    # with its floor distance and bearing from the observer's heading;
+    # the observer's blobs come in the seen robots' identity order.
+    half = 0.288699733 * np.tan(np.radians(80.0))
+    ids = w.ids
+    for i in range(10):
+        mine = second["blob_robot"] == i
+        seen = second["blob_seen"][mine]
+        assert list(ids[seen]) == sorted(ids[seen])
+        dx, dy = p[:, 0] - p[i, 0], p[:, 1] - p[i, 1]
+        expect = [j for j in range(10) if j != i and abs(dx[j]) < half and abs(dy[j]) < half]
+        assert sorted(seen) == expect
+        assert np.allclose(second["blob_distance"][mine], np.hypot(dx[seen], dy[seen]), atol=1e-12)
+        bearing = np.angle(np.exp(1j * (np.arctan2(dy[seen], dx[seen]) - h[i])))
+        assert np.allclose(second["blob_angle"][mine], bearing, atol=1e-9)
+    assert set(second["blob_colour"]) == {roost.LED_COLOURS.index("red")}
+    # The whole run: the numpy flock reaches the light as the built-in one
+    # does (flocking.argos's ten robots: 200 to 250 s in ARGoS).
+    built_in = roost.run(scenario=str(FLOCKING), seed=3)
+    python = roost.run(scenario=str(FLOCKING), seed=3, controller=Flock())
+    assert python.flock is not None and built_in.flock is not None
+    assert python.flock["reach_tick"] is not None
+    assert abs(python.flock["reach_tick"] - built_in.flock["reach_tick"]) <= 0.1 * built_in.flock["reach_tick"]
+    assert python.flock["lights"][0]["distance"] < 0.5
+
+
+@pytest.mark.parametrize(
+    "reply, field, words",
+    [
+        (lambda o: np.full((len(o["informed"]), 2), 0.2), "wheels", "row 0 = (0.2, 0.2) m/s: expected wheel speeds whose mean is at most the cruise speed"),
+        (lambda o: {"wheels": np.zeros((len(o["informed"]), 2)), "led": 1}, "reply", "a dict with key 'led': expected the keys wheels, resting and leds"),
+        (lambda o: {"resting": np.zeros(len(o["informed"]), dtype=bool)}, "reply", "a dict without `wheels`"),
+        (lambda o: {"wheels": np.zeros((len(o["informed"]), 2)), "leds": [1, 2]}, "leds", "2 entries: expected 12, one per robot"),
+        (lambda o: {"wheels": np.zeros((len(o["informed"]), 2)), "leds": [7] * len(o["informed"])}, "leds", "row 0 = 7: expected an index in roost.LED_COLOURS, 0 to 5"),
+        (lambda o: {"wheels": np.zeros((len(o["informed"]), 2)), "leds": "red"}, "leds", "a str: expected 12 integers"),
+    ],
+)
+def test_a_bad_wheels_or_leds_reply_names_the_field(reply, field, words) -> None:
+    with pytest.raises(ValueError) as e:
+        roost.run(arena=1, robots=12, ticks=50, controller=Forward(reply))
+    msg = str(e.value)
+    assert msg.startswith(f"controller python:forward: {field}: "), msg
+    assert words in msg, msg
+
+
+def test_any_wheel_speeds_within_cruise_drive_a_python_robot() -> None:
+    # A slow arc: neither still, forward nor a turn in place.
+    arc = Forward(lambda o: np.tile([0.04, 0.06], (len(o["informed"]), 1)))
+    w = roost.World(arena=1, robots=3, seed=2, controller=arc)
+    before, h0 = w.positions.copy(), w.headings.copy()
+    w.step(10)
+    moved = np.hypot(*(w.positions - before).T)
+    # Ten ticks at a mean 5 cm/s, less a chord's shortfall (no wall met).
+    assert np.allclose(moved, 0.05, atol=2e-4), moved
+    turned = np.angle(np.exp(1j * (w.headings - h0)))
+    assert np.allclose(turned, 10 * 0.02 / 0.14 * 0.1, atol=1e-6), turned
+    with pytest.raises(ValueError, match="controller.params.camera_aperture = 95"):
+        roost.run(ticks=10, controller=type("Wide", (Flock,), {"params": {"camera_aperture": 95.0}})())
