@@ -407,4 +407,51 @@ mod tests {
         let e = Flocking::from_scenario(&s).unwrap_err().to_string();
         assert!(e.contains("arena.lights"), "{e}");
     }
+
+    #[test]
+    fn the_floor_holds_the_start_square_and_room_to_reach_the_light_at_any_size() {
+        use crate::params::StartArea;
+        // flocking.argos's 15 m for the sizes of docs/STUDIES.md (their
+        // runs keep their bits), more beyond.
+        for n in [10, 50, 100, 138] {
+            assert_eq!(Scenario::flocking(n, 1.0).unwrap().arena.radius, 15.0);
+            assert_eq!(
+                Scenario::flocking_conflict(n, 0.5, 60.0)
+                    .unwrap()
+                    .arena
+                    .radius,
+                15.0
+            );
+        }
+        for s in [
+            Scenario::flocking(10_000, 0.5).unwrap(),
+            Scenario::flocking_conflict(10_000, 0.5, 90.0).unwrap(),
+        ] {
+            let StartArea::Rect { x_max, y_max, .. } = s.start else {
+                panic!("a rect start")
+            };
+            let corner = x_max.hypot(y_max);
+            assert!(
+                s.arena.radius >= corner + 5.0,
+                "{} vs {corner}",
+                s.arena.radius
+            );
+            // Every robot is placed in the square, and the swarm steps.
+            let mut w =
+                crate::World::with_controller(&s, 1, Flocking::from_scenario(&s).unwrap(), true)
+                    .unwrap();
+            let (x, y) = (w.xs().to_vec(), w.ys().to_vec());
+            let StartArea::Rect { x_min, y_min, .. } = s.start else {
+                unreachable!()
+            };
+            assert!(x
+                .iter()
+                .zip(&y)
+                .all(|(&x, &y)| (x_min..=x_max).contains(&x) && (y_min..=y_max).contains(&y)));
+            for _ in 0..3 {
+                w.step();
+            }
+            assert!(w.fault().is_none());
+        }
+    }
 }

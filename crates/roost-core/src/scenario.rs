@@ -719,7 +719,9 @@ impl Scenario {
 
     /// ARGoS's flocking example (argos3-examples experiments/flocking.argos)
     /// with N robots: an open arena (no walls; the floor modelled to 15 m
-    /// from the centre, inside ARGoS's 30 m square), the light at
+    /// from the centre, inside ARGoS's 30 m square, or for a swarm whose
+    /// start square reaches past 9 m, to [`FLOOR_MARGIN`] beyond its
+    /// farthest corner), the light at
     /// (8.9, 2.7), 0.5 m up, intensity 3, and the flocking controller with
     /// the example's parameters. Its 10 robots start uniform in the square
     /// (4, 4) to (5, 5); N robots in the square of the same centre and N/10
@@ -734,7 +736,7 @@ impl Scenario {
         let half = 0.5 * (f64::from(robots) / 10.0).sqrt();
         let scenario = Scenario {
             arena: Arena {
-                radius: 15.0,
+                radius: open_floor_radius(4.5, half),
                 kinds: Kind::defaults(),
                 sites: Vec::new(),
                 walls: false,
@@ -787,6 +789,7 @@ impl Scenario {
         }
         let mut s = Scenario::flocking(robots, 0.0)?;
         let half = 0.5 * (f64::from(robots) / 10.0).sqrt();
+        s.arena.radius = open_floor_radius(0.0, half);
         s.start = StartArea::Rect {
             x_min: -half,
             y_min: -half,
@@ -1731,6 +1734,20 @@ impl Scenario {
         let per_robot = std::f64::consts::PI * r * r;
         ((0.5 * area / per_robot).floor()).min(f64::from(u32::MAX)) as u32
     }
+}
+
+/// How far the flocking presets' floor reaches beyond the start square's
+/// farthest corner, m: a swarm that moves the preset's 4.75 m to its light,
+/// with room to spare, never meets the edge.
+pub const FLOOR_MARGIN: f64 = 6.0;
+
+/// The radius of the flocking presets' open floor for a start square of
+/// centre (c, c) and half side `half`: flocking.argos's 15 m, or
+/// [`FLOOR_MARGIN`] beyond the square's farthest corner if that is more
+/// (more than 138 robots in the flocking preset, 1,620 in the conflict).
+fn open_floor_radius(c: f64, half: f64) -> f64 {
+    let corner = (c.abs() + half) * std::f64::consts::SQRT_2;
+    (corner + FLOOR_MARGIN).max(15.0)
 }
 
 #[cfg(test)]
