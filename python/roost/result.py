@@ -15,7 +15,8 @@ from . import _optional, _roost
 #: (``{"robots": 30, "arena": {"preset": 2}, "params": {...}}``; ``version``
 #: may be left out).
 ScenarioLike = Union[str, "os.PathLike[str]", Mapping[str, Any]]
-#: The paper's arena: 1, 2, 3 or "I", "II", "III".
+#: A preset arena, as `roost run --arena`: 1, 2, 3 or "I", "II", "III", "best-of-n",
+#: "flocking", "conflict-θ".
 ArenaLike = Union[int, str]
 
 

@@ -8,6 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use roost_core::Profile;
 use roost_input::run::{RunOptions, ScenarioSource};
+use roost_input::scenario::ArenaPreset;
 
 /// `field = value: expected expected` as a ValueError.
 pub fn value_error(field: &str, value: impl std::fmt::Display, expected: &str) -> PyErr {
@@ -97,26 +98,25 @@ fn type_name(obj: &Bound<'_, PyAny>) -> String {
         .map_or_else(|_| "?".into(), |n| n.to_string())
 }
 
-/// The arena: 1, 2 or 3, or "I", "II", "III".
-pub fn arena(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<u8>> {
+/// The arena: a preset as `roost run --arena` and plans read it: 1, 2, 3
+/// or "I", "II", "III", "best-of-n", "flocking", "conflict-θ".
+pub fn arena(field: &str, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<ArenaPreset>> {
     let Some(obj) = obj.filter(|o| !o.is_none()) else {
         return Ok(None);
     };
-    const EXPECTED: &str = "1, 2 or 3 (experiments I, II, III)";
+    let expected = ArenaPreset::EXPECTED;
     if let Ok(s) = obj.cast::<PyString>() {
         let s = s.to_cow()?;
-        return match s.as_ref() {
-            "I" | "1" => Ok(Some(1)),
-            "II" | "2" => Ok(Some(2)),
-            "III" | "3" => Ok(Some(3)),
-            _ => Err(value_error("arena", format!("{s:?}"), EXPECTED)),
-        };
+        return ArenaPreset::from_name(&s)
+            .map(Some)
+            .ok_or_else(|| value_error(field, format!("{s:?}"), expected));
     }
-    // Out-of-range numbers get the library's own message.
-    let v = int_in("arena", obj, i128::MIN, i128::MAX, EXPECTED)?;
-    u8::try_from(v)
+    let v = int_in(field, obj, i128::MIN, i128::MAX, expected)?;
+    i64::try_from(v)
+        .ok()
+        .and_then(|v| ArenaPreset::parse(&toml::Value::Integer(v)))
         .map(Some)
-        .map_err(|_| value_error("arena", v, EXPECTED))
+        .ok_or_else(|| value_error(field, v, expected))
 }
 
 /// A path argument: str or os.PathLike.
@@ -231,7 +231,7 @@ pub fn run_options(
         }
     }
     Ok(RunOptions {
-        arena: arena(arena_obj)?,
+        arena: arena("arena", arena_obj)?,
         scenario,
         robots: opt_u32("robots", robots, "an integer in 1..=4294967295")?,
         informed,

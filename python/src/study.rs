@@ -8,6 +8,7 @@ use std::path::PathBuf;
 
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
+use roost_input::scenario::ArenaPreset;
 use roost_pipeline::{
     CalibrateOptions, CompareOptions, PaperOptions, ReportRequest, ReportSummary, StudyOptions,
     StudyOutcome,
@@ -149,14 +150,23 @@ fn _report<'py>(
     observer: Option<Bound<'py, PyAny>>,
     command: Option<String>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let arena = args::arena(time_course_arena)?.unwrap_or(1);
-    let arena = roost_core::Experiment::from_number(arena).ok_or_else(|| {
-        args::value_error(
-            "time_course_arena",
-            arena,
-            "1, 2 or 3 (experiments I, II, III)",
-        )
-    })?;
+    let arena = match args::arena("time_course_arena", time_course_arena) {
+        Ok(None) => roost_core::Experiment::I,
+        Ok(Some(ArenaPreset::Paper(e))) => e,
+        // Only the paper's arenas have its time courses.
+        _ => {
+            let v = time_course_arena.expect("an arena was given");
+            let shown = match v.extract::<String>() {
+                Ok(s) => format!("{s:?}"),
+                Err(_) => v.str().map_or_else(|_| "?".into(), |s| s.to_string()),
+            };
+            return Err(args::value_error(
+                "time_course_arena",
+                shown,
+                "1, 2 or 3 (experiments I, II, III)",
+            ));
+        }
+    };
     let req = ReportRequest {
         store: args::path("store", store)?,
         out: args::path("out", out)?,

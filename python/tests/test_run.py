@@ -215,9 +215,9 @@ def test_bad_scenario_files_raise_with_the_cli_message(cli: Cli, tmp_path: Path)
 
 
 def test_bad_arguments_name_the_argument() -> None:
-    with pytest.raises(ValueError, match=r"^arena = 4: expected 1, 2 or 3"):
+    with pytest.raises(ValueError, match=r'^arena = 4: expected an arena "I", "II", "III" \(or 1, 2, 3\), "best-of-n"'):
         roost.run(arena=4)
-    with pytest.raises(ValueError, match=r"^arena = \"IV\": expected 1, 2 or 3"):
+    with pytest.raises(ValueError, match=r'^arena = "IV": expected an arena "I", "II", "III"'):
         roost.run(arena="IV")
     with pytest.raises(ValueError, match=r'^profile = "fast": expected "paper" or "argos-2018"'):
         roost.run(profile="fast")
@@ -229,7 +229,7 @@ def test_bad_arguments_name_the_argument() -> None:
         roost.run(seed=-1)
     with pytest.raises(ValueError, match=r"^ticks = -5: expected an integer ≥ 1"):
         roost.run(ticks=-5)
-    with pytest.raises(ValueError, match=r"^arena = 1: expected no arena with a scenario"):
+    with pytest.raises(ValueError, match=r"^arena = I: expected no arena with a scenario"):
         roost.run(arena=1, scenario={"robots": 20})
     with pytest.raises(ValueError, match=r"^profile = paper: expected no profile with a scenario"):
         roost.run(profile="paper", scenario={"robots": 20})
@@ -309,3 +309,22 @@ def test_a_flocking_run_carries_the_flocking_metrics_as_the_cli_does(cli: Cli) -
     assert roost.run(robots=5, ticks=100).flock is None
     assert "flock" not in roost.run(robots=5, ticks=100).to_dict()
 
+
+
+@pytest.mark.parametrize(
+    "kw, args",
+    [
+        (dict(arena="flocking", seed=3), ["--arena", "flocking", "--seed", "3"]),
+        (
+            dict(arena="conflict-90", robots=20, informed=0.5, ticks=500),
+            ["--arena", "conflict-90", "--robots", "20", "--informed", "0.5", "--ticks", "500"],
+        ),
+        (dict(arena="best-of-3", robots=20, ticks=500), ["--arena", "best-of-3", "--robots", "20", "--ticks", "500"]),
+    ],
+)
+def test_every_arena_preset_runs_as_the_cli_runs_it(cli: Cli, kw: Dict[str, Any], args: List[str]) -> None:
+    j = cli.json("run", *args, "--json")
+    d = roost.run(**kw).to_dict()
+    for key in IDENTITY + ["controller", "flock"]:
+        assert d.get(key) == j.get(key), key
+    assert set(d) == set(j)

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use roost_core::{Experiment, Profile, RunResult, Scenario, ScenarioError};
 
-use crate::scenario::{parse_scenario, read_scenario, set_parameter};
+use crate::scenario::{parse_scenario, read_scenario, set_parameter, ArenaPreset};
 
 /// Where a run's scenario comes from when it is not a paper preset.
 #[derive(Clone, Debug, PartialEq)]
@@ -21,12 +21,14 @@ pub enum ScenarioSource {
 
 /// The options that define one run's scenario. Every field is optional;
 /// what is left out takes the default of `roost run` (arena I, 20 robots,
-/// rho_I = 0, profile paper, 100,000 ticks sampled every 100) or, with a
-/// scenario file, the file's value.
+/// rho_I = 0, profile paper, 100,000 ticks sampled every 100; the
+/// flocking presets: 10 robots, rho_I = 1, 3,000 ticks sampled every 10)
+/// or, with a scenario file, the file's value.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RunOptions {
-    /// The paper's experiment: 1, 2 or 3. Not with `scenario`.
-    pub arena: Option<u8>,
+    /// A preset arena (the paper's I, II, III, best-of-n, flocking,
+    /// conflict-θ: [`ArenaPreset`]). Not with `scenario`.
+    pub arena: Option<ArenaPreset>,
     /// A scenario file or its text; the options below then override it.
     pub scenario: Option<ScenarioSource>,
     /// Swarm size N. With a preset, the arena is sized for it.
@@ -60,7 +62,7 @@ impl RunOptions {
                 if let Some(a) = self.arena {
                     return Err(invalid(
                         "arena",
-                        a,
+                        a.name(),
                         "no arena with a scenario (the scenario sets its arena)",
                     ));
                 }
@@ -77,22 +79,29 @@ impl RunOptions {
                 }
             }
             None => {
-                let arena = self.arena.unwrap_or(1);
-                let experiment = Experiment::from_number(arena)
-                    .ok_or_else(|| invalid("arena", arena, "1, 2 or 3 (experiments I, II, III)"))?;
-                let robots = self.robots.unwrap_or(20);
+                let preset = self.arena.unwrap_or(ArenaPreset::Paper(Experiment::I));
+                // flocking.argos's swarm: ten robots, every one sensing the light.
+                let flocking = matches!(preset, ArenaPreset::Flocking | ArenaPreset::Conflict(_));
+                let robots = self.robots.unwrap_or(if flocking { 10 } else { 20 });
                 if robots == 0 {
                     // Before the preset, whose arena would have radius 0.
                     return Err(invalid("robots", 0, "at least 1 robot"));
                 }
+                let informed = self.informed.unwrap_or(if flocking { 1.0 } else { 0.0 });
                 let profile = self.profile.unwrap_or(Profile::Paper);
-                Scenario::preset(experiment, robots, 0.0, profile)?
+                // The conflict splits its informed robots into groups as
+                // it is built: it needs rho_I now.
+                if !(0.0..=1.0).contains(&informed) {
+                    return Err(invalid("informed", informed, "a proportion in [0, 1]"));
+                }
+                preset.scenario(robots, informed, profile)?
             }
         };
         if let Some(n) = self.robots {
             scenario.robots = n;
         }
-        if let Some(rho) = self.informed {
+        // A preset was built with rho_I (the conflict's groups hold it).
+        if let (Some(rho), Some(_)) = (self.informed, &self.scenario) {
             scenario.informed = rho;
         }
         if let Some(t) = self.ticks {
@@ -252,7 +261,7 @@ mod tests {
     #[test]
     fn options_and_overrides_apply_in_order() {
         let opts = RunOptions {
-            arena: Some(3),
+            arena: Some(ArenaPreset::Paper(Experiment::III)),
             robots: Some(50),
             informed: Some(0.2),
             profile: Some(Profile::Argos2018),
@@ -278,6 +287,26 @@ mod tests {
     }
 
     #[test]
+    fn the_flocking_presets_default_to_flocking_argos_swarm() {
+        let s = RunOptions {
+            arena: Some(ArenaPreset::Flocking),
+            ..RunOptions::default()
+        }
+        .scenario()
+        .unwrap();
+        assert_eq!(s, Scenario::flocking(10, 1.0).unwrap());
+        let s = RunOptions {
+            arena: Some(ArenaPreset::Conflict(90)),
+            robots: Some(50),
+            informed: Some(0.4),
+            ..RunOptions::default()
+        }
+        .scenario()
+        .unwrap();
+        assert_eq!(s, Scenario::flocking_conflict(50, 0.4, 90.0).unwrap());
+    }
+
+    #[test]
     fn bad_options_name_the_field() {
         let err = |o: RunOptions| o.scenario().unwrap_err().to_string();
         let e = err(RunOptions {
@@ -285,11 +314,13 @@ mod tests {
             ..RunOptions::default()
         });
         assert_eq!(e, "robots = 0: expected at least 1 robot");
+        // rho_I is checked before the conflict splits it into groups.
         let e = err(RunOptions {
-            arena: Some(4),
+            arena: Some(ArenaPreset::Conflict(60)),
+            informed: Some(1.5),
             ..RunOptions::default()
         });
-        assert!(e.starts_with("arena = 4: expected 1, 2 or 3"), "{e}");
+        assert_eq!(e, "informed = 1.5: expected a proportion in [0, 1]");
         let e = err(RunOptions {
             informed: Some(1.5),
             ..RunOptions::default()
@@ -297,10 +328,10 @@ mod tests {
         assert_eq!(e, "informed = 1.5: expected a proportion in [0, 1]");
         let e = err(RunOptions {
             scenario: Some(ScenarioSource::Toml("version = 1\n".into())),
-            arena: Some(1),
+            arena: Some(ArenaPreset::Paper(Experiment::I)),
             ..RunOptions::default()
         });
-        assert!(e.starts_with("arena = 1: expected no arena"), "{e}");
+        assert!(e.starts_with("arena = I: expected no arena"), "{e}");
         let e = err(RunOptions {
             overrides: vec![parse_override("controller.nope=1").unwrap()],
             ..RunOptions::default()

@@ -405,33 +405,37 @@ pub enum ArenaPreset {
 }
 
 impl ArenaPreset {
-    /// Reads "I", "II", "III", 1, 2, 3 or "best-of-n" (2 ≤ n ≤ 6).
+    /// Reads "I", "II", "III", 1, 2, 3, "best-of-n" (2 ≤ n ≤ 6),
+    /// "flocking" or "conflict-θ" (θ whole degrees, 0 to 180).
     pub fn parse(v: &toml::Value) -> Option<ArenaPreset> {
-        let paper = |n: i64| {
-            u8::try_from(n)
+        match v {
+            toml::Value::Integer(i) => u8::try_from(*i)
                 .ok()
                 .and_then(Experiment::from_number)
-                .map(ArenaPreset::Paper)
-        };
-        match v {
-            toml::Value::Integer(i) => paper(*i),
-            toml::Value::String(s) => match s.as_str() {
-                "I" | "1" => paper(1),
-                "II" | "2" => paper(2),
-                "III" | "3" => paper(3),
-                "flocking" => Some(ArenaPreset::Flocking),
-                other if other.starts_with("conflict-") => {
-                    let theta: u8 = other.strip_prefix("conflict-")?.parse().ok()?;
-                    (theta <= 180).then_some(ArenaPreset::Conflict(theta))
-                }
-                other => {
-                    let n: u8 = other.strip_prefix("best-of-")?.parse().ok()?;
-                    (2..=roost_core::scenario::MAX_BEST_OF as u8)
-                        .contains(&n)
-                        .then_some(ArenaPreset::BestOf(n))
-                }
-            },
+                .map(ArenaPreset::Paper),
+            toml::Value::String(s) => ArenaPreset::from_name(s),
             _ => None,
+        }
+    }
+
+    /// [`ArenaPreset::parse`] of a name ("1" for arena I too).
+    pub fn from_name(name: &str) -> Option<ArenaPreset> {
+        let paper = |n: u8| Experiment::from_number(n).map(ArenaPreset::Paper);
+        match name {
+            "I" | "1" => paper(1),
+            "II" | "2" => paper(2),
+            "III" | "3" => paper(3),
+            "flocking" => Some(ArenaPreset::Flocking),
+            other if other.starts_with("conflict-") => {
+                let theta: u8 = other.strip_prefix("conflict-")?.parse().ok()?;
+                (theta <= 180).then_some(ArenaPreset::Conflict(theta))
+            }
+            other => {
+                let n: u8 = other.strip_prefix("best-of-")?.parse().ok()?;
+                (2..=roost_core::scenario::MAX_BEST_OF as u8)
+                    .contains(&n)
+                    .then_some(ArenaPreset::BestOf(n))
+            }
         }
     }
 

@@ -10,6 +10,7 @@ use roost_core::metrics;
 use roost_core::run::{run_observed, RunResult, Stepping};
 use roost_core::{Profile, Scenario};
 use roost_input::run::{parse_override, result_json, RunOptions, ScenarioSource};
+use roost_input::scenario::ArenaPreset;
 use roost_view::record::Recorder;
 
 /// The profiles, as the command line spells them.
@@ -34,9 +35,11 @@ impl From<ProfileArg> for Profile {
 /// What defines the simulated system: a paper preset or a scenario file.
 #[derive(Args, Clone, Debug)]
 pub struct ScenarioArgs {
-    /// The paper's experiment: 1, 2 or 3 (arenas I, II, III with 2, 3, 4 sites).
-    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=3), conflicts_with = "scenario")]
-    pub arena: Option<u8>,
+    /// A preset arena: the paper's 1, 2 or 3 (I, II, III with 2, 3, 4
+    /// sites), best-of-n (n sites of n kinds), flocking (ARGoS's flocking
+    /// example) or conflict-θ (two lights θ degrees apart).
+    #[arg(long, value_parser = parse_arena, conflicts_with = "scenario")]
+    pub arena: Option<ArenaPreset>,
     /// Swarm size N, at most 50,000,000 and what the machine's memory
     /// holds [default: 20].
     #[arg(long, allow_negative_numbers = true)]
@@ -60,6 +63,11 @@ pub struct ScenarioArgs {
     /// controller.a=2.6` (repeatable; the value is TOML, or a plain string).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+}
+
+/// `--arena`'s value, as a plan's `arena` reads it.
+fn parse_arena(text: &str) -> std::result::Result<ArenaPreset, String> {
+    ArenaPreset::from_name(text).ok_or_else(|| format!("expected {}", ArenaPreset::EXPECTED))
 }
 
 impl ScenarioArgs {

@@ -248,3 +248,59 @@ fn a_flocking_study_reports_its_metrics_per_cell() {
         "{csv}"
     );
 }
+
+#[test]
+fn the_arena_flag_takes_every_preset_a_plan_takes() {
+    let json = |args: &[&str]| -> serde_json::Value {
+        let out = roost_cmd(args).output().unwrap();
+        assert!(
+            out.status.success(),
+            "roost {args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    // `--arena flocking` is flocking.argos: ten robots, every one sensing
+    // the light, the bits of scenarios/flocking.toml.
+    let preset = json(&["run", "--arena", "flocking", "--seed", "3", "--json"]);
+    let file = json(&[
+        "run",
+        "--scenario",
+        &repo("scenarios/flocking.toml"),
+        "--seed",
+        "3",
+        "--json",
+    ]);
+    assert_eq!(preset["robots"], 10);
+    // The file's light is seen by all, the preset's by the informed, here
+    // every robot: the same run.
+    for key in ["series", "reach_tick", "centroid", "polarisation"] {
+        assert_eq!(preset["flock"][key], file["flock"][key], "{key}");
+    }
+    // The conflict splits rho_I N = 10 informed robots 6 : 4.
+    let conflict = json(&[
+        "run",
+        "--arena",
+        "conflict-60",
+        "--robots",
+        "20",
+        "--informed",
+        "0.5",
+        "--ticks",
+        "200",
+        "--json",
+    ]);
+    assert_eq!(conflict["flock"]["lights"].as_array().unwrap().len(), 2);
+    let best_of = json(&["run", "--arena", "best-of-3", "--ticks", "200", "--json"]);
+    assert_eq!(best_of["sites"].as_array().unwrap().len(), 3);
+    // A bad one exits 2 listing what is accepted.
+    let out = roost_cmd(&["run", "--arena", "conflict-200"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("--arena") && stderr.contains("\"flocking\", or \"conflict-θ\""),
+        "{stderr}"
+    );
+}
