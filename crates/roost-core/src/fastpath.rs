@@ -163,9 +163,14 @@ impl Default for FastPaths {
 /// robot-tick, so other builds leave it out.
 pub const COUNTING: bool = cfg!(any(test, feature = "counters"));
 
-/// How often each fast path was taken.
+/// The paths a [`Counters`] holds counts of: none in a build that does not
+/// count, so that the per-tick scratch the world moves and merges is small.
+const COUNTED: usize = if COUNTING { ALL_PATHS.len() } else { 0 };
+
+/// How often each fast path was taken (always 0 in a build that does not
+/// count, [`COUNTING`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Counters([u64; ALL_PATHS.len()]);
+pub struct Counters([u64; COUNTED]);
 
 impl Counters {
     /// Counts one use of `path`.
@@ -186,7 +191,11 @@ impl Counters {
 
     /// How often `path` was taken.
     pub fn get(&self, path: FastPath) -> u64 {
-        self.0[path as usize]
+        if COUNTING {
+            self.0[path as usize]
+        } else {
+            0
+        }
     }
 
     /// Adds another set of counts.
