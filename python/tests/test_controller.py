@@ -8,6 +8,7 @@ from __future__ import annotations
 import pathlib
 import re
 import sqlite3
+import sys
 
 import numpy as np
 import pytest
@@ -98,6 +99,12 @@ def test_observations_carry_the_declared_sensors_only() -> None:
         (lambda o: [[0.0, 0.0]] * len(o["informed"]), "wheels", "a list: expected a numpy float64 array"),
         (lambda o: 1 / 0, "__call__", "raised ZeroDivisionError"),
         (lambda o: (np.zeros((len(o["informed"]), 2)), np.ones(3, dtype=bool)), "resting", "shape [3]"),
+        (lambda o: np.full((len(o["informed"]), 2), 0.2), "wheels", "row 0 = (0.2, 0.2) m/s: expected wheel speeds whose mean is at most the cruise speed"),
+        (lambda o: {"wheels": np.zeros((len(o["informed"]), 2)), "led": 1}, "reply", "a dict with key 'led': expected the keys wheels, resting and leds"),
+        (lambda o: {"resting": np.zeros(len(o["informed"]), dtype=bool)}, "reply", "a dict without `wheels`"),
+        (lambda o: {"wheels": np.zeros((len(o["informed"]), 2)), "leds": [1, 2]}, "leds", "2 entries: expected 12, one per robot"),
+        (lambda o: {"wheels": np.zeros((len(o["informed"]), 2)), "leds": [7] * len(o["informed"])}, "leds", "row 0 = 7: expected an index in roost.LED_COLOURS, 0 to 5"),
+        (lambda o: {"wheels": np.zeros((len(o["informed"]), 2)), "leds": "red"}, "leds", "a str: expected 12 integers"),
     ],
 )
 def test_a_bad_reply_is_a_value_error_naming_controller_and_field(reply, field, words) -> None:
@@ -184,62 +191,22 @@ def test_ctrl_c_during_a_python_controller_raises_keyboard_interrupt() -> None:
 
 
 FLOCKING = ROOT / "scenarios" / "flocking.toml"
+sys.path.insert(0, str(ROOT / "examples"))
+from flock import Flock  # noqa: E402
 
 
-class Flock:
-    """ARGoS's foot-bot flocking example (docs/MODEL.md §10.3) in numpy:
-    the light vector, the Lennard-Jones pull of the red LEDs it sees, and
-    the hard, soft and no-turn wheel logic; every robot lights red."""
-
-    name = "flock"
-    sensors = ("light", "camera")
-    params = {"camera_aperture": 80.0}
-
+class RecordingFlock(Flock):
     def __init__(self) -> None:
-        self.hard, self.soft, self.none = np.radians([90.0, 70.0, 10.0])
-        self.turning = None  # 0 none, 1 soft, 2 hard
+        super().__init__()
         self.seen: list = []
 
     def __call__(self, obs):
-        n = len(obs["informed"])
-        if self.turning is None:
-            self.turning = np.zeros(n, dtype=int)
         self.seen.append(obs)
-        angles = np.pi / 24 + np.arange(24) * np.pi / 12
-        lx, ly = obs["light"] @ np.cos(angles), obs["light"] @ np.sin(angles)
-        norm = np.hypot(lx, ly)
-        scale = np.where(norm > 0, 0.25 * 10.0 / np.where(norm > 0, norm, 1.0), 0.0)
-        lx, ly = lx * scale, ly * scale
-        d = obs["blob_distance"] * 100.0
-        near = (obs["blob_colour"] == roost.LED_COLOURS.index("red")) & (d < 75.0 * 1.8)
-        x = (75.0 / d[near]) ** 2
-        f = -1000.0 / d[near] * (x * x - x)
-        who, a = obs["blob_robot"][near], obs["blob_angle"][near]
-        fx = np.bincount(who, f * np.cos(a), n)
-        fy = np.bincount(who, f * np.sin(a), n)
-        count = np.maximum(np.bincount(who, minlength=n), 1)
-        fx, fy = fx / count, fy / count
-        flen = np.hypot(fx, fy)
-        cap = np.where(flen > 10.0, 10.0 / np.where(flen > 0, flen, 1.0), 1.0)
-        vx, vy = lx + fx * cap, ly + fy * cap
-        angle = np.arctan2(vy, vx)
-        base = np.minimum(np.hypot(vx, vy), 10.0)
-        off = np.abs(angle)
-        mode = self.turning
-        mode = np.where((mode == 2) & (off <= self.soft), 1, mode)
-        mode = np.where((mode == 1) & (off > self.hard), 2, np.where((mode == 1) & (off <= self.none), 0, mode))
-        mode = np.where((mode == 0) & (off > self.hard), 2, np.where((mode == 0) & (off > self.none), 1, mode))
-        self.turning = mode
-        factor = (self.hard - off) / self.hard
-        s1 = np.select([mode == 0, mode == 1], [base, base * factor], -10.0)
-        s2 = np.select([mode == 0, mode == 1], [base, base * (2.0 - factor)], 10.0)
-        left = np.where(angle > 0, s1, s2) / 100.0
-        right = np.where(angle > 0, s2, s1) / 100.0
-        return {"wheels": np.column_stack([left, right]), "leds": np.full(n, roost.LED_COLOURS.index("red"))}
+        return super().__call__(obs)
 
 
 def test_a_python_flocking_controller_sees_lights_and_leds_and_reaches_the_light() -> None:
-    c = Flock()
+    c = RecordingFlock()
     w = roost.World(scenario=str(FLOCKING), seed=3, controller=c)
     p0, h0 = w.positions, w.headings
     w.step(1)
@@ -283,25 +250,6 @@ def test_a_python_flocking_controller_sees_lights_and_leds_and_reaches_the_light
     assert python.flock["reach_tick"] is not None
     assert abs(python.flock["reach_tick"] - built_in.flock["reach_tick"]) <= 0.1 * built_in.flock["reach_tick"]
     assert python.flock["lights"][0]["distance"] < 0.5
-
-
-@pytest.mark.parametrize(
-    "reply, field, words",
-    [
-        (lambda o: np.full((len(o["informed"]), 2), 0.2), "wheels", "row 0 = (0.2, 0.2) m/s: expected wheel speeds whose mean is at most the cruise speed"),
-        (lambda o: {"wheels": np.zeros((len(o["informed"]), 2)), "led": 1}, "reply", "a dict with key 'led': expected the keys wheels, resting and leds"),
-        (lambda o: {"resting": np.zeros(len(o["informed"]), dtype=bool)}, "reply", "a dict without `wheels`"),
-        (lambda o: {"wheels": np.zeros((len(o["informed"]), 2)), "leds": [1, 2]}, "leds", "2 entries: expected 12, one per robot"),
-        (lambda o: {"wheels": np.zeros((len(o["informed"]), 2)), "leds": [7] * len(o["informed"])}, "leds", "row 0 = 7: expected an index in roost.LED_COLOURS, 0 to 5"),
-        (lambda o: {"wheels": np.zeros((len(o["informed"]), 2)), "leds": "red"}, "leds", "a str: expected 12 integers"),
-    ],
-)
-def test_a_bad_wheels_or_leds_reply_names_the_field(reply, field, words) -> None:
-    with pytest.raises(ValueError) as e:
-        roost.run(arena=1, robots=12, ticks=50, controller=Forward(reply))
-    msg = str(e.value)
-    assert msg.startswith(f"controller python:forward: {field}: "), msg
-    assert words in msg, msg
 
 
 def test_any_wheel_speeds_within_cruise_drive_a_python_robot() -> None:

@@ -1,5 +1,6 @@
 """Robot-ticks per second of a Python controller against the built-in
-aggregation controller, for N = 100 and N = 10,000 (README, performance).
+aggregation and flocking controllers, for N = 100 and N = 10,000 (README,
+performance).
 
     pip install ./python            # the release build
     python3 scripts/bench/python-controller.py
@@ -7,13 +8,20 @@ aggregation controller, for N = 100 and N = 10,000 (README, performance).
 Three rows per N: the built-in controller (`roost.run`), a vectorised
 Python controller (`Settle` of docs/guide/controllers.md), and a Python
 controller that returns a constant array (the cost of the crossing and of
-the observations alone). Each is the best of three runs, on one thread.
+the observations alone). Then two rows per N for flocking: the built-in
+controller and `Flock` (examples/flock.py), on the flocking preset. Each is
+the best of three runs, on one thread.
 """
 
+import pathlib
+import sys
 import time
 
 import numpy as np
 import roost
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "examples"))
+from flock import Flock  # noqa: E402
 
 
 class Settle:
@@ -43,11 +51,11 @@ class Constant:
         return self.reply
 
 
-def rate(robots, ticks, controller):
+def rate(robots, ticks, controller, arena=1):
     best = 0.0
     for seed in (1, 2, 3):
         start = time.perf_counter()
-        roost.run(arena=1, robots=robots, ticks=ticks, seed=seed, threads=1, controller=controller)
+        roost.run(arena=arena, robots=robots, ticks=ticks, seed=seed, threads=1, controller=controller)
         best = max(best, robots * ticks / (time.perf_counter() - start))
     return best
 
@@ -56,4 +64,10 @@ for robots, ticks in ((100, 20_000), (10_000, 200)):
     builtin = rate(robots, ticks, None)
     for label, c in (("built-in aggregation", None), ("Python Settle", Settle()), ("Python constant", Constant())):
         r = builtin if c is None else rate(robots, ticks, c)
+        print(f"N = {robots:>6}  {label:<22} {r:10.3e} robot-ticks/s  ({builtin / r:5.1f}× slower than built-in)")
+
+for robots, ticks in ((100, 3_000), (10_000, 30)):
+    builtin = rate(robots, ticks, None, "flocking")
+    for label, c in (("built-in flocking", None), ("Python Flock", Flock())):
+        r = builtin if c is None else rate(robots, ticks, c, "flocking")
         print(f"N = {robots:>6}  {label:<22} {r:10.3e} robot-ticks/s  ({builtin / r:5.1f}× slower than built-in)")

@@ -8,24 +8,27 @@ fn repo(path: &str) -> String {
     format!("{}/../../{path}", env!("CARGO_MANIFEST_DIR"))
 }
 
+/// The JSON of a `roost` command that must succeed.
+fn json(args: &[&str]) -> serde_json::Value {
+    let out = roost_cmd(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "roost {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
 #[test]
 fn the_flocking_preset_runs_and_reaches_the_light() {
-    let out = roost_cmd(&[
+    let json = json(&[
         "run",
         "--scenario",
         &repo("scenarios/flocking.toml"),
         "--seed",
         "3",
         "--json",
-    ])
-    .output()
-    .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    ]);
     let flock = &json["flock"];
     assert_eq!(json["controller"]["name"], "flocking");
     // flocking.argos's ten robots reach the light in 200 to 250 s in
@@ -251,15 +254,6 @@ fn a_flocking_study_reports_its_metrics_per_cell() {
 
 #[test]
 fn the_arena_flag_takes_every_preset_a_plan_takes() {
-    let json = |args: &[&str]| -> serde_json::Value {
-        let out = roost_cmd(args).output().unwrap();
-        assert!(
-            out.status.success(),
-            "roost {args:?}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        serde_json::from_slice(&out.stdout).unwrap()
-    };
     // `--arena flocking` is flocking.argos: ten robots, every one sensing
     // the light, the bits of scenarios/flocking.toml.
     let preset = json(&["run", "--arena", "flocking", "--seed", "3", "--json"]);
