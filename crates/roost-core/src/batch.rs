@@ -166,7 +166,7 @@ impl<C: Controller> World<C> {
                 row_of[id as usize] = row as u32;
             }
         }
-        let mut blobs = Vec::new();
+        let (mut blobs, mut keys) = (Vec::new(), Vec::new());
         let accepts = self.accepts();
         let kinds = self.site_kinds();
         let view = self.view();
@@ -201,7 +201,7 @@ impl<C: Controller> World<C> {
             }
             if sensors.contains(Sensors::CAMERA) {
                 if view.fast(FastPath::CameraGrid) {
-                    view.blobs(i, camera_half_range, &mut blobs);
+                    view.blobs(i, camera_half_range, &mut blobs, &mut keys);
                 } else {
                     blobs = view.blobs_reference(i, camera_half_range);
                 }

@@ -524,7 +524,7 @@ impl<C: Controller> Io<'_, '_, C> {
             Source::World { view, i, near, .. } => {
                 if view.fast(crate::fastpath::FastPath::CameraGrid) {
                     near.counters.hit(crate::fastpath::FastPath::CameraGrid);
-                    view.blobs(*i, half_range, &mut near.blobs);
+                    view.blobs(*i, half_range, &mut near.blobs, &mut near.blob_keys);
                 } else {
                     near.blobs = view.blobs_reference(*i, half_range);
                 }

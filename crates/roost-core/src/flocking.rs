@@ -72,6 +72,9 @@ pub struct Flocking {
     half_range: f64,
     beacon: Led,
     follows: Led,
+    /// (cos, sin) of each light sensor's angle: the same libm values a
+    /// step would compute, computed once.
+    light_directions: [(f64, f64); LIGHT_SENSORS],
 }
 
 impl Flocking {
@@ -140,6 +143,10 @@ impl Flocking {
             half_range: ground_half_range(aperture.to_radians()),
             beacon: colour("beacon")?,
             follows: colour("follows")?,
+            light_directions: std::array::from_fn(|k| {
+                let a = sensor_angle(k);
+                (libm::cos(a), libm::sin(a))
+            }),
         })
     }
 
@@ -154,10 +161,9 @@ impl Flocking {
     /// quarter of the top speed long (zero if none reads).
     fn to_light(&self, readings: &[f64; LIGHT_SENSORS]) -> (f64, f64) {
         let (mut x, mut y) = (0.0, 0.0);
-        for (k, &v) in readings.iter().enumerate() {
-            let a = sensor_angle(k);
-            x += v * libm::cos(a);
-            y += v * libm::sin(a);
+        for (&v, &(cos, sin)) in readings.iter().zip(&self.light_directions) {
+            x += v * cos;
+            y += v * sin;
         }
         let len = (x * x + y * y).sqrt();
         if len > 0.0 {

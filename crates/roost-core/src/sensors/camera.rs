@@ -101,36 +101,51 @@ pub fn ground_half_range(aperture: f64) -> f64 {
 }
 
 impl View<'_> {
-    /// The blob robot i's camera sees of robot j's beacon, if any.
+    /// Whether robot i's camera sees robot j's beacon.
     #[inline]
-    fn blob(&self, i: usize, j: usize, half_range: f64, theta: f64) -> Option<Blob> {
-        let colour = self.optics.beacons[j];
-        if j == i || colour == Led::Off {
-            return None;
-        }
+    fn sees(&self, i: usize, j: usize, half_range: f64) -> bool {
         let (dx, dy) = (self.x[j] - self.x[i], self.y[j] - self.y[i]);
-        if dx.abs() >= half_range || dy.abs() >= half_range {
-            return None;
-        }
-        Some(Blob {
+        j != i
+            && self.optics.beacons[j] != Led::Off
+            && dx.abs() < half_range
+            && dy.abs() < half_range
+    }
+
+    /// The blob of robot j's beacon in robot i's camera, its heading
+    /// `theta`.
+    #[inline]
+    fn blob_of(&self, i: usize, j: usize, theta: f64) -> Blob {
+        let (dx, dy) = (self.x[j] - self.x[i], self.y[j] - self.y[i]);
+        Blob {
             robot: self.ids[j],
-            colour,
+            colour: self.optics.beacons[j],
             distance: (dx * dx + dy * dy).sqrt(),
             angle: super::light::signed(libm::atan2(dy, dx) - theta),
-        })
+        }
     }
 
     /// The blobs robot i's camera sees with ground half range
-    /// `half_range` (m), in identity order, into `out`.
-    pub fn blobs(&self, i: usize, half_range: f64, out: &mut Vec<Blob>) {
+    /// `half_range` (m), in identity order, into `out`; `keys` is scratch.
+    /// The robots seen are put in order as (identity, slot) pairs, a
+    /// quarter of a blob's size: sorting the blobs themselves was 14 % of a
+    /// flocking step (callgrind).
+    pub fn blobs(&self, i: usize, half_range: f64, out: &mut Vec<Blob>, keys: &mut Vec<u64>) {
         out.clear();
-        let theta = libm::atan2(self.hy[i], self.hx[i]);
+        keys.clear();
         self.grid
             .for_each_near(self.x[i], self.y[i], half_range, |j| {
-                out.extend(self.blob(i, j as usize, half_range, theta));
+                let j = j as usize;
+                if self.sees(i, j, half_range) {
+                    keys.push(u64::from(self.ids[j]) << 32 | j as u64);
+                }
                 true
             });
-        out.sort_unstable_by_key(|b| b.robot);
+        keys.sort_unstable();
+        let theta = libm::atan2(self.hy[i], self.hx[i]);
+        out.extend(
+            keys.iter()
+                .map(|&k| self.blob_of(i, (k & 0xffff_ffff) as usize, theta)),
+        );
     }
 
     /// The blobs by brute force: every robot, each ray tested against every
@@ -141,7 +156,8 @@ impl View<'_> {
         let n = self.x.len();
         let camera = (self.x[i], self.y[i]);
         let mut out: Vec<Blob> = (0..n)
-            .filter_map(|j| self.blob(i, j, half_range, theta).map(|b| (j, b)))
+            .filter(|&j| self.sees(i, j, half_range))
+            .map(|j| (j, self.blob_of(i, j, theta)))
             .filter(|&(j, _)| {
                 !(0..n).any(|k| {
                     k != i
@@ -189,7 +205,7 @@ mod tests {
         )
         .with_beacons(vec![Led::Red, Led::Red, Led::Red, Led::Off]);
         let mut out = Vec::new();
-        f.view().blobs(0, h, &mut out);
+        f.view().blobs(0, h, &mut out, &mut Vec::new());
         assert_eq!(out.len(), 1, "{out:?}");
         assert_eq!(out[0].robot, 1);
         assert!((out[0].distance - 1.5 * 2f64.sqrt()).abs() < 1e-12);
@@ -205,7 +221,7 @@ mod tests {
         )
         .with_beacons(vec![Led::Red, Led::Green, Led::Red]);
         let mut out = Vec::new();
-        f.view().blobs(0, 1.6, &mut out);
+        f.view().blobs(0, 1.6, &mut out, &mut Vec::new());
         assert_eq!(out.iter().map(|b| b.robot).collect::<Vec<_>>(), [1, 2]);
         assert_eq!(out[0].colour, Led::Green);
         assert!((out[0].angle + PI / 2.0).abs() < 1e-12);
@@ -231,7 +247,7 @@ mod tests {
             let mut out = Vec::new();
             for i in 0..60 {
                 for h in [0.3, 0.794, 1.637] {
-                    v.blobs(i, h, &mut out);
+                    v.blobs(i, h, &mut out, &mut Vec::new());
                     assert_eq!(
                         out,
                         v.blobs_reference(i, h),

@@ -212,6 +212,8 @@ pub struct Near {
     pub fault: Option<(usize, crate::control::Misstep)>,
     /// The blobs of the last camera read.
     pub blobs: Vec<camera::Blob>,
+    /// Scratch of [`View::blobs`].
+    pub blob_keys: Vec<u64>,
 }
 
 impl Near {
