@@ -36,8 +36,13 @@ pub struct PyController {
 }
 
 /// The camera aperture, degrees, without a `camera_aperture` parameter:
-/// flocking.argos's.
-const DEFAULT_APERTURE: f64 = 80.0;
+/// the flocking controller's (flocking.argos's).
+fn default_aperture() -> f64 {
+    roost_core::flocking::PARAMS
+        .iter()
+        .find(|(name, _)| *name == "camera_aperture")
+        .map_or(80.0, |&(_, degrees)| degrees)
+}
 
 fn bad(field: &str, value: String, expected: &str) -> PyErr {
     PyValueError::new_err(format!("controller.{field} = {value}: expected {expected}"))
@@ -126,7 +131,7 @@ impl PyController {
         let spec = ControllerSpec::new(&full, params);
         spec.validate().map_err(crate::scenario_err)?;
         let aperture = match spec.params.iter().find(|p| p.name == "camera_aperture") {
-            None => DEFAULT_APERTURE,
+            None => default_aperture(),
             Some(p) => match p.value {
                 ParamValue::Number(a) if a > 0.0 && a <= 89.0 => a,
                 ref v => {

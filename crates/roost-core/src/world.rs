@@ -1313,8 +1313,9 @@ impl Actuation {
         }
         *broadcast = state;
         let PoseMut { x, y, hx, hy } = pose;
-        // Without the wheels actuator the tick loop has no call to make
-        // (callgrind: 3 % of an aggregated run with it).
+        // Without the wheels actuator the tick loop has no call to make: a
+        // call's saved registers cost the named motions' loop more than
+        // the call itself (docs/PERFORMANCE.md).
         let speeds = C::WHEELS.then_some(slot.speeds);
         if wheels::actuate(&self.drive, slot.motion, speeds, x, y, hx, hy) {
             physics::clamp_to_wall(x, y, self.wall_limit);

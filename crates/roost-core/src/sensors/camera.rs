@@ -126,9 +126,9 @@ impl View<'_> {
 
     /// The blobs robot i's camera sees with ground half range
     /// `half_range` (m), in identity order, into `out`; `keys` is scratch.
-    /// The robots seen are put in order as (identity, slot) pairs, a
-    /// quarter of a blob's size: sorting the blobs themselves was 14 % of a
-    /// flocking step (callgrind).
+    /// The robots seen are put in order as (identity, slot) keys, a third
+    /// of a blob's size, and their blobs made in that order: sorting the
+    /// blobs themselves cost more (docs/PERFORMANCE.md).
     pub fn blobs(&self, i: usize, half_range: f64, out: &mut Vec<Blob>, keys: &mut Vec<u64>) {
         out.clear();
         keys.clear();
