@@ -21,7 +21,7 @@ use crate::error::ScenarioError;
 use crate::rng::Pcg32;
 use crate::scenario::Scenario;
 use crate::sensors::camera::{ground_half_range, Led};
-use crate::sensors::light::{sensor_angle, LIGHT_SENSORS};
+use crate::sensors::light::{sensor_directions, LIGHT_SENSORS};
 use crate::state::{Motion, State};
 
 /// The name scenario files give it.
@@ -72,9 +72,6 @@ pub struct Flocking {
     half_range: f64,
     beacon: Led,
     follows: Led,
-    /// (cos, sin) of each light sensor's angle: the same libm values a
-    /// step would compute, computed once.
-    light_directions: [(f64, f64); LIGHT_SENSORS],
 }
 
 impl Flocking {
@@ -143,10 +140,6 @@ impl Flocking {
             half_range: ground_half_range(aperture.to_radians()),
             beacon: colour("beacon")?,
             follows: colour("follows")?,
-            light_directions: std::array::from_fn(|k| {
-                let a = sensor_angle(k);
-                (libm::cos(a), libm::sin(a))
-            }),
         })
     }
 
@@ -161,7 +154,7 @@ impl Flocking {
     /// quarter of the top speed long (zero if none reads).
     fn to_light(&self, readings: &[f64; LIGHT_SENSORS]) -> (f64, f64) {
         let (mut x, mut y) = (0.0, 0.0);
-        for (&v, &(cos, sin)) in readings.iter().zip(&self.light_directions) {
+        for (&v, &(cos, sin)) in readings.iter().zip(sensor_directions()) {
             x += v * cos;
             y += v * sin;
         }

@@ -35,6 +35,19 @@ pub fn sensor_angle(k: usize) -> f64 {
     signed(PI / 24.0 + k as f64 * PI / 12.0)
 }
 
+/// (cos, sin) of each sensor's angle, as libm computes them, computed once:
+/// a controller summing its readings as vectors needs them every step.
+pub fn sensor_directions() -> &'static [(f64, f64); LIGHT_SENSORS] {
+    static DIRECTIONS: std::sync::OnceLock<[(f64, f64); LIGHT_SENSORS]> =
+        std::sync::OnceLock::new();
+    DIRECTIONS.get_or_init(|| {
+        std::array::from_fn(|k| {
+            let a = sensor_angle(k);
+            (libm::cos(a), libm::sin(a))
+        })
+    })
+}
+
 /// An angle wrapped into [−π, π], as ARGoS's `SignedNormalize`.
 #[inline]
 pub fn signed(mut a: f64) -> f64 {
