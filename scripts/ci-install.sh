@@ -5,9 +5,11 @@
 # present.
 set -euo pipefail
 need=()
-# Slurm (one-machine cluster for the sweep round trip), Chromium (viewer e2e).
+# Slurm (one-machine cluster for the sweep round trip), Chromium (viewer e2e),
+# valgrind (the instruction-count budget, scripts/check-instructions.py).
 { command -v slurmctld || [ -x /usr/sbin/slurmctld ]; } >/dev/null || need+=(slurmctld slurmd slurm-client munge)
 command -v chromium >/dev/null || need+=(chromium)
+command -v valgrind >/dev/null || need+=(valgrind)
 # Python 3 with pip, for the Python package (Debian's python3 comes without).
 python3 -m pip --version >/dev/null 2>&1 || need+=(python3-pip)
 if [ ${#need[@]} -gt 0 ]; then
