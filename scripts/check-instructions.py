@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """The performance regression check: instruction counts of the four
-benchmark runs of docs/PERFORMANCE.md against a committed budget.
+benchmark runs of docs/PERFORMANCE.md, and of a flocking run, against a
+committed budget.
 
     scripts/check-instructions.py            # build, count, compare (CI)
     scripts/check-instructions.py --update   # write the counts as the new budget
@@ -37,6 +38,7 @@ RUNS = [
     ("aggregated", "argos-2018"),
     ("walking", "paper"),
     ("walking", "argos-2018"),
+    ("flocking", "paper"),
 ]
 TOLERANCE = 0.03
 
