@@ -29,26 +29,10 @@ const CONDITIONS: [(&str, Experiment, f64); 7] = [
 /// roost's runs of a scenario, seeds 1..=runs, on two threads.
 fn roost_runs(scenario: &Scenario, runs: u64) -> Vec<Outcome> {
     let seeds: Vec<u64> = (1..=runs).collect();
-    let mut out: Vec<(u64, Outcome)> = std::thread::scope(|s| {
-        let halves: Vec<_> = seeds
-            .chunks(seeds.len().div_ceil(2))
-            .map(|chunk| {
-                s.spawn(move || {
-                    chunk
-                        .iter()
-                        .map(|&seed| {
-                            let r = roost_core::run(scenario, seed).unwrap();
-                            let o = Outcome::new(r.phi_b, r.phi_w, r.first_tick_over_90, r.robots);
-                            (seed, o)
-                        })
-                        .collect::<Vec<_>>()
-                })
-            })
-            .collect();
-        halves.into_iter().flat_map(|h| h.join().unwrap()).collect()
-    });
-    out.sort_by_key(|(seed, _)| *seed);
-    out.into_iter().map(|(_, o)| o).collect()
+    roost_testkit::on_two_threads(&seeds, |seed| {
+        let r = roost_core::run(scenario, seed).unwrap();
+        Outcome::new(r.phi_b, r.phi_w, r.first_tick_over_90, r.robots)
+    })
 }
 
 /// Every condition, roost's scenario changed by `change`, against its

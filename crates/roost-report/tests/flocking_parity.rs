@@ -15,35 +15,23 @@ use roost_report::flock_compare::{
     flock_setup_difference, flock_table, FlockComparison, FlockOutcome, FlockReference,
 };
 
+/// roost's runs of a scenario, seeds 1..=runs, on two threads, and their
+/// mean stepping time, s.
 fn roost_runs(scenario: &Scenario, runs: u64) -> (Vec<FlockOutcome>, f64) {
     let seeds: Vec<u64> = (1..=runs).collect();
-    let mut out: Vec<(u64, FlockOutcome, f64)> = std::thread::scope(|s| {
-        let halves: Vec<_> = seeds
-            .chunks(seeds.len().div_ceil(2))
-            .map(|chunk| {
-                s.spawn(move || {
-                    chunk
-                        .iter()
-                        .map(|&seed| {
-                            let r = roost_core::run(scenario, seed).unwrap();
-                            let f = r.flock.as_ref().expect("a run with a light");
-                            let last = f.last().unwrap();
-                            let o = FlockOutcome {
-                                reach_tick: f.reach_tick,
-                                polarisation: last.polarisation,
-                                cohesion: last.cohesion,
-                            };
-                            (seed, o, r.wall_seconds)
-                        })
-                        .collect::<Vec<_>>()
-                })
-            })
-            .collect();
-        halves.into_iter().flat_map(|h| h.join().unwrap()).collect()
+    let out = roost_testkit::on_two_threads(&seeds, |seed| {
+        let r = roost_core::run(scenario, seed).unwrap();
+        let f = r.flock.as_ref().expect("a run with a light");
+        let last = f.last().unwrap();
+        let o = FlockOutcome {
+            reach_tick: f.reach_tick,
+            polarisation: last.polarisation,
+            cohesion: last.cohesion,
+        };
+        (o, r.wall_seconds)
     });
-    out.sort_by_key(|(seed, _, _)| *seed);
-    let seconds = out.iter().map(|o| o.2).sum::<f64>() / out.len() as f64;
-    (out.into_iter().map(|(_, o, _)| o).collect(), seconds)
+    let seconds = out.iter().map(|o| o.1).sum::<f64>() / out.len() as f64;
+    (out.into_iter().map(|(o, _)| o).collect(), seconds)
 }
 
 /// roost's runs of each of `conditions` (N, runs), its scenario changed

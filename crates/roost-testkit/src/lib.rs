@@ -1,7 +1,9 @@
 //! Test support shared by the fuzz suites of roost-input, roost-store and
-//! roost-view (a dev-dependency only; never part of a build of roost): a
-//! counting allocator that measures the peak bytes one call holds, and the
-//! proptest configuration: fixed seeds in CI, a long mode, the seed printed.
+//! roost-view and by roost-report's parity tests (a dev-dependency only;
+//! never part of a build of roost): a counting allocator that measures the
+//! peak bytes one call holds, the proptest configuration (fixed seeds in
+//! CI, a long mode, the seed printed), and runs of many seeds on two
+//! threads.
 //!
 //! A test binary installs the allocator itself:
 //!
@@ -125,4 +127,22 @@ pub fn config(default: u32) -> Config {
         failure_persistence: None,
         ..Config::default()
     }
+}
+
+// ---------- many seeds on the machine's two cores ----------
+
+/// `run(seed)` for every seed, on two threads (each a half of the seeds),
+/// the results in the order of `seeds`.
+pub fn on_two_threads<T: Send>(seeds: &[u64], run: impl Fn(u64) -> T + Sync) -> Vec<T> {
+    let run = &run;
+    std::thread::scope(|s| {
+        let halves: Vec<_> = seeds
+            .chunks(seeds.len().div_ceil(2).max(1))
+            .map(|chunk| s.spawn(move || chunk.iter().map(|&seed| run(seed)).collect::<Vec<T>>()))
+            .collect();
+        halves
+            .into_iter()
+            .flat_map(|h| h.join().expect("a run panicked"))
+            .collect()
+    })
 }
