@@ -8,15 +8,20 @@ fn repo(path: &str) -> String {
     format!("{}/../../{path}", env!("CARGO_MANIFEST_DIR"))
 }
 
-/// The JSON of a `roost` command that must succeed.
-fn json(args: &[&str]) -> serde_json::Value {
+/// The standard output of a `roost` command that must succeed.
+fn run_ok(args: &[&str]) -> String {
     let out = roost_cmd(args).output().unwrap();
     assert!(
         out.status.success(),
         "roost {args:?}: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    serde_json::from_slice(&out.stdout).unwrap()
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// The JSON of a `roost` command that must succeed.
+fn json(args: &[&str]) -> serde_json::Value {
+    serde_json::from_str(&run_ok(args)).unwrap()
 }
 
 #[test]
@@ -104,21 +109,14 @@ fn a_flocking_sweep_compares_with_the_argos_references() {
     )
     .unwrap();
     let store = dir.join("s.sqlite");
-    let out = roost_cmd(&[
+    run_ok(&[
         "sweep",
         "--plan",
         plan.to_str().unwrap(),
         "--store",
         store.to_str().unwrap(),
-    ])
-    .output()
-    .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let out = roost_cmd(&[
+    ]);
+    let text = run_ok(&[
         "compare",
         "--store",
         store.to_str().unwrap(),
@@ -126,15 +124,7 @@ fn a_flocking_sweep_compares_with_the_argos_references() {
         &repo("tests/data/argos/flocking-N10.jsonl"),
         "--out",
         dir.join("cmp").to_str().unwrap(),
-    ])
-    .output()
-    .unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    ]);
     assert!(
         text.contains("flocking-N10") && text.contains("40 / 200"),
         "{text}"
@@ -142,7 +132,7 @@ fn a_flocking_sweep_compares_with_the_argos_references() {
     // The export carries the flocking metrics (and an aggregation
     // store's does not: tests/cli/sweep.rs).
     let runs = dir.join("runs.csv");
-    let out = roost_cmd(&[
+    run_ok(&[
         "export",
         "--store",
         store.to_str().unwrap(),
@@ -150,14 +140,7 @@ fn a_flocking_sweep_compares_with_the_argos_references() {
         "csv",
         "--out",
         runs.to_str().unwrap(),
-    ])
-    .output()
-    .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    ]);
     let text = std::fs::read_to_string(&runs).unwrap();
     let header = text.lines().next().unwrap();
     assert!(
@@ -177,20 +160,13 @@ fn a_flocking_sweep_compares_with_the_argos_references() {
         "version = 1\nname = \"agg\"\nmaster_seed = 1\nreplicates = 1\n[base]\nticks = 50\n[axes]\nrobots = [10]\n",
     )
     .unwrap();
-    let out = roost_cmd(&[
+    run_ok(&[
         "sweep",
         "--plan",
         agg_plan.to_str().unwrap(),
         "--store",
         aggregation.to_str().unwrap(),
-    ])
-    .output()
-    .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    ]);
     let out = roost_cmd(&[
         "compare",
         "--store",
@@ -218,20 +194,13 @@ fn a_flocking_study_reports_its_metrics_per_cell() {
     )
     .unwrap();
     let out_dir = dir.join("out");
-    let out = roost_cmd(&[
+    run_ok(&[
         "study",
         "--plan",
         plan.to_str().unwrap(),
         "--out",
         out_dir.to_str().unwrap(),
-    ])
-    .output()
-    .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    ]);
     let csv = std::fs::read_to_string(out_dir.join("report/data/study-flocking.csv")).unwrap();
     let rows: Vec<Vec<&str>> = csv
         .lines()
