@@ -71,7 +71,14 @@ def count(binary: pathlib.Path, run: str, profile: str) -> tuple[int, str]:
 
 
 def commit() -> str:
-    p = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True)
+    """The commit counted, marked "-dirty" when the tree has changes not yet
+    committed (then the counts are of the commit that will hold them)."""
+    p = subprocess.run(
+        ["git", "describe", "--always", "--dirty", "--abbrev=7", "--exclude", "*"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
     return p.stdout.strip() or "unknown"
 
 
