@@ -10,7 +10,6 @@
 //! quiet, so no fast path depends on what the outside decides.
 
 use crate::control::{Command, Controller, Fault, Io, Sensors};
-use crate::fastpath::FastPath;
 use crate::rng::Pcg32;
 use crate::sensors::camera::Led;
 use crate::sensors::light::LIGHT_SENSORS;
@@ -192,19 +191,10 @@ impl<C: Controller> World<C> {
                     .push(view.stay_messages(i, u32::MAX, &mut near));
             }
             if sensors.contains(Sensors::LIGHT) {
-                out.light
-                    .extend_from_slice(&if view.fast(FastPath::LightGrid) {
-                        view.light_readings(i)
-                    } else {
-                        view.light_readings_reference(i)
-                    });
+                out.light.extend_from_slice(&view.light(i, &mut counters));
             }
             if sensors.contains(Sensors::CAMERA) {
-                if view.fast(FastPath::CameraGrid) {
-                    view.blobs(i, camera_half_range, &mut blobs, &mut keys);
-                } else {
-                    blobs = view.blobs_reference(i, camera_half_range);
-                }
+                view.camera(i, camera_half_range, &mut blobs, &mut keys, &mut counters);
                 for b in &blobs {
                     out.blob_robot.push(i as u32);
                     out.blob_seen.push(row_of[b.robot as usize]);

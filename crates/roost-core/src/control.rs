@@ -501,14 +501,7 @@ impl<C: Controller> Io<'_, '_, C> {
             return [0.0; LIGHT_SENSORS];
         }
         match &mut self.source {
-            Source::World { view, i, near, .. } => {
-                if view.fast(crate::fastpath::FastPath::LightGrid) {
-                    near.counters.hit(crate::fastpath::FastPath::LightGrid);
-                    view.light_readings(*i)
-                } else {
-                    view.light_readings_reference(*i)
-                }
-            }
+            Source::World { view, i, near, .. } => view.light(*i, &mut near.counters),
             Source::Script(script) => script.light,
         }
     }
@@ -522,12 +515,13 @@ impl<C: Controller> Io<'_, '_, C> {
         }
         match &mut self.source {
             Source::World { view, i, near, .. } => {
-                if view.fast(crate::fastpath::FastPath::CameraGrid) {
-                    near.counters.hit(crate::fastpath::FastPath::CameraGrid);
-                    view.blobs(*i, half_range, &mut near.blobs, &mut near.blob_keys);
-                } else {
-                    near.blobs = view.blobs_reference(*i, half_range);
-                }
+                let Near {
+                    blobs,
+                    blob_keys,
+                    counters,
+                    ..
+                } = &mut **near;
+                view.camera(*i, half_range, blobs, blob_keys, counters);
                 &near.blobs
             }
             Source::Script(script) => script.blobs,

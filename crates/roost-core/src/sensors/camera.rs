@@ -24,6 +24,7 @@
 
 use super::light::{segment_enters_disc, BODY_HEIGHT};
 use super::View;
+use crate::fastpath::{Counters, FastPath};
 
 /// The camera's height above the floor, m (argos3 `footbot_entity.cpp`,
 /// `OMNIDIRECTIONAL_CAMERA_ELEVATION`).
@@ -121,6 +122,26 @@ impl View<'_> {
             colour: self.optics.beacons[j],
             distance: (dx * dx + dy * dy).sqrt(),
             angle: super::light::signed(libm::atan2(dy, dx) - theta),
+        }
+    }
+
+    /// The blobs robot i's camera sees with ground half range
+    /// `half_range` (m), in identity order, into `out`: through the grid
+    /// with [`FastPath::CameraGrid`] (counted), else by brute force; `keys`
+    /// is scratch.
+    pub fn camera(
+        &self,
+        i: usize,
+        half_range: f64,
+        out: &mut Vec<Blob>,
+        keys: &mut Vec<u64>,
+        counters: &mut Counters,
+    ) {
+        if self.fast(FastPath::CameraGrid) {
+            counters.hit(FastPath::CameraGrid);
+            self.blobs(i, half_range, out, keys);
+        } else {
+            *out = self.blobs_reference(i, half_range);
         }
     }
 

@@ -21,6 +21,7 @@ use std::f64::consts::PI;
 use crate::scenario::Light;
 
 use super::View;
+use crate::fastpath::{Counters, FastPath};
 
 /// The number of light sensors.
 pub const LIGHT_SENSORS: usize = 24;
@@ -108,6 +109,17 @@ fn add_light(readings: &mut [f64; LIGHT_SENSORS], light: &Light, x: f64, y: f64,
 }
 
 impl View<'_> {
+    /// The 24 light readings of robot i: through the grid with
+    /// [`FastPath::LightGrid`] (counted), else by brute force.
+    pub fn light(&self, i: usize, counters: &mut Counters) -> [f64; LIGHT_SENSORS] {
+        if self.fast(FastPath::LightGrid) {
+            counters.hit(FastPath::LightGrid);
+            self.light_readings(i)
+        } else {
+            self.light_readings_reference(i)
+        }
+    }
+
     /// The 24 light readings of robot i (ARGoS's formula above), from the
     /// lights its mask names.
     pub fn light_readings(&self, i: usize) -> [f64; LIGHT_SENSORS] {

@@ -2,21 +2,10 @@
 //! README's command, its JSON carries the flocking metrics, and bad
 //! flocking input exits 2 naming the field.
 
-use crate::{roost_cmd, scratch};
+use crate::{roost_cmd, run_ok, scratch};
 
 fn repo(path: &str) -> String {
     format!("{}/../../{path}", env!("CARGO_MANIFEST_DIR"))
-}
-
-/// The standard output of a `roost` command that must succeed.
-fn run_ok(args: &[&str]) -> String {
-    let out = roost_cmd(args).output().unwrap();
-    assert!(
-        out.status.success(),
-        "roost {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
 }
 
 /// The JSON of a `roost` command that must succeed.

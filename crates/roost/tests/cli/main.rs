@@ -28,6 +28,17 @@ pub fn roost(args: &[&str]) -> Output {
     roost_cmd(args).output().expect("run roost")
 }
 
+/// The standard output of a `roost` command that must succeed.
+pub fn run_ok(args: &[&str]) -> String {
+    let out = roost(args);
+    assert!(
+        out.status.success(),
+        "roost {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
 /// A fresh, empty scratch folder for test `name` of module `module`.
 pub fn scratch(module: &str, name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("roost-cli-{module}-{}-{name}", std::process::id()));

@@ -1,16 +1,6 @@
 //! `roost run`: the JSON contract, the series CSV, and bad input.
 
-use crate::roost_cmd;
-
-fn run_ok(args: &[&str]) -> String {
-    let out = roost_cmd(args).output().unwrap();
-    assert!(
-        out.status.success(),
-        "roost {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
+use crate::{roost_cmd, run_ok};
 
 /// Runs roost expecting exit code 2; returns stderr.
 fn run_bad(args: &[&str]) -> String {
