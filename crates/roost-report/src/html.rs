@@ -6,7 +6,7 @@ use std::fmt::Write;
 
 use crate::markup::{escape, Table};
 use crate::study::{fmt_rho, Study};
-use crate::validate::{checks_table, Check, Verdict, RULES};
+use crate::validate::{checks_table, Check, Tally, RULES};
 
 const CSS: &str = "body{font-family:'DejaVu Sans',Verdana,sans-serif;max-width:1560px;margin:1em auto;padding:0 1em;color:#111}
 h1{font-size:1.6em}h2{border-bottom:1px solid #999;margin-top:2em}
@@ -121,14 +121,7 @@ pub fn render(study: &Study, page: &Page) -> String {
     // Summary.
     let missing = study.missing();
     s.push_str("<h2 id=\"summary\">Summary</h2>\n");
-    let (ok, bad, none) = page
-        .checks
-        .iter()
-        .fold((0, 0, 0), |(a, b, c), k| match k.verdict {
-            Verdict::Reproduced => (a + 1, b, c),
-            Verdict::NotReproduced => (a, b + 1, c),
-            Verdict::NoData => (a, b, c + 1),
-        });
+    let tally = Tally::both_readings(page.checks);
     let profiles = study.info.as_ref().map_or_else(String::new, |i| {
         format!(", profile {}", i.profiles.join(", "))
     });
@@ -145,9 +138,9 @@ pub fn render(study: &Study, page: &Page) -> String {
     };
     let _ = writeln!(
         s,
-        "<p><b>{} runs{profiles}{completeness}.</b> Of the {} checks of the published claims, <b>{ok} reproduced</b>, <b>{bad} not reproduced</b> and {none} without data, under the decision rules at the end of this page.</p>",
+        "<p><b>{} runs{profiles}{completeness}.</b> The checks of the published claims, under the decision rules at the end of this page: {}.</p>",
         study.runs.len(),
-        page.checks.len()
+        escape(&tally)
     );
     if !page.checks.is_empty() {
         let brief = Table {
@@ -219,7 +212,8 @@ pub fn render(study: &Study, page: &Page) -> String {
     s.push_str("<h2 id=\"validation\">Validation against the published claims</h2>\n");
     let _ = writeln!(
         s,
-        "<p>{ok} checks reproduced, {bad} not reproduced, {none} without data: each claim with the paper's value, ours, our interval and the verdict.</p>"
+        "<p>{}. Each claim with the paper's value, ours, our interval and the verdict; a check ending in “-drawn” reads its claim as the paper's figure shows it.</p>",
+        escape(&tally)
     );
     s.push_str(&verdict_cells(checks_table(page.checks).to_html()));
     s.push_str("<p>Data: <a href=\"data/validation.csv\">validation.csv</a>.</p>\n");

@@ -14,6 +14,7 @@ pub mod analysis;
 pub mod calibrate;
 pub mod compare;
 pub mod confront;
+pub mod drawn;
 pub mod equivalence;
 pub mod existence;
 pub mod figures;

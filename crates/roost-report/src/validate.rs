@@ -7,8 +7,9 @@ use std::collections::BTreeMap;
 
 use roost_core::{Colour, Experiment};
 
+use crate::drawn;
 use crate::markup::Table;
-use crate::stats::{quantile_sorted, sorted, spearman, BoxStats, Proportion};
+use crate::stats::{quantile_sorted, sorted, spearman, Proportion};
 use crate::study::{fmt_rho, CellKey, RunRecord, Study};
 use crate::tables::above;
 
@@ -33,7 +34,7 @@ impl Verdict {
         }
     }
 
-    fn of(ok: bool) -> Verdict {
+    pub(crate) fn of(ok: bool) -> Verdict {
         if ok {
             Verdict::Reproduced
         } else {
@@ -59,21 +60,89 @@ pub struct Check {
     pub verdict: Verdict,
 }
 
+impl Check {
+    /// Whether this check reads its claim as the figures draw it
+    /// ([`crate::drawn`]) rather than as the text states it.
+    pub fn is_drawn(&self) -> bool {
+        self.id.contains("-drawn")
+    }
+}
+
+/// Verdict counts of a set of checks.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Tally {
+    /// Reproduced.
+    pub reproduced: usize,
+    /// Not reproduced.
+    pub not_reproduced: usize,
+    /// Without data.
+    pub no_data: usize,
+}
+
+impl Tally {
+    /// The counts of `checks`.
+    pub fn of<'a>(checks: impl IntoIterator<Item = &'a Check>) -> Tally {
+        checks.into_iter().fold(Tally::default(), |mut t, c| {
+            match c.verdict {
+                Verdict::Reproduced => t.reproduced += 1,
+                Verdict::NotReproduced => t.not_reproduced += 1,
+                Verdict::NoData => t.no_data += 1,
+            }
+            t
+        })
+    }
+
+    /// The checks counted.
+    pub fn total(&self) -> usize {
+        self.reproduced + self.not_reproduced + self.no_data
+    }
+
+    /// The strict and the drawn readings' tallies in words, e.g. "as
+    /// stated, 15 of 25 reproduced (10 not); as drawn, 12 of 22 (10 not,
+    /// 0 without data)".
+    pub fn both_readings(checks: &[Check]) -> String {
+        let strict = Tally::of(checks.iter().filter(|c| !c.is_drawn()));
+        let drawn = Tally::of(checks.iter().filter(|c| c.is_drawn()));
+        let part = |name: &str, t: Tally| {
+            format!(
+                "{name}: {} of {} reproduced, {} not reproduced, {} without data",
+                t.reproduced,
+                t.total(),
+                t.not_reproduced,
+                t.no_data
+            )
+        };
+        format!(
+            "{}; {}",
+            part("as the text states them", strict),
+            part("as the figures draw them", drawn)
+        )
+    }
+}
+
 /// The decision rules, one per claim id prefix, as printed in the report.
 pub const RULES: &[(&str, &str)] = &[
     ("I-a", "Share of runs at ρ_I = 0 whose largest aggregate holds > 90 % of N (per N). Reproduced iff the paper's share lies inside our Wilson 95 % interval."),
     ("I-b", "Among those > 90 % runs at ρ_I = 0, the share on black. Reproduced iff our Wilson 95 % interval contains 50 % (no detectable colour bias)."),
     ("I-c", "At ρ_I = 0.1, among runs whose largest aggregate has a colour (Φ_b ≠ Φ_w), the share where it is black. Reproduced iff the Wilson 95 % lower bound exceeds 50 %."),
     ("I-d", "Pooled over the cells ρ_I ≥ 0.2 (N = 20, 50) or ρ_I ≥ 0.3 (N = 100), the share of runs with Φ_b > 0.9. Reproduced iff every run has Φ_b > 0.9 (the paper says every run; no tolerance)."),
-    ("I-d-drawn", "The same claim read as the paper's figure 2 draws it: per cell ρ_I ≥ 0.2 (N = 20, 50) or ≥ 0.3 (N = 100), the notched Tukey box plot of Φ_b with its fliers hidden, as the authors' script draws it (matplotlib `boxplot(sym='', notch=True)`: quartiles by linear interpolation, whiskers to the last run within 1.5 IQR, notch median ± 1.57 IQR/√n). Reproduced iff in every cell the box, whiskers and notch lie above 0.9 (the figure then shows every run on black, whatever its hidden fliers)."),
     ("I-e", "Accuracy: per cell, the share of runs with Φ_b > 0.9 against ρ_I over the whole grid. Reproduced iff Spearman's rank correlation is ≥ 0.5 and the Wilson intervals at the lowest and highest ρ_I do not overlap."),
     ("I-f", "Speed: per cell, the median first tick with a > 90 % aggregate (runs that never get there count as reaching it after the end of the run) against ρ_I. Reproduced iff Spearman's rank correlation is ≤ −0.5. Interval: interquartile range at the ends."),
     ("II-a", "At ρ_I = 0, among runs whose largest aggregate has a colour, the share where it is white. Reproduced iff the Wilson 95 % lower bound exceeds 50 %."),
     ("II-b", "The smallest ρ_I at which the largest aggregate is black in significantly more than half the runs (Wilson 95 % lower bound > 50 %). Reproduced iff it is 0.2 or 0.3; no data unless every cell with ρ_I ≤ 0.3 has runs."),
+    ("*-drawn", "Each claim again as the paper's figures show it, computed as the authors' plotting script computes it (docs/VALIDATION.md §2.1). Box plots as matplotlib `boxplot(sym='', notch=True)` draws them: quartiles by linear interpolation, whiskers to the last run within 1.5 IQR, notch median ± 1.57 IQR/√n, fliers hidden; the box labelled 0.8 shows the runs of ρ_I = 0.9, 0.9 those of 1.0, and 1.0 is empty, as the script slices them. Counts as the script counts them: a share of at least 0.9 is in its top range [0.9, 1.1). III-a has no drawn reading: no figure of the script shows the second black site."),
+    ("I-a-drawn", "ρ_I = 0, per N: runs with a colour's share ≥ 0.9. Reproduced iff the paper's count of figure 4 (198, 173, 149 of 200) lies inside our Wilson 95 % interval."),
+    ("I-b-drawn", "Among those, the share on black (figure 4: 100 of 198, 79 of 173, 77 of 149). Reproduced iff our Wilson 95 % interval contains 50 %."),
+    ("I-c-drawn", "The box pair labelled 0.1: reproduced iff the notch of Φ_b lies wholly above the notch of Φ_w (the figure shows black's median higher)."),
+    ("I-d-drawn", "Every box of Φ_b labelled ≥ 0.2 (N = 20, 50) or ≥ 0.3 (N = 100): reproduced iff its box, whiskers and notch lie at or above 0.9, the bottom of the script's top range (the figure then shows every run on black, whatever its hidden fliers)."),
+    ("I-e-drawn", "The medians of the Φ_b boxes against their labels: reproduced iff Spearman's rank correlation is ≥ 0.5 and the notch of the last box lies wholly above that of the first."),
+    ("I-f-drawn", "Figure 3 (arena I, N = 100, ρ_I = 0.1, 0.3, 0.6): the first sampled time at which the median of Φ_b over the runs reaches 0.9. Reproduced iff it comes sooner at each higher ρ_I (only the curve of 0.1 may never reach 0.9)."),
+    ("II-a-drawn", "Arena II, the box pair labelled 0: reproduced iff the notch of Φ_w lies wholly above that of Φ_b."),
+    ("II-b-drawn", "Arena II: the first label at which the notch of Φ_b lies wholly above that of Φ_w. Reproduced iff it is 0.2 or 0.3; no data unless every label up to 0.3 is drawn."),
     ("III-a", "N = 100, pooled over ρ_I > 0.7: share of runs ending with two aggregates, one on each black site (each black site holding ≥ 10 % of N). Reproduced iff the Wilson 95 % lower bound is ≥ 10 % (\"often\": clearly more than one run in ten)."),
 ];
 
-fn runs_in<'a>(
+pub(crate) fn runs_in<'a>(
     study: &'a Study,
     cells: &'a BTreeMap<CellKey, Vec<usize>>,
     key: CellKey,
@@ -86,14 +155,14 @@ fn runs_in<'a>(
         .collect()
 }
 
-fn ci(p: &Proportion) -> String {
+pub(crate) fn ci(p: &Proportion) -> String {
     p.wilson().map_or_else(
         || "–".to_string(),
         |(lo, hi)| format!("[{:.1}, {:.1}] %", 100.0 * lo, 100.0 * hi),
     )
 }
 
-fn share(p: &Proportion) -> String {
+pub(crate) fn share(p: &Proportion) -> String {
     p.estimate().map_or_else(
         || "no runs".to_string(),
         |e| format!("{:.1} % ({}/{})", 100.0 * e, p.k, p.n),
@@ -215,13 +284,6 @@ pub fn validate(study: &Study) -> Vec<Check> {
             &p,
             |p| p.k == p.n,
         ));
-        out.push(drawn_on_black_check(
-            study,
-            &cells,
-            &rhos_of(a1, n),
-            n,
-            from,
-        ));
     }
     for n in [20u32, 50, 100] {
         out.push(accuracy_check(study, &cells, &rhos_of(a1, n), n));
@@ -302,78 +364,25 @@ pub fn validate(study: &Study) -> Vec<Check> {
         &p,
         |p| p.wilson().is_some_and(|(lo, _)| lo >= 0.1),
     ));
-    out
+    beside_strict(out, drawn::checks(study, &cells))
 }
 
-/// The lowest point a notched Tukey box plot with hidden fliers draws:
-/// the lower whisker's end, or the notch's lower end when it reaches
-/// below (matplotlib draws a notch past the box).
-pub fn lowest_drawn(b: &BoxStats) -> f64 {
-    let notch = b.median - 1.57 * (b.q3 - b.q1) / (b.n as f64).sqrt();
-    b.whisker_lo.min(notch)
-}
-
-/// I-d as drawn: every box of Φ_b from the threshold on lies above 0.9.
-fn drawn_on_black_check(
-    study: &Study,
-    cells: &BTreeMap<CellKey, Vec<usize>>,
-    rhos: &[u32],
-    n: u32,
-    from: u32,
-) -> Check {
-    let a1 = Experiment::I;
-    let boxes: Vec<(u32, BoxStats, Proportion)> = rhos
-        .iter()
-        .filter(|&&r| r >= from)
-        .filter_map(|&r| {
-            let runs = runs_in(study, cells, CellKey::at(a1, n, r));
-            let phi: Vec<f64> = runs.iter().map(|r| r.phi_b).collect();
-            let on_black = Proportion::count(&runs, |r| above(r.phi_b, r.robots, 0.9));
-            BoxStats::new(&phi).map(|b| (r, b, on_black))
-        })
-        .collect();
-    let worst = boxes
-        .iter()
-        .min_by(|x, y| lowest_drawn(&x.1).total_cmp(&lowest_drawn(&y.1)));
-    let above_all = boxes.iter().filter(|b| lowest_drawn(&b.1) > 0.9).count();
-    // The threshold as drawn: the smallest ρ_I from which every box lies
-    // above 0.9.
-    let drawn_from = boxes
-        .iter()
-        .rposition(|b| lowest_drawn(&b.1) <= 0.9)
-        .map_or(boxes.first().map(|b| b.0), |k| {
-            boxes.get(k + 1).map(|b| b.0)
-        });
-    Check {
-        id: format!("I-d-drawn N={n}"),
-        claim: format!(
-            "ρ_I ≥ {}: every run ends with > 90 % on black, as figure 2 draws it",
-            fmt_rho(from)
-        ),
-        paper: "every box above 0.9".into(),
-        ours: match worst {
-            Some((r, b, _)) => format!(
-                "{above_all} of {} boxes above 0.9 ({}); lowest drawn {:.2} (ρ_I = {})",
-                boxes.len(),
-                drawn_from.map_or("not the last".into(), |f| format!(
-                    "every one from ρ_I = {}",
-                    fmt_rho(f)
-                )),
-                lowest_drawn(b),
-                fmt_rho(*r)
-            ),
-            None => "no runs".into(),
-        },
-        interval: worst.map_or_else(
-            || "–".into(),
-            |(_, _, p)| format!("runs with Φ_b > 0.9 there: {} {}", share(p), ci(p)),
-        ),
-        verdict: if boxes.is_empty() {
-            Verdict::NoData
-        } else {
-            Verdict::of(above_all == boxes.len())
-        },
+/// Each check as drawn after the strict check it reads again
+/// (`I-a-drawn N=20` after `I-a N=20`).
+fn beside_strict(strict: Vec<Check>, drawn: Vec<Check>) -> Vec<Check> {
+    let mut drawn: Vec<Option<Check>> = drawn.into_iter().map(Some).collect();
+    let mut out = Vec::with_capacity(strict.len() + drawn.len());
+    for c in strict {
+        let partner = c.id.replacen(' ', "-drawn ", 1);
+        let found = drawn
+            .iter_mut()
+            .find(|d| d.as_ref().is_some_and(|d| d.id == partner))
+            .and_then(Option::take);
+        out.push(c);
+        out.extend(found);
     }
+    out.extend(drawn.into_iter().flatten());
+    out
 }
 
 fn accuracy_check(
@@ -517,16 +526,16 @@ pub fn checks_table(checks: &[Check]) -> Table {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     //! Each rule against cases decided by hand (the Wilson bounds quoted in
     //! comments were computed by hand with z = 1.96).
 
     use super::*;
 
     /// A run: arena, N, rho_I, counts per site, first tick over 90 %.
-    type Run = (Experiment, u32, f64, Vec<u32>, Option<u64>);
+    pub(crate) type Run = (Experiment, u32, f64, Vec<u32>, Option<u64>);
 
-    fn study(runs: &[Run]) -> Study {
+    pub(crate) fn study(runs: &[Run]) -> Study {
         let records = runs
             .iter()
             .enumerate()
@@ -572,7 +581,7 @@ mod tests {
         }
     }
 
-    fn verdict(s: &Study, id: &str) -> Verdict {
+    pub(crate) fn verdict(s: &Study, id: &str) -> Verdict {
         validate(s)
             .into_iter()
             .find(|c| c.id == id)
@@ -580,7 +589,7 @@ mod tests {
             .verdict
     }
 
-    fn repeat(k: usize, run: Run) -> Vec<Run> {
+    pub(crate) fn repeat(k: usize, run: Run) -> Vec<Run> {
         vec![run; k]
     }
 
@@ -671,12 +680,10 @@ mod tests {
         let drawn = c.iter().find(|c| c.id == "I-d-drawn N=20").unwrap();
         assert_eq!(drawn.verdict, Verdict::NotReproduced);
         assert!(
-            drawn.ours.contains("every one from ρ_I = 0.3"),
+            drawn.ours.contains("every one from label 0.3"),
             "{}",
             drawn.ours
         );
-        let b = BoxStats::new(&[0.95, 0.95, 1.0, 1.0]).unwrap();
-        assert!((lowest_drawn(&b) - (0.975 - 1.57 * 0.05 / 2.0)).abs() < 1e-12);
     }
 
     #[test]

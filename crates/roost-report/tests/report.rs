@@ -443,7 +443,7 @@ fn a_synthetic_study_of_full_size_reports_sensibly() {
     let r = build_report(&s, &out, &ReportOptions::default()).unwrap();
     assert_eq!(r.runs, 1980);
     assert!(r.missing_cells.is_empty());
-    assert_eq!(r.checks.len(), 28);
+    assert_eq!(r.checks.len(), 47);
     // The answer first: the summary (its claims and the headline figure)
     // opens the page; the sections follow; the validation in full, the
     // decision rules and the provenance close it.
@@ -465,19 +465,18 @@ fn a_synthetic_study_of_full_size_reports_sensibly() {
     for w in order.windows(2) {
         assert!(at(w[0]) < at(w[1]), "{:?} comes after {:?}", w[0], w[1]);
     }
-    let (ok, bad) = (
-        r.checks
-            .iter()
-            .filter(|c| c.verdict == roost_report::Verdict::Reproduced)
-            .count(),
-        r.checks
-            .iter()
-            .filter(|c| c.verdict == roost_report::Verdict::NotReproduced)
-            .count(),
-    );
+    // The summary counts each reading apart: 25 checks as stated, 22 as
+    // drawn.
+    let stated = roost_report::validate::Tally::of(r.checks.iter().filter(|c| !c.is_drawn()));
+    let drawn = roost_report::validate::Tally::of(r.checks.iter().filter(|c| c.is_drawn()));
+    assert_eq!((stated.total(), drawn.total()), (25, 22));
     assert!(
         page.contains(&format!(
-            "<b>{ok} reproduced</b>, <b>{bad} not reproduced</b>"
+            "as the text states them: {} of 25 reproduced, {} not reproduced",
+            stated.reproduced, stated.not_reproduced
+        )) && page.contains(&format!(
+            "as the figures draw them: {} of 22 reproduced",
+            drawn.reproduced
         )),
         "the summary's counts"
     );

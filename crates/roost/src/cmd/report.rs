@@ -8,7 +8,6 @@ use std::path::PathBuf;
 use clap::Args;
 use roost_core::Experiment;
 use roost_pipeline::{ReportRequest, ReportSummary};
-use roost_report::Verdict;
 
 use crate::error::Result;
 
@@ -68,14 +67,11 @@ pub fn command_line() -> String {
 
 /// Prints what a report holds: runs, files and claims, then its page.
 pub fn print_summary(summary: &ReportSummary) -> Result<()> {
-    let count = |v| summary.checks.iter().filter(|c| c.verdict == v).count();
     out!(
-        "report: {} runs, {} files; claims: {} reproduced, {} not reproduced, {} without data",
+        "report: {} runs, {} files; claims {}",
         summary.runs,
         summary.files.len(),
-        count(Verdict::Reproduced),
-        count(Verdict::NotReproduced),
-        count(Verdict::NoData)
+        roost_report::validate::Tally::both_readings(&summary.checks)
     );
     out!("{}", summary.index.display());
     Ok(())
