@@ -256,6 +256,7 @@ def _calibrate(
     refine_runs: int = 40,
     confirm_runs: int = 60,
     refine_factors: int = 4,
+    reading: str = "drawn",
     ticks: int = 100000,
     jobs: int = 0,
     observer: Optional[_Observer] = None,

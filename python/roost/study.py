@@ -114,6 +114,7 @@ def calibrate(
     refine_runs: int = 40,
     confirm_runs: int = 60,
     refine_factors: int = 4,
+    reading: str = "drawn",
     ticks: int = 100_000,
     jobs: int = 0,
     progress: Progress = True,
@@ -123,12 +124,15 @@ def calibrate(
     ``roost calibrate``: screening, refinement, confirmation and the
     held-out check, each a resumable sweep into ``out``. Every option, and
     every stage store already in ``out``, is checked before the first run.
+    ``reading`` ("drawn" or "strict") is the reading of the published
+    claims that ranks the configurations; both are scored.
 
     Returns a dict: summary (the text of calibration.txt), best (the best
     configuration's name), files (every file written).
     """
     kwargs = dict(target=target, screen_runs=screen_runs, refine_runs=refine_runs,
-                  confirm_runs=confirm_runs, refine_factors=refine_factors, ticks=ticks, jobs=jobs)
+                  confirm_runs=confirm_runs, refine_factors=refine_factors, reading=reading,
+                  ticks=ticks, jobs=jobs)
     observer = _Observer(progress, quiet)
     try:
         r = _roost._calibrate(out=out, observer=observer,

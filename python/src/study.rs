@@ -185,7 +185,7 @@ fn _report<'py>(
 
 /// `roost_pipeline::calibrate`, as `roost calibrate`.
 #[pyfunction]
-#[pyo3(signature = (*, out, target=None, screen_runs=20, refine_runs=40, confirm_runs=60, refine_factors=4, ticks=100_000, jobs=0, observer=None, command=None))]
+#[pyo3(signature = (*, out, target=None, screen_runs=20, refine_runs=40, confirm_runs=60, refine_factors=4, reading="drawn", ticks=100_000, jobs=0, observer=None, command=None))]
 #[allow(clippy::too_many_arguments)]
 fn _calibrate<'py>(
     py: Python<'py>,
@@ -195,11 +195,15 @@ fn _calibrate<'py>(
     refine_runs: u32,
     confirm_runs: u32,
     refine_factors: usize,
+    reading: &str,
     ticks: u64,
     jobs: usize,
     observer: Option<Bound<'py, PyAny>>,
     command: Option<String>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let reading = roost_report::calibrate::Reading::from_name(reading).ok_or_else(|| {
+        args::value_error("reading", format!("{reading:?}"), "\"drawn\" or \"strict\"")
+    })?;
     let opts = CalibrateOptions {
         out: args::path("out", out)?,
         target: target.map(|t| args::path("target", t)).transpose()?,
@@ -207,6 +211,7 @@ fn _calibrate<'py>(
         refine_runs,
         confirm_runs,
         refine_factors,
+        reading,
         ticks,
         jobs,
         command: command.unwrap_or_default(),

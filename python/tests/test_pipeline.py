@@ -115,6 +115,10 @@ def test_calibrate_is_the_command_lines(cli: Cli, tmp_path: Path) -> None:
     p = cli.run("calibrate", *flags, "--out", str(tmp_path / "cli"), "--quiet")
     c = roost.calibrate(tmp_path / "py", progress=False, quiet=True, **small)
     assert c["summary"] == p.stdout and "Best configuration" in c["summary"]
+    # Ranked by the figures' reading by default, both readings scored.
+    assert c["summary"].startswith("Ranked by the drawn reading")
+    header = (tmp_path / "py" / "configurations.csv").read_text().splitlines()[0].split(",")
+    assert {"strict_deviance", "drawn_deviance", "drawn_claims_reproduced"} <= set(header)
     assert_same_outputs(tmp_path / "cli", tmp_path / "py")
     for stage in ("screen", "refine", "confirm", "held-out"):
         name = f"{stage}.sqlite"
@@ -127,6 +131,9 @@ def test_calibrate_is_the_command_lines(cli: Cli, tmp_path: Path) -> None:
     assert files(tmp_path / "py") == before
     msg = cli.error("calibrate", *flags[:2], "--refine-runs", "2", *flags[4:], "--out", str(tmp_path / "cli"))
     assert msg.startswith("refine_runs = 2: expected 1, the runs per cell"), msg
+    with pytest.raises(ValueError, match=r'^reading = "sideways": expected "drawn" or "strict"'):
+        roost.calibrate(tmp_path / "py", progress=False, quiet=True, reading="sideways", **small)
+    assert files(tmp_path / "py") == before
 
 
 def test_the_limits_are_the_command_lines(cli: Cli, tmp_path: Path) -> None:

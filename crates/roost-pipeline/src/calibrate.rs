@@ -25,7 +25,7 @@ use roost_core::Experiment;
 use roost_input::plan::Plan;
 use roost_report::calibrate::{
     claims_of, factors, full_factorial, main_effects, plan_table, score, screening_design, Effect,
-    Factor, GridCell, Levels, Score, Target,
+    Factor, GridCell, Levels, Reading, Score, Target,
 };
 use roost_report::validate::Verdict;
 use roost_report::Study;
@@ -49,6 +49,9 @@ pub struct CalibrateOptions {
     pub confirm_runs: u32,
     /// Factors freed in the refinement stage.
     pub refine_factors: usize,
+    /// The reading of the published claims that ranks the configurations
+    /// (both are scored and written).
+    pub reading: Reading,
     /// Run length, ticks (shorter only for a trial of the pipeline).
     pub ticks: u64,
     /// Worker threads; 0 = all cores.
@@ -66,6 +69,7 @@ impl Default for CalibrateOptions {
             refine_runs: 40,
             confirm_runs: 60,
             refine_factors: 4,
+            reading: Reading::Drawn,
             ticks: 100_000,
             jobs: 0,
             command: String::new(),
@@ -141,6 +145,21 @@ fn name_of(l: &Levels) -> String {
         "argos-2018".into()
     } else {
         l.iter().map(|&c| if c { '+' } else { '-' }).collect()
+    }
+}
+
+/// A configuration's score in both readings.
+struct Scores {
+    strict: Score,
+    drawn: Score,
+}
+
+impl Scores {
+    fn by(&self, reading: Reading) -> &Score {
+        match reading {
+            Reading::Strict => &self.strict,
+            Reading::Drawn => &self.drawn,
+        }
     }
 }
 
@@ -350,22 +369,39 @@ pub fn calibrate(
         interrupted: true,
     };
     let factors = run.factors.clone();
+    let reading = opts.reading;
     let mut report = String::new();
-    let mut csv = String::from(
-        "stage,configuration,levels,deviance,loglik,claims_reproduced,claims_decided\n",
+    let _ = writeln!(
+        report,
+        "Ranked by the {} reading of the published claims (docs/VALIDATION.md §2); both readings scored.\n",
+        reading.name()
     );
-    let record = |stage: &str, l: &Levels, s: &Score, csv: &mut String| {
-        let (ok, of) = s.reproduced();
-        let _ = writeln!(
+    let mut csv = String::from(
+        "stage,configuration,levels,strict_deviance,strict_loglik,strict_claims_reproduced,strict_claims_decided,drawn_deviance,drawn_loglik,drawn_claims_reproduced,drawn_claims_decided\n",
+    );
+    let record = |stage: &str, l: &Levels, s: &Scores, csv: &mut String| {
+        let _ = write!(
             csv,
-            "{stage},{},{},{:.3},{:.3},{ok},{of}",
+            "{stage},{},{}",
             name_of(l),
             l.iter()
                 .map(|&c| if c { "1" } else { "0" })
                 .collect::<String>(),
-            s.deviance,
-            s.loglik
         );
+        for s in [&s.strict, &s.drawn] {
+            let (ok, of) = s.reproduced();
+            let _ = write!(csv, ",{:.3},{:.3},{ok},{of}", s.deviance, s.loglik);
+        }
+        csv.push('\n');
+    };
+    let scored = |studies: &[Study]| -> Vec<Scores> {
+        studies
+            .iter()
+            .map(|s| Scores {
+                strict: score(s, &target, Reading::Strict),
+                drawn: score(s, &target, Reading::Drawn),
+            })
+            .collect()
     };
 
     // 1. Screening.
@@ -373,10 +409,11 @@ pub fn calibrate(
     let Some(screened) = run.stage(&stages[0], &design)? else {
         return Ok(stopped(run.files));
     };
-    let scores: Vec<Score> = screened.iter().map(|s| score(s, &target)).collect();
-    for (l, s) in design.iter().zip(&scores) {
+    let all = scored(&screened);
+    for (l, s) in design.iter().zip(&all) {
         record("screen", l, s, &mut csv);
     }
+    let scores: Vec<&Score> = all.iter().map(|s| s.by(reading)).collect();
     // Effects on the deviance and on each published proportion.
     let mut effects_csv = String::from("statistic,factor,effect,se\n");
     let deviances: Vec<f64> = scores.iter().map(|s| s.deviance).collect();
@@ -447,10 +484,11 @@ pub fn calibrate(
     let Some(refined) = run.stage(&stages[1], &refine)? else {
         return Ok(stopped(run.files));
     };
-    let rscores: Vec<Score> = refined.iter().map(|s| score(s, &target)).collect();
-    for (l, s) in refine.iter().zip(&rscores) {
+    let rall = scored(&refined);
+    for (l, s) in refine.iter().zip(&rall) {
         record("refine", l, s, &mut csv);
     }
+    let rscores: Vec<&Score> = rall.iter().map(|s| s.by(reading)).collect();
     let mut order: Vec<usize> = (0..refine.len()).collect();
     order.sort_by(|&i, &j| rscores[i].deviance.total_cmp(&rscores[j].deviance));
 
@@ -464,7 +502,8 @@ pub fn calibrate(
     let Some(confirmed) = run.stage(&stages[2], &confirm)? else {
         return Ok(stopped(run.files));
     };
-    let cscores: Vec<Score> = confirmed.iter().map(|s| score(s, &target)).collect();
+    let call = scored(&confirmed);
+    let cscores: Vec<&Score> = call.iter().map(|s| s.by(reading)).collect();
     let _ = writeln!(
         report,
         "Confirmation ({} runs per cell), arena I:",
@@ -472,12 +511,18 @@ pub fn calibrate(
     );
     let _ = writeln!(
         report,
-        "{:<18} {:>9} {:>8}  published counts: ours [Wilson 95 %]",
-        "configuration", "deviance", "claims"
+        "{:<18} {:>9} {:>8} {:>9} {:>8}  published counts ({}): ours [Wilson 95 %]",
+        "configuration",
+        "strict",
+        "claims",
+        "drawn",
+        "claims",
+        reading.name()
     );
-    for (l, s) in confirm.iter().zip(&cscores) {
-        record("confirm", l, s, &mut csv);
-        let (ok, of) = s.reproduced();
+    for ((l, s), both) in confirm.iter().zip(&cscores).zip(&call) {
+        record("confirm", l, both, &mut csv);
+        let (ok, of) = both.strict.reproduced();
+        let (dok, dof) = both.drawn.reproduced();
         let fits: Vec<String> = s
             .fits
             .iter()
@@ -501,11 +546,14 @@ pub fn calibrate(
             .collect();
         let _ = writeln!(
             report,
-            "{:<18} {:>9.1} {:>5}/{:<2}  {}",
+            "{:<18} {:>9.1} {:>5}/{:<2} {:>9.1} {:>5}/{:<2}  {}",
             name_of(l),
-            s.deviance,
+            both.strict.deviance,
             ok,
             of,
+            both.drawn.deviance,
+            dok,
+            dof,
             fits.join("; ")
         );
         let _ = writeln!(report, "{:<18} {}", "", levels_text(&factors, l));
@@ -530,7 +578,9 @@ pub fn calibrate(
         opts.confirm_runs
     );
     for (l, s) in held.iter().zip(&checked) {
-        let line: Vec<String> = claims_of(s, &target.claims.held_out)
+        let mut ids = Reading::Strict.claim_ids(&target.claims.held_out);
+        ids.extend(Reading::Drawn.claim_ids(&target.claims.held_out));
+        let line: Vec<String> = claims_of(s, &ids)
             .iter()
             .map(|c| {
                 format!(

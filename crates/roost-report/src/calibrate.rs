@@ -11,10 +11,11 @@
 //! - [`screening_design`]: a 2^(15−10) fractional factorial of resolution
 //!   IV in 32 configurations: main effects are not aliased with each other
 //!   nor with two-factor interactions.
-//! - [`Target`] and [`score`]: the binomial log-likelihood of the published
-//!   counts given a configuration's runs, its deviance from a perfect fit,
-//!   and the published claims it reproduces under the fixed rules of
-//!   docs/VALIDATION.md.
+//! - [`Target`] and [`score`]: in one [`Reading`] of the published claims,
+//!   the log-likelihood of the published counts given a configuration's
+//!   runs (a beta-binomial predictive, so that a thin estimate is not taken
+//!   as exact), its deviance from a perfect fit, and the published claims
+//!   it reproduces under the fixed rules of docs/VALIDATION.md.
 //! - [`main_effects`]: the main effect of each factor on any statistic,
 //!   with its binomial standard error.
 
@@ -22,10 +23,12 @@ use std::path::Path;
 
 use serde::Deserialize;
 
+use roost_core::rng::Pcg32;
 use roost_core::Experiment;
 
-use crate::stats::Proportion;
-use crate::study::{CellKey, Study};
+use crate::drawn::{counted_over, drawn_cell, lowest_drawn};
+use crate::stats::{ln_beta, ln_gamma, BoxStats, Proportion};
+use crate::study::{CellKey, RunRecord, Study};
 use crate::tables::above;
 use crate::validate::{validate, Check, Verdict};
 
@@ -355,12 +358,80 @@ pub struct EveryTarget {
 
 /// What a run is counted for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "kebab-case")]
 pub enum Measure {
     /// The largest aggregate holds more than 90 % of the swarm.
     Consensus,
     /// More than 90 % of the swarm on black.
     Black,
+    /// A colour's share is at least 0.9, as the authors' script counts it
+    /// (figure 4; [`crate::drawn::counted_over`]).
+    ConsensusCounted,
+    /// The share on black is at least 0.9, counted so.
+    BlackCounted,
+    /// The share on white is at least 0.9, counted so.
+    WhiteCounted,
+    /// For "every" statements: the box of Φ_b that figure 2 draws for the
+    /// cell lies at or above 0.9 ([`crate::drawn`]).
+    BlackDrawn,
+}
+
+impl Measure {
+    /// The reading of the published claims this measure belongs to.
+    pub fn reading(self) -> Reading {
+        match self {
+            Measure::Consensus | Measure::Black => Reading::Strict,
+            _ => Reading::Drawn,
+        }
+    }
+
+    fn counts(self, r: &RunRecord) -> bool {
+        match self {
+            Measure::Consensus => r.over_90().is_some(),
+            Measure::Black => above(r.phi_b, r.robots, 0.9),
+            Measure::ConsensusCounted => {
+                counted_over(r.phi_b, r.robots) || counted_over(r.phi_w, r.robots)
+            }
+            Measure::BlackCounted | Measure::BlackDrawn => counted_over(r.phi_b, r.robots),
+            Measure::WhiteCounted => counted_over(r.phi_w, r.robots),
+        }
+    }
+}
+
+/// How the published claims are read (docs/VALIDATION.md §2): as the text
+/// states them, or as the figures show them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Reading {
+    /// "More than 90 %" and "every run", literally.
+    Strict,
+    /// As the authors' plotting script counts and draws them.
+    Drawn,
+}
+
+impl Reading {
+    /// "strict" or "drawn".
+    pub fn name(self) -> &'static str {
+        match self {
+            Reading::Strict => "strict",
+            Reading::Drawn => "drawn",
+        }
+    }
+
+    /// The reading named `name` ("strict" or "drawn").
+    pub fn from_name(name: &str) -> Option<Reading> {
+        [Reading::Strict, Reading::Drawn]
+            .into_iter()
+            .find(|r| r.name() == name)
+    }
+
+    /// The claim ids of this reading for the fitted prefixes of a target
+    /// (`I-a` reads as `I-a-drawn` in the drawn reading).
+    pub fn claim_ids(self, prefixes: &[String]) -> Vec<String> {
+        match self {
+            Reading::Strict => prefixes.to_vec(),
+            Reading::Drawn => prefixes.iter().map(|p| format!("{p}-drawn")).collect(),
+        }
+    }
 }
 
 /// The claim ids (prefixes of docs/VALIDATION.md check ids) fitted and
@@ -455,7 +526,8 @@ fn arena_of(name: &str) -> Experiment {
 /// One published count set against a configuration's runs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Fit {
-    /// The target's id (with rho_I for "every" targets).
+    /// The target's id (with rho_I, or the figure's label, for "every"
+    /// targets).
     pub id: String,
     /// Published count.
     pub count: u32,
@@ -463,9 +535,12 @@ pub struct Fit {
     pub runs: u32,
     /// The configuration's runs with the measure (Wilson interval from it).
     pub ours: Proportion,
-    /// This target's binomial log-likelihood.
+    /// This target's log-likelihood: the beta-binomial predictive of the
+    /// published count ([`predictive_loglik`]), or for a drawn box the log
+    /// of its probability ([`drawn_at_top_probability`]).
     pub loglik: f64,
-    /// Its deviance: twice the log-likelihood gap to a perfect fit.
+    /// Its deviance: twice the log-likelihood gap to a perfect fit (the
+    /// binomial at the published share; certainty for a drawn box).
     pub deviance: f64,
 }
 
@@ -507,17 +582,64 @@ pub fn binomial_loglik(k: u32, n: u32, p: f64) -> f64 {
     term(k, p) + term(n - k, 1.0 - p)
 }
 
-/// The model's probability of the measure from its `x` of `m` runs, kept
-/// off 0 and 1 by half a run either way (a configuration with 0 of 20 is
-/// not proof of impossibility).
-pub fn smoothed(x: u64, m: u64) -> f64 {
-    (x as f64 + 0.5) / (m as f64 + 1.0)
+/// ln C(n, k).
+fn ln_choose(n: u32, k: u32) -> f64 {
+    let f = |x: u32| ln_gamma(f64::from(x) + 1.0);
+    f(n) - f(k) - f(n - k)
+}
+
+/// ln P(k of n published runs | x of m runs of the configuration): the
+/// beta-binomial predictive of the configuration's share under Jeffreys'
+/// prior Beta(½, ½). A configuration measured on 20 runs is not taken as
+/// exact: the fewer its runs, the wider the counts it predicts.
+pub fn predictive_loglik(k: u32, n: u32, x: u64, m: u64) -> f64 {
+    let (a, b) = (x as f64 + 0.5, (m - x) as f64 + 0.5);
+    ln_choose(n, k) + ln_beta(f64::from(k) + a, f64::from(n - k) + b) - ln_beta(a, b)
+}
+
+/// Replicates of the Bayesian bootstrap behind a drawn box's probability.
+pub const BOX_REPLICATES: u32 = 1000;
+
+/// The probability that a figure of `runs` runs of this configuration
+/// draws the box of Φ_b at or above 0.9: a Bayesian bootstrap of its runs
+/// (Dirichlet(1, …, 1) weights on its `phis`, then `runs` draws from them)
+/// over [`BOX_REPLICATES`] replicates, kept off 0 and 1 by half a
+/// replicate. Seeded by `seed`: the same runs give the same probability.
+pub fn drawn_at_top_probability(phis: &[f64], runs: u32, seed: u64) -> f64 {
+    let mut rng = Pcg32::for_purpose(seed, 0x626f78);
+    let mut cumulative = vec![0.0; phis.len()];
+    let mut sample = vec![0.0; runs as usize];
+    let mut hits = 0u32;
+    for _ in 0..BOX_REPLICATES {
+        let mut total = 0.0;
+        for c in cumulative.iter_mut() {
+            total += -(1.0 - rng.uniform()).ln();
+            *c = total;
+        }
+        for v in sample.iter_mut() {
+            let u = rng.uniform() * total;
+            let k = cumulative.partition_point(|&c| c <= u).min(phis.len() - 1);
+            *v = phis[k];
+        }
+        if BoxStats::new(&sample).is_some_and(|b| lowest_drawn(&b) >= 0.9 - 1e-9) {
+            hits += 1;
+        }
+    }
+    (f64::from(hits) + 0.5) / (f64::from(BOX_REPLICATES) + 1.0)
+}
+
+/// A seed from a target's id (FNV-1a), so that each drawn fit draws its
+/// own replicates and the same ones on every call.
+fn seed_of(id: &str) -> u64 {
+    id.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
 }
 
 fn fit(id: String, count: u32, runs: u32, ours: Proportion) -> Fit {
-    let p = smoothed(ours.k, ours.n);
-    let loglik = binomial_loglik(count, runs, p);
-    let best = binomial_loglik(count, runs, f64::from(count) / f64::from(runs));
+    let loglik = predictive_loglik(count, runs, ours.k, ours.n);
+    let best =
+        ln_choose(runs, count) + binomial_loglik(count, runs, f64::from(count) / f64::from(runs));
     Fit {
         id,
         count,
@@ -528,16 +650,11 @@ fn fit(id: String, count: u32, runs: u32, ours: Proportion) -> Fit {
     }
 }
 
-/// Scores one configuration (a study of one variant) against `target`:
-/// the published counts whose cells the study has, and the fitted claims.
-pub fn score(study: &Study, target: &Target) -> Score {
+/// Scores one configuration (a study of one variant) against the targets
+/// of `target` in one reading: the published counts whose cells the study
+/// has, and the fitted claims in that reading.
+pub fn score(study: &Study, target: &Target, reading: Reading) -> Score {
     let cells = study.cells();
-    let measure_of = |m: Measure| {
-        move |r: &&&crate::study::RunRecord| match m {
-            Measure::Consensus => r.over_90().is_some(),
-            Measure::Black => above(r.phi_b, r.robots, 0.9),
-        }
-    };
     let runs_in = |k: &CellKey| {
         cells
             .get(k)
@@ -545,28 +662,64 @@ pub fn score(study: &Study, target: &Target) -> Score {
             .unwrap_or_default()
     };
     let mut fits = Vec::new();
-    for c in &target.count {
+    for c in target
+        .count
+        .iter()
+        .filter(|c| c.measure.reading() == reading)
+    {
         let runs = runs_in(&CellKey::new(arena_of(&c.arena), c.robots, c.informed));
         if runs.is_empty() {
             continue;
         }
-        let ours = Proportion::count(runs.iter(), measure_of(c.measure));
+        let ours = Proportion::count(runs.iter(), |r| c.measure.counts(r));
         fits.push(fit(c.id.clone(), c.count, c.runs, ours));
     }
-    for e in &target.every {
+    for e in target
+        .every
+        .iter()
+        .filter(|e| e.measure.reading() == reading)
+    {
         let from = crate::study::rho_milli(e.from);
-        for (k, idx) in &cells {
-            if k.arena != arena_of(&e.arena).number() || k.robots != e.robots || k.rho_milli < from
-            {
-                continue;
-            }
-            let runs: Vec<_> = idx.iter().map(|&i| &study.runs[i]).collect();
-            let ours = Proportion::count(runs.iter(), measure_of(e.measure));
-            let id = format!("{} rho_I={}", e.id, crate::study::fmt_rho(k.rho_milli));
-            fits.push(fit(id, e.runs, e.runs, ours));
+        let arena = arena_of(&e.arena);
+        let labels: Vec<(u32, u32)> = match e.measure {
+            // A figure's box shows another cell's runs from label 0.8 on.
+            Measure::BlackDrawn => cells
+                .keys()
+                .filter(|k| k.arena == arena.number() && k.robots == e.robots)
+                .filter_map(|k| {
+                    let label = (0..=1000)
+                        .step_by(100)
+                        .find(|&l| drawn_cell(l) == Some(k.rho_milli))?;
+                    Some((label, k.rho_milli))
+                })
+                .collect(),
+            _ => cells
+                .keys()
+                .filter(|k| k.arena == arena.number() && k.robots == e.robots)
+                .map(|k| (k.rho_milli, k.rho_milli))
+                .collect(),
+        };
+        for (label, rho) in labels.into_iter().filter(|&(l, _)| l >= from) {
+            let runs = runs_in(&CellKey::at(arena, e.robots, rho));
+            let ours = Proportion::count(runs.iter(), |r| e.measure.counts(r));
+            let id = format!("{} rho_I={}", e.id, crate::study::fmt_rho(label));
+            fits.push(if e.measure == Measure::BlackDrawn {
+                let phis: Vec<f64> = runs.iter().map(|r| r.phi_b).collect();
+                let p = drawn_at_top_probability(&phis, e.runs, seed_of(&id));
+                Fit {
+                    id,
+                    count: e.runs,
+                    runs: e.runs,
+                    ours,
+                    loglik: p.ln(),
+                    deviance: -2.0 * p.ln(),
+                }
+            } else {
+                fit(id, e.runs, e.runs, ours)
+            });
         }
     }
-    let claims = claims_of(study, &target.claims.fit);
+    let claims = claims_of(study, &reading.claim_ids(&target.claims.fit));
     Score {
         loglik: fits.iter().map(|f| f.loglik).sum(),
         deviance: fits.iter().map(|f| f.deviance).sum(),
@@ -682,21 +835,55 @@ mod tests {
     }
 
     #[test]
-    fn binomial_likelihoods_by_hand() {
+    fn likelihoods_by_hand() {
         // 198 of 200 with p = 0.99: 198 ln 0.99 + 2 ln 0.01.
         let ll = binomial_loglik(198, 200, 0.99);
         assert!((ll - (198.0 * 0.99f64.ln() + 2.0 * 0.01f64.ln())).abs() < 1e-12);
         // Every run (200 of 200): only the first term.
         assert!((binomial_loglik(200, 200, 0.9) - 200.0 * 0.9f64.ln()).abs() < 1e-12);
-        // A perfect fit has deviance 0; 19 of 20 runs smoothed to 19.5/21.
-        let f = fit("x".into(), 150, 200, Proportion::new(15, 20));
-        assert!((f.ours.estimate().unwrap() - 0.75).abs() < 1e-12);
-        let p: f64 = 15.5 / 21.0;
-        assert!((f.loglik - (150.0 * p.ln() + 50.0 * (1.0 - p).ln())).abs() < 1e-9);
-        let best = 150.0 * 0.75f64.ln() + 50.0 * 0.25f64.ln();
-        assert!((f.deviance - 2.0 * (best - f.loglik)).abs() < 1e-9);
-        assert!(f.deviance > 0.0);
-        assert!((smoothed(0, 20) - 0.5 / 21.0).abs() < 1e-15);
+        // The predictive of one published run after 15 of 20 is the
+        // posterior mean 15.5/21; of two, a(a + 1)/((a + b)(a + b + 1)).
+        assert!((predictive_loglik(1, 1, 15, 20) - (15.5f64 / 21.0).ln()).abs() < 1e-12);
+        let (a, b) = (15.5f64, 5.5f64);
+        let two = (a * (a + 1.0) / ((a + b) * (a + b + 1.0))).ln();
+        assert!((predictive_loglik(2, 2, 15, 20) - two).abs() < 1e-12);
+        // It sums to one over the published counts.
+        let total: f64 = (0..=200)
+            .map(|k| predictive_loglik(k, 200, 7, 30).exp())
+            .sum();
+        assert!((total - 1.0).abs() < 1e-10, "{total}");
+        // The deviance is 0 only in the limit of a configuration measured
+        // exactly at the published share, and grows as its runs thin out.
+        let f = |x, m| fit("x".into(), 150, 200, Proportion::new(x, m)).deviance;
+        assert!(f(750_000, 1_000_000) < 2.0, "{}", f(750_000, 1_000_000));
+        assert!(f(15, 20) > f(150, 200) && f(150, 200) > f(1500, 2000));
+        assert!(f(150, 200) > 0.0);
+        // A thin estimate far from the count is penalised less than a
+        // plug-in binomial would: 10 of 20 against 150 of 200.
+        let plug = 2.0 * (binomial_loglik(150, 200, 0.75) - binomial_loglik(150, 200, 10.5 / 21.0));
+        assert!(f(10, 20) < plug, "{} {plug}", f(10, 20));
+    }
+
+    #[test]
+    fn a_drawn_box_is_at_the_top_as_often_as_its_resampled_figures_are() {
+        // Every run at 1: every replicate draws the box at 1.
+        let p = drawn_at_top_probability(&[1.0; 30], 200, 1);
+        assert!((p - 1000.5 / 1001.0).abs() < 1e-12);
+        // Half the runs at 0: the first quartile of 200 is 0 in practice
+        // always.
+        let half: Vec<f64> = (0..40).map(|i| f64::from(i % 2)).collect();
+        assert!(drawn_at_top_probability(&half, 200, 1) < 0.01);
+        // One run in five at 0: the box stays at 1 while at most 49 of the
+        // 200 are 0 (the first quartile sits between the 50th and 51st):
+        // P(Bin(200, 0.2) ≤ 49) = 0.94, less for the share's uncertainty
+        // after 100 runs.
+        let fifth: Vec<f64> = (0..100)
+            .map(|i| if i % 5 == 0 { 0.0 } else { 1.0 })
+            .collect();
+        let p = drawn_at_top_probability(&fifth, 200, 1);
+        assert!((0.7..0.95).contains(&p), "{p}");
+        // Deterministic per seed.
+        assert_eq!(p, drawn_at_top_probability(&fifth, 200, 1));
     }
 
     #[test]
@@ -772,9 +959,19 @@ mod tests {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/published.toml");
         let t = Target::read(&path).unwrap();
         assert_eq!(Target::published().count.len(), t.count.len());
-        assert_eq!(t.count.len(), 3);
-        assert_eq!(t.count[1].count, 172);
-        assert_eq!(t.every.len(), 3);
+        assert_eq!(t.count.len(), 9);
+        assert_eq!(t.count[1].count, 173);
+        // The per-colour counts of figure 4 add up to the text's counts.
+        for (n, k) in [(20, 198), (50, 173), (100, 149)] {
+            let colours: u32 = t
+                .count
+                .iter()
+                .filter(|c| c.robots == n && c.measure.reading() == Reading::Drawn)
+                .map(|c| c.count)
+                .sum();
+            assert_eq!(colours, k, "N = {n}");
+        }
+        assert_eq!(t.every.len(), 6);
         assert!(t.claims.held_out.contains(&"II-b".to_string()));
         let bad = std::env::temp_dir().join(format!("roost-target-{}.toml", std::process::id()));
         std::fs::write(&bad, "version = 1\n[claims]\nfit = []\nheld_out = []\n[[count]]\nid = \"x\"\narena = \"IV\"\nrobots = 20\ninformed = 0.0\nmeasure = \"consensus\"\ncount = 1\nruns = 2\n").unwrap();

@@ -366,6 +366,27 @@ pub(crate) fn fisher_exact_with(ln_fact: &[f64], a: u64, b: u64, c: u64, d: u64)
     p.min(1.0)
 }
 
+/// ln Γ(x) for x > 0: Stirling's series to the x⁻⁹ term from x ≥ 10,
+/// shifted up by the recurrence Γ(x + 1) = x Γ(x) below (truncation
+/// error below 1e-13).
+pub fn ln_gamma(x: f64) -> f64 {
+    let mut shift = 0.0;
+    let mut x = x;
+    while x < 10.0 {
+        shift += x.ln();
+        x += 1.0;
+    }
+    let y = 1.0 / (x * x);
+    let series =
+        (1.0 / 12.0 - y * (1.0 / 360.0 - y * (1.0 / 1260.0 - y * (1.0 / 1680.0 - y / 1188.0)))) / x;
+    (x - 0.5) * x.ln() - x + 0.5 * (2.0 * std::f64::consts::PI).ln() + series - shift
+}
+
+/// ln B(a, b), the beta function.
+pub fn ln_beta(a: f64, b: f64) -> f64 {
+    ln_gamma(a) + ln_gamma(b) - ln_gamma(a + b)
+}
+
 /// ln k! for k = 0..=n, as [`ln_factorial`] gives them.
 pub(crate) fn ln_factorials(n: u64) -> Vec<f64> {
     let mut sum = 0.0;
@@ -489,6 +510,20 @@ fn kolmogorov_tail(t: f64) -> f64 {
 #[cfg(test)]
 mod test_tests {
     use super::*;
+
+    #[test]
+    fn ln_gamma_matches_known_values() {
+        // Γ(1/2) = √π, Γ(5) = 4!, Γ(10.5) = 1133278.3889487856, Γ(1) = 1.
+        let pi = std::f64::consts::PI;
+        assert!((ln_gamma(0.5) - 0.5 * pi.ln()).abs() < 1e-12);
+        assert!((ln_gamma(5.0) - 24f64.ln()).abs() < 1e-12);
+        assert!((ln_gamma(10.5) - 1_133_278.388_948_785_6f64.ln()).abs() < 1e-12);
+        assert!(ln_gamma(1.0).abs() < 1e-12);
+        // ln k! for k = 300 beside the Stirling series of ln_factorial.
+        assert!((ln_gamma(301.0) - ln_factorial(300)).abs() < 1e-9);
+        // B(2, 3) = 1!·2!/4! = 1/12.
+        assert!((ln_beta(2.0, 3.0) - (1.0f64 / 12.0).ln()).abs() < 1e-12);
+    }
 
     #[test]
     fn fisher_matches_hand_computed_tables() {

@@ -5,8 +5,9 @@
 
 use std::path::PathBuf;
 
-use clap::Args;
+use clap::{Args, ValueEnum};
 use roost_pipeline::CalibrateOptions;
+use roost_report::calibrate::Reading;
 
 use super::report::command_line;
 use crate::error::{Error, Result};
@@ -33,6 +34,10 @@ pub struct CalibrateArgs {
     /// Factors freed in the refinement stage.
     #[arg(long, default_value_t = 4)]
     pub refine_factors: usize,
+    /// The reading of the published claims that ranks the configurations;
+    /// both are scored and written.
+    #[arg(long, value_enum, default_value = "drawn")]
+    pub reading: ReadingArg,
     /// Run length, ticks (shorter only for a trial of the pipeline).
     #[arg(long, default_value_t = 100_000)]
     pub ticks: u64,
@@ -44,6 +49,15 @@ pub struct CalibrateArgs {
     pub quiet: bool,
 }
 
+/// How the published claims are read (docs/VALIDATION.md §2).
+#[derive(Clone, Copy, ValueEnum)]
+pub enum ReadingArg {
+    /// As the authors' plotting script counts and draws them.
+    Drawn,
+    /// "More than 90 %" and "every run", as the text says them.
+    Strict,
+}
+
 /// Runs `roost calibrate`.
 pub fn main(a: CalibrateArgs) -> Result<()> {
     let opts = CalibrateOptions {
@@ -53,6 +67,10 @@ pub fn main(a: CalibrateArgs) -> Result<()> {
         refine_runs: a.refine_runs,
         confirm_runs: a.confirm_runs,
         refine_factors: a.refine_factors,
+        reading: match a.reading {
+            ReadingArg::Drawn => Reading::Drawn,
+            ReadingArg::Strict => Reading::Strict,
+        },
         ticks: a.ticks,
         jobs: a.jobs,
         command: command_line(),
