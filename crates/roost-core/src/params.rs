@@ -125,6 +125,10 @@ pub struct RabParams {
     /// Probability that a message is dropped, per message per tick, in
     /// [0, 1]. Default 0.
     pub packet_drop: f64,
+    /// Which robots a receiver counts as its neighbours n. Default
+    /// `stay`: those that broadcast Stay.
+    #[serde(skip_serializing_if = "RabCounted::is_stay")]
+    pub counted: RabCounted,
 }
 
 impl Default for RabParams {
@@ -134,7 +138,32 @@ impl Default for RabParams {
             line_of_sight: true,
             distance_noise: 0.0,
             packet_drop: 0.0,
+            counted: RabCounted::Stay,
         }
+    }
+}
+
+/// Which received messages a robot counts as neighbours (docs/MODEL.md
+/// §8.1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum RabCounted {
+    /// The messages of robots that broadcast Stay (the paper, and the
+    /// authors' code up to September 2018, a706ebd).
+    #[serde(rename = "stay")]
+    Stay,
+    /// Every robot in range and in sight, whatever it broadcasts: the
+    /// authors' code from 407593e (November 2018) to fa256f8 (April 2019),
+    /// where both branches of `CountNeighbours`' state test increment the
+    /// count.
+    #[serde(rename = "every-robot")]
+    EveryRobot,
+}
+
+impl RabCounted {
+    /// The default, left out of a scenario's canonical text so that
+    /// scenarios written before the field existed keep their identity.
+    pub fn is_stay(&self) -> bool {
+        *self == RabCounted::Stay
     }
 }
 

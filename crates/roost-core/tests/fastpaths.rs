@@ -3,7 +3,8 @@
 //!
 //! Each case draws, from its own seed, a scenario (either profile or a mix
 //! of the two, P_leave and P_stay periods of 1 to 64 ticks, ground noise,
-//! message noise and drops, one to 2,000 robots, best-of-n kinds and
+//! message noise and drops, every robot counted as a neighbour, one to
+//! 2,000 robots, best-of-n kinds and
 //! informed groups, robots large enough to make the scan query a square,
 //! proximity reaches long enough to overflow its list of robots in front,
 //! the random-walk variants) and a controller (aggregation, or a second
@@ -220,6 +221,12 @@ fn draw(case_seed: u64) -> Case {
     // The flocking controller (light sensor and camera) in its open arena.
     if !large && rng.chance(0.15) {
         s = Scenario::flocking(n.min(60), rho).unwrap();
+    }
+    // Every robot in range counted as a neighbour, walkers too (the
+    // authors' code of November 2018 to April 2019); drawn from a stream
+    // of its own, so that the other draws of each case stay as they were.
+    if Pcg32::new(case_seed, 29).chance(0.2) {
+        s.params.rab.counted = roost_core::params::RabCounted::EveryRobot;
     }
     // The plain stepping costs about N² per tick.
     let budget = 3.0e7 / f64::from(n.max(10)).powi(2);

@@ -72,6 +72,9 @@ pub struct SensorConfig {
     pub(crate) line_of_sight: bool,
     pub(crate) rab_noise: f64,
     pub(crate) rab_drop: f64,
+    /// Every robot in range counts, not only those broadcasting Stay
+    /// ([`crate::params::RabCounted::EveryRobot`]).
+    pub(crate) count_every_robot: bool,
     /// Senders closer than this cannot be hidden by a third robot that
     /// overlaps neither end by more than [`crate::physics::OVERLAP_TOLERANCE`]
     /// (see [`unblockable_distance`]); at most [`NEAR_SENDERS`].
@@ -112,6 +115,7 @@ impl SensorConfig {
             line_of_sight: params.rab.line_of_sight,
             rab_noise: params.rab.distance_noise,
             rab_drop: params.rab.packet_drop,
+            count_every_robot: params.rab.counted == crate::params::RabCounted::EveryRobot,
             unblockable: unblockable_distance(robot.body_radius).min(NEAR_SENDERS),
         }
     }

@@ -46,6 +46,13 @@ impl View<'_> {
         true
     }
 
+    /// Whether robot j's message counts: it broadcast Stay on the previous
+    /// tick, or every robot counts.
+    #[inline(always)]
+    fn counts(&self, j: usize) -> bool {
+        self.cfg.count_every_robot || self.broadcast[j] == State::Stay
+    }
+
     /// Whether robot k's body cuts the segment from robot i to robot j.
     #[inline]
     fn cuts(&self, i: usize, j: usize, k: usize) -> bool {
@@ -60,7 +67,8 @@ impl View<'_> {
 
     /// min(n, limit), where n is the number of Stay messages robot i
     /// receives this tick (robots within RAB range, in line of sight, that
-    /// broadcast Stay on the previous tick; itself excluded). Stops as soon
+    /// broadcast Stay on the previous tick, or every robot there under
+    /// `rab.counted = "every-robot"`; itself excluded). Stops as soon
     /// as `limit` is reached: the controller asks only for as many as its
     /// random draw needs (usually one).
     ///
@@ -163,11 +171,7 @@ impl View<'_> {
             let dx = self.x[j] - px;
             let dy = self.y[j] - py;
             let d2 = dx * dx + dy * dy;
-            if j != i
-                && d2 < reach * reach
-                && self.broadcast[j] == State::Stay
-                && self.survives_noise(i, j, d2)
-            {
+            if j != i && d2 < reach * reach && self.counts(j) && self.survives_noise(i, j, d2) {
                 n += 1;
             }
             n < limit
@@ -180,7 +184,7 @@ impl View<'_> {
         let range = self.cfg.rab_range;
         let n = self.x.len();
         let mut count = 0;
-        for j in (0..n).filter(|&j| j != i && self.broadcast[j] == State::Stay) {
+        for j in (0..n).filter(|&j| j != i && self.counts(j)) {
             let (dx, dy) = (self.x[j] - self.x[i], self.y[j] - self.y[i]);
             let d2 = dx * dx + dy * dy;
             if d2 >= range * range || !self.survives_noise(i, j, d2) {
@@ -209,7 +213,7 @@ impl View<'_> {
             let d2 = dx * dx + dy * dy;
             if j as usize != i && d2 < gather * gather {
                 near.push((d2, j));
-                senders_near |= d2 < senders * senders && self.broadcast[j as usize] == State::Stay;
+                senders_near |= d2 < senders * senders && self.counts(j as usize);
             }
             true
         });
@@ -234,7 +238,7 @@ impl View<'_> {
                 continue;
             }
             let j = j as usize;
-            if self.broadcast[j] != State::Stay || !self.survives_noise(i, j, d2) {
+            if !self.counts(j) || !self.survives_noise(i, j, d2) {
                 continue;
             }
             if los {
@@ -325,6 +329,39 @@ mod tests {
             .collect();
         assert_eq!(counts, brute);
         assert!(brute.iter().any(|&n| n >= 8), "a crowded layout: {brute:?}");
+    }
+
+    #[test]
+    fn every_robot_in_range_and_in_sight_counts_when_every_robot_is_counted() {
+        use State::*;
+        // 0 listens; 1 rests 0.5 m away, 2 walks 0.6 m away, 3 walks
+        // behind 1 (hidden), 4 walks 1.2 m away (out of range).
+        let robots = [
+            (0.0, 0.0, 0.0),
+            (0.5, 0.0, 0.0),
+            (0.0, 0.6, 0.0),
+            (0.9, 0.0, 0.0),
+            (-1.2, 0.0, 0.0),
+        ];
+        let states = vec![RandomWalk, Stay, RandomWalk, RandomWalk, Leave];
+        let f = Fixture::new(&robots, states.clone());
+        let count = |f: &Fixture| {
+            let v = f.view();
+            let fast = v.stay_messages(0, 12, &mut Near::new());
+            assert_eq!(fast, v.stay_messages_reference(0));
+            fast
+        };
+        assert_eq!(count(&f), 1);
+        let mut f = Fixture::new(&robots, states);
+        f.cfg.count_every_robot = true;
+        assert_eq!(count(&f), 2);
+        // Nobody rests: the shortcut for "no sender in range" must not
+        // skip the walkers.
+        let mut f = Fixture::new(&robots, vec![RandomWalk; 5]);
+        f.cfg.count_every_robot = true;
+        assert_eq!(count(&f), 2);
+        let f = Fixture::new(&robots, vec![RandomWalk; 5]);
+        assert_eq!(count(&f), 0);
     }
 
     #[test]
