@@ -23,11 +23,10 @@ use std::path::Path;
 
 use serde::Deserialize;
 
-use roost_core::rng::Pcg32;
 use roost_core::Experiment;
 
-use crate::drawn::{counted_over, drawn_cell, lowest_drawn};
-use crate::stats::{ln_beta, ln_gamma, BoxStats, Proportion};
+use crate::drawn::{counted_over, drawn_at_top_probability, drawn_cell, seed_of};
+use crate::stats::{ln_beta, ln_gamma, Proportion};
 use crate::study::{CellKey, RunRecord, Study};
 use crate::tables::above;
 use crate::validate::{validate, Check, Verdict};
@@ -597,45 +596,6 @@ pub fn predictive_loglik(k: u32, n: u32, x: u64, m: u64) -> f64 {
     ln_choose(n, k) + ln_beta(f64::from(k) + a, f64::from(n - k) + b) - ln_beta(a, b)
 }
 
-/// Replicates of the Bayesian bootstrap behind a drawn box's probability.
-pub const BOX_REPLICATES: u32 = 1000;
-
-/// The probability that a figure of `runs` runs of this configuration
-/// draws the box of Φ_b at or above 0.9: a Bayesian bootstrap of its runs
-/// (Dirichlet(1, …, 1) weights on its `phis`, then `runs` draws from them)
-/// over [`BOX_REPLICATES`] replicates, kept off 0 and 1 by half a
-/// replicate. Seeded by `seed`: the same runs give the same probability.
-pub fn drawn_at_top_probability(phis: &[f64], runs: u32, seed: u64) -> f64 {
-    let mut rng = Pcg32::for_purpose(seed, 0x626f78);
-    let mut cumulative = vec![0.0; phis.len()];
-    let mut sample = vec![0.0; runs as usize];
-    let mut hits = 0u32;
-    for _ in 0..BOX_REPLICATES {
-        let mut total = 0.0;
-        for c in cumulative.iter_mut() {
-            total += -(1.0 - rng.uniform()).ln();
-            *c = total;
-        }
-        for v in sample.iter_mut() {
-            let u = rng.uniform() * total;
-            let k = cumulative.partition_point(|&c| c <= u).min(phis.len() - 1);
-            *v = phis[k];
-        }
-        if BoxStats::new(&sample).is_some_and(|b| lowest_drawn(&b) >= 0.9 - 1e-9) {
-            hits += 1;
-        }
-    }
-    (f64::from(hits) + 0.5) / (f64::from(BOX_REPLICATES) + 1.0)
-}
-
-/// A seed from a target's id (FNV-1a), so that each drawn fit draws its
-/// own replicates and the same ones on every call.
-fn seed_of(id: &str) -> u64 {
-    id.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-    })
-}
-
 fn fit(id: String, count: u32, runs: u32, ours: Proportion) -> Fit {
     let loglik = predictive_loglik(count, runs, ours.k, ours.n);
     let best =
@@ -862,28 +822,6 @@ mod tests {
         // plug-in binomial would: 10 of 20 against 150 of 200.
         let plug = 2.0 * (binomial_loglik(150, 200, 0.75) - binomial_loglik(150, 200, 10.5 / 21.0));
         assert!(f(10, 20) < plug, "{} {plug}", f(10, 20));
-    }
-
-    #[test]
-    fn a_drawn_box_is_at_the_top_as_often_as_its_resampled_figures_are() {
-        // Every run at 1: every replicate draws the box at 1.
-        let p = drawn_at_top_probability(&[1.0; 30], 200, 1);
-        assert!((p - 1000.5 / 1001.0).abs() < 1e-12);
-        // Half the runs at 0: the first quartile of 200 is 0 in practice
-        // always.
-        let half: Vec<f64> = (0..40).map(|i| f64::from(i % 2)).collect();
-        assert!(drawn_at_top_probability(&half, 200, 1) < 0.01);
-        // One run in five at 0: the box stays at 1 while at most 49 of the
-        // 200 are 0 (the first quartile sits between the 50th and 51st):
-        // P(Bin(200, 0.2) ≤ 49) = 0.94, less for the share's uncertainty
-        // after 100 runs.
-        let fifth: Vec<f64> = (0..100)
-            .map(|i| if i % 5 == 0 { 0.0 } else { 1.0 })
-            .collect();
-        let p = drawn_at_top_probability(&fifth, 200, 1);
-        assert!((0.7..0.95).contains(&p), "{p}");
-        // Deterministic per seed.
-        assert_eq!(p, drawn_at_top_probability(&fifth, 200, 1));
     }
 
     #[test]

@@ -31,6 +31,8 @@ use std::collections::BTreeMap;
 
 use roost_core::{Colour, Experiment};
 
+use roost_core::rng::Pcg32;
+
 use crate::analysis::time_courses;
 use crate::stats::{spearman, BoxStats, Proportion};
 use crate::study::{fmt_rho, CellKey, RunRecord, Study};
@@ -86,6 +88,45 @@ fn at_top(y: f64) -> bool {
     y >= 0.9 - 1e-9
 }
 
+/// Replicates of the Bayesian bootstrap behind a drawn box's probability.
+pub const BOX_REPLICATES: u32 = 1000;
+
+/// The probability that a figure of `runs` runs of this configuration
+/// draws the box of Φ_b at or above 0.9: a Bayesian bootstrap of its runs
+/// (Dirichlet(1, …, 1) weights on its `phis`, then `runs` draws from them)
+/// over [`BOX_REPLICATES`] replicates, kept off 0 and 1 by half a
+/// replicate. Seeded by `seed`: the same runs give the same probability.
+pub fn drawn_at_top_probability(phis: &[f64], runs: u32, seed: u64) -> f64 {
+    let mut rng = Pcg32::for_purpose(seed, 0x626f78);
+    let mut cumulative = vec![0.0; phis.len()];
+    let mut sample = vec![0.0; runs as usize];
+    let mut hits = 0u32;
+    for _ in 0..BOX_REPLICATES {
+        let mut total = 0.0;
+        for c in cumulative.iter_mut() {
+            total += -(1.0 - rng.uniform()).ln();
+            *c = total;
+        }
+        for v in sample.iter_mut() {
+            let u = rng.uniform() * total;
+            let k = cumulative.partition_point(|&c| c <= u).min(phis.len() - 1);
+            *v = phis[k];
+        }
+        if BoxStats::new(&sample).is_some_and(|b| at_top(lowest_drawn(&b))) {
+            hits += 1;
+        }
+    }
+    (f64::from(hits) + 0.5) / (f64::from(BOX_REPLICATES) + 1.0)
+}
+
+/// A seed from a target's id (FNV-1a), so that each drawn fit draws its
+/// own replicates and the same ones on every call.
+pub(crate) fn seed_of(id: &str) -> u64 {
+    id.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
 /// The notch of `over` lies wholly above the notch of `under`: the figure
 /// shows the first median as the higher one.
 pub fn notch_above(over: &BoxStats, under: &BoxStats) -> bool {
@@ -102,6 +143,8 @@ struct Drawn {
     white: BoxStats,
     /// The runs it draws.
     runs: usize,
+    /// Their Φ_b.
+    phi_b: Vec<f64>,
 }
 
 /// The boxes figure 2 draws for one arena and N, by label (a label whose
@@ -123,6 +166,7 @@ fn boxes(
                 black: BoxStats::new(&b)?,
                 white: BoxStats::new(&w)?,
                 runs: runs.len(),
+                phi_b: b,
             })
         })
         .collect()
@@ -133,7 +177,8 @@ fn fmt_notch(b: &BoxStats) -> String {
     format!("[{lo:.2}, {hi:.2}]")
 }
 
-/// Every check as drawn, in the order of [`crate::validate::RULES`].
+/// Every check as drawn ([`crate::validate::validate`] puts each after its
+/// strict twin).
 pub fn checks(study: &Study, cells: &BTreeMap<CellKey, Vec<usize>>) -> Vec<Check> {
     let mut out = Vec::new();
     let a1 = Experiment::I;
@@ -308,8 +353,18 @@ fn on_black(study: &Study, cells: &BTreeMap<CellKey, Vec<usize>>, n: u32, from: 
         interval: worst.map_or_else(
             || "–".into(),
             |d| {
+                // How often a figure of the paper's 200 runs per cell
+                // would draw every box at the top, by the Bayesian
+                // bootstrap of each cell's runs (cells independent).
+                let all: f64 = drawn
+                    .iter()
+                    .map(|c| {
+                        let id = format!("I-d-drawn N={n} label={}", c.label);
+                        drawn_at_top_probability(&c.phi_b, PAPER_RUNS, seed_of(&id))
+                    })
+                    .product();
                 format!(
-                    "whisker {:.2}, notch {}",
+                    "whisker {:.2}, notch {}; a {PAPER_RUNS}-run figure draws every box at the top with P ≈ {all:.2}",
                     d.black.whisker_lo,
                     fmt_notch(&d.black)
                 )
@@ -458,6 +513,28 @@ mod tests {
 
     const I: Experiment = Experiment::I;
     const II: Experiment = Experiment::II;
+
+    #[test]
+    fn a_drawn_box_is_at_the_top_as_often_as_its_resampled_figures_are() {
+        // Every run at 1: every replicate draws the box at 1.
+        let p = drawn_at_top_probability(&[1.0; 30], 200, 1);
+        assert!((p - 1000.5 / 1001.0).abs() < 1e-12);
+        // Half the runs at 0: the first quartile of 200 is 0 in practice
+        // always.
+        let half: Vec<f64> = (0..40).map(|i| f64::from(i % 2)).collect();
+        assert!(drawn_at_top_probability(&half, 200, 1) < 0.01);
+        // One run in five at 0: the box stays at 1 while at most 49 of the
+        // 200 are 0 (the first quartile sits between the 50th and 51st):
+        // P(Bin(200, 0.2) ≤ 49) = 0.94, less for the share's uncertainty
+        // after 100 runs.
+        let fifth: Vec<f64> = (0..100)
+            .map(|i| if i % 5 == 0 { 0.0 } else { 1.0 })
+            .collect();
+        let p = drawn_at_top_probability(&fifth, 200, 1);
+        assert!((0.7..0.95).contains(&p), "{p}");
+        // Deterministic per seed.
+        assert_eq!(p, drawn_at_top_probability(&fifth, 200, 1));
+    }
 
     #[test]
     fn the_script_draws_the_next_cell_from_label_0_8_and_nothing_at_1() {
