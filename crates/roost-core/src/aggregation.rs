@@ -59,8 +59,8 @@ impl Aggregation {
             std::array::from_fn(|k| (1.0 - hit).powi(k as i32))
         });
         Aggregation {
-            stay_table: probability_table(n_max, |n| c.p_stay(n), c.a),
-            leave_table: probability_table(n_max, |n| c.p_leave(n), c.b),
+            stay_table: probability_table(n_max, |n| c.p_stay(n), |n| c.stay_settled(n)),
+            leave_table: probability_table(n_max, |n| c.p_leave(n), |n| c.leave_settled(n)),
             turn_per_tick: params.robot.turn_per_tick(),
             miss_all,
             params: c,
@@ -144,13 +144,20 @@ impl Aggregation {
     }
 }
 
-/// P(n) for n = 0..=n_max, cut where the exponential term has vanished:
-/// beyond that index P(n) is exactly P(last), so a count need never go
-/// further (and an uncapped million-robot swarm needs no million-entry table).
-fn probability_table(n_max: u32, p: impl Fn(u32) -> f64, rate: f64) -> Vec<f64> {
+/// P(n) for n = 0..=n_max, cut where the law has `settled` (for the
+/// exponential law, where its exponential term has vanished): beyond that
+/// index P(n) is exactly P(last), so a count need never go further (and an
+/// uncapped million-robot swarm needs no million-entry table). The laws
+/// never let P_stay fall or P_leave rise with n, which the thresholds
+/// below rely on.
+fn probability_table(
+    n_max: u32,
+    p: impl Fn(u32) -> f64,
+    settled: impl Fn(u32) -> bool,
+) -> Vec<f64> {
     let mut table = vec![p(0)];
     for n in 1..=n_max {
-        if rate == 0.0 || libm::exp(-rate * f64::from(n - 1)) == 0.0 {
+        if settled(n) {
             break;
         }
         table.push(p(n));

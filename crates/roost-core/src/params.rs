@@ -336,6 +336,10 @@ pub struct ControllerParams {
     pub perception: Perception,
     /// Random walk over an acceptable site. Default `continue`.
     pub over_site_walk: OverSiteWalk,
+    /// The join and leave law. Default `exponential`, whose constants are
+    /// `stay_base`, `stay_gain`, `a` and `b`.
+    #[serde(skip_serializing_if = "Law::is_exponential")]
+    pub law: Law,
     /// P_stay = stay_base + stay_gain (1 − e^(−a n)): base, in [0, 1].
     /// Default 0.03.
     pub stay_base: f64,
@@ -417,6 +421,7 @@ impl Default for ControllerParams {
             obstacle: ObstacleReaction::RandomTurn,
             perception: Perception::AllSensors,
             over_site_walk: OverSiteWalk::Continue,
+            law: Law::Exponential,
             stay_base: 0.03,
             stay_gain: 0.48,
             a: 2.6,
@@ -441,18 +446,107 @@ impl Default for ControllerParams {
 impl ControllerParams {
     /// P_stay for n Stay messages (n already capped).
     pub fn p_stay(&self, n: u32) -> f64 {
-        self.stay_base + self.stay_gain * (1.0 - libm::exp(-self.a * f64::from(n)))
+        match self.law {
+            Law::Exponential => {
+                self.stay_base + self.stay_gain * (1.0 - libm::exp(-self.a * f64::from(n)))
+            }
+            Law::CorrellMartinoli => CORRELL_MARTINOLI_STAY[cm_index(n)],
+            Law::Campo { .. } => 1.0,
+        }
     }
 
     /// P_leave for n Stay messages (n already capped).
     pub fn p_leave(&self, n: u32) -> f64 {
-        libm::exp(-self.b * f64::from(n))
+        match self.law {
+            Law::Exponential => libm::exp(-self.b * f64::from(n)),
+            Law::CorrellMartinoli => CORRELL_MARTINOLI_LEAVE[cm_index(n)],
+            Law::Campo {
+                theta,
+                rho,
+                s,
+                integer,
+            } => {
+                let q = if integer {
+                    f64::from(n / s)
+                } else {
+                    f64::from(n) / f64::from(s)
+                };
+                theta / (1.0 + rho * q * q)
+            }
+        }
+    }
+
+    /// Whether P_stay(n) and every P_stay beyond it equal P_stay(n − 1),
+    /// so that a table of the law may end before n.
+    pub fn stay_settled(&self, n: u32) -> bool {
+        match self.law {
+            Law::Exponential => self.a == 0.0 || libm::exp(-self.a * f64::from(n - 1)) == 0.0,
+            Law::CorrellMartinoli => n as usize >= CORRELL_MARTINOLI_STAY.len(),
+            Law::Campo { .. } => true,
+        }
+    }
+
+    /// The same for P_leave.
+    pub fn leave_settled(&self, n: u32) -> bool {
+        match self.law {
+            Law::Exponential => self.b == 0.0 || libm::exp(-self.b * f64::from(n - 1)) == 0.0,
+            Law::CorrellMartinoli => n as usize >= CORRELL_MARTINOLI_LEAVE.len(),
+            Law::Campo { theta, rho, .. } => theta == 0.0 || rho == 0.0,
+        }
     }
 
     /// n after the cap.
     pub fn capped(&self, n: u32) -> u32 {
         self.n_cap.map_or(n, |cap| n.min(cap))
     }
+}
+
+/// The join and leave laws of the authors' controller (docs/MODEL.md §3.5,
+/// §3.8 and §8.1). n is the number of neighbours, the robot itself
+/// excluded, after `n_cap`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", deny_unknown_fields)]
+pub enum Law {
+    /// P_stay = stay_base + stay_gain (1 − e^(−a n)), P_leave = e^(−b n):
+    /// the paper, and the authors' rule 2.
+    #[serde(rename = "exponential")]
+    Exponential,
+    /// The authors' rule 3 (after Correll and Martinoli), June to July
+    /// 2018: P_stay = 0.03, 0.42, 0.5, 0.51, 0.51 and P_leave = 1, 0.02,
+    /// 0.00236, 0.0014, 0.000766 for n = 0, 1, 2, 3 and ≥ 4.
+    #[serde(rename = "correll-martinoli")]
+    CorrellMartinoli,
+    /// The authors' rule 4 (after Campo et al.), November 2018:
+    /// P_stay = 1, P_leave = θ / (1 + ρ (n/S)²).
+    #[serde(rename = "campo")]
+    Campo {
+        /// θ, in [0, 1] (407593e: 0.01).
+        theta: f64,
+        /// ρ, in [0, 10^9] (407593e: 1,667).
+        rho: f64,
+        /// S, the template's `countMaxNeighbors`, in 1..=10^6 (407593e: 6).
+        s: u32,
+        /// n/S in integers, as 407593e and 85cb6d7 compute it (an `int`
+        /// divisor), or in reals, as from 1fdd25e.
+        integer: bool,
+    },
+}
+
+impl Law {
+    /// The default, left out of a scenario's canonical text so that
+    /// scenarios written before the field existed keep their identity.
+    pub fn is_exponential(&self) -> bool {
+        *self == Law::Exponential
+    }
+}
+
+/// Rule 3's P_stay by n (the last entry for every larger n).
+pub const CORRELL_MARTINOLI_STAY: [f64; 5] = [0.03, 0.42, 0.5, 0.51, 0.51];
+/// Rule 3's P_leave by n.
+pub const CORRELL_MARTINOLI_LEAVE: [f64; 5] = [1.0, 0.02, 0.00236, 0.0014, 0.000766];
+
+fn cm_index(n: u32) -> usize {
+    (n as usize).min(CORRELL_MARTINOLI_STAY.len() - 1)
 }
 
 /// `n_cap` in files: an integer, or the string "none" (TOML has no null).
@@ -631,6 +725,44 @@ mod tests {
         assert!((c.p_stay(1) - 0.474_348_5).abs() < 1e-6, "{}", c.p_stay(1));
         assert!((c.p_stay(12) - 0.51).abs() < 1e-12);
         assert_eq!(c.capped(40), 12);
+    }
+
+    #[test]
+    fn the_authors_rules_3_and_4_give_their_codes_values() {
+        // Rule 3 (footbot_aggregation.cpp at 6dab080, ComputeProba case 3):
+        // `--n; if (n > 4) n = 4;` then pJoin[n] / pLeave[n].
+        let cm = ControllerParams {
+            law: Law::CorrellMartinoli,
+            ..ControllerParams::default()
+        };
+        assert_eq!((cm.p_stay(0), cm.p_leave(0)), (0.03, 1.0));
+        assert_eq!((cm.p_stay(2), cm.p_leave(2)), (0.5, 0.00236));
+        assert_eq!((cm.p_stay(7), cm.p_leave(7)), (0.51, 0.000766));
+        assert!(!cm.leave_settled(4) && cm.leave_settled(5));
+        // Rule 4 at 407593e: `int S_local = countMaxNeighbors;` and
+        // `theta / (1 + rho * (n / S_local) * (n / S_local))` with n
+        // unsigned: n/S in integers. countMaxNeighbors = 6.
+        let campo = |integer| ControllerParams {
+            law: Law::Campo {
+                theta: 0.01,
+                rho: 1667.0,
+                s: 6,
+                integer,
+            },
+            ..ControllerParams::default()
+        };
+        let int = campo(true);
+        assert_eq!(int.p_stay(0), 1.0);
+        assert_eq!(int.p_leave(5), 0.01);
+        assert_eq!(int.p_leave(6), 0.01 / 1668.0);
+        assert_eq!(int.p_leave(13), 0.01 / (1.0 + 1667.0 * 4.0));
+        // From 1fdd25e `double S_local`: real division.
+        let real = campo(false);
+        assert!((real.p_leave(3) - 0.01 / (1.0 + 1667.0 * 0.25)).abs() < 1e-18);
+        assert!(real.stay_settled(1) && !real.leave_settled(500));
+        // The default law keeps the exponential's values and is left out
+        // of the canonical text.
+        assert!(ControllerParams::default().law.is_exponential());
     }
 
     #[test]

@@ -1506,6 +1506,24 @@ impl Scenario {
             100.0,
             "a rate in [0, 100] per robot",
         )?;
+        if let crate::params::Law::Campo { theta, rho, s, .. } = c.law {
+            probability("params.controller.law.theta", theta)?;
+            real(
+                "params.controller.law.rho",
+                rho,
+                false,
+                0.0,
+                1e9,
+                "a number in [0, 10^9]",
+            )?;
+            if !(1..=1_000_000).contains(&s) {
+                return fail(
+                    "params.controller.law.s",
+                    s.to_string(),
+                    "a neighbour count in 1..=1000000",
+                );
+            }
+        }
         ticks(
             "params.controller.stay_period",
             c.stay_period.into(),
@@ -1878,6 +1896,28 @@ mod tests {
             (
                 |s| s.params.controller.b = 100.5,
                 "params.controller.b = 100.5: expected a rate in [0, 100] per robot",
+            ),
+            (
+                |s| {
+                    s.params.controller.law = crate::params::Law::Campo {
+                        theta: 1.5,
+                        rho: 1667.0,
+                        s: 6,
+                        integer: true,
+                    }
+                },
+                "params.controller.law.theta = 1.5: expected a probability in [0, 1]",
+            ),
+            (
+                |s| {
+                    s.params.controller.law = crate::params::Law::Campo {
+                        theta: 0.01,
+                        rho: 1667.0,
+                        s: 0,
+                        integer: true,
+                    }
+                },
+                "params.controller.law.s = 0: expected a neighbour count in 1..=1000000",
             ),
             (
                 |s| s.params.controller.border_budget_factor = 1e9,

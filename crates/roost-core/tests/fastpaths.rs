@@ -3,8 +3,8 @@
 //!
 //! Each case draws, from its own seed, a scenario (either profile or a mix
 //! of the two, P_leave and P_stay periods of 1 to 64 ticks, ground noise,
-//! message noise and drops, every robot counted as a neighbour, one to
-//! 2,000 robots, best-of-n kinds and
+//! message noise and drops, every robot counted as a neighbour, the
+//! authors' rules 3 and 4, one to 2,000 robots, best-of-n kinds and
 //! informed groups, robots large enough to make the scan query a square,
 //! proximity reaches long enough to overflow its list of robots in front,
 //! the random-walk variants) and a controller (aggregation, or a second
@@ -225,8 +225,28 @@ fn draw(case_seed: u64) -> Case {
     // Every robot in range counted as a neighbour, walkers too (the
     // authors' code of November 2018 to April 2019); drawn from a stream
     // of its own, so that the other draws of each case stay as they were.
-    if Pcg32::new(case_seed, 29).chance(0.2) {
+    let mut versions = Pcg32::new(case_seed, 29);
+    if versions.chance(0.2) {
         s.params.rab.counted = roost_core::params::RabCounted::EveryRobot;
+    }
+    // The authors' rules 3 and 4 (docs/MODEL.md §8.1).
+    if s.controller.name != roost_core::flocking::FLOCKING {
+        let integer = versions.coin();
+        s.params.controller.law = pick(
+            &mut versions,
+            &[
+                roost_core::params::Law::Exponential,
+                roost_core::params::Law::Exponential,
+                roost_core::params::Law::Exponential,
+                roost_core::params::Law::CorrellMartinoli,
+                roost_core::params::Law::Campo {
+                    theta: 0.05,
+                    rho: 100.0,
+                    s: 3,
+                    integer,
+                },
+            ],
+        );
     }
     // The plain stepping costs about N² per tick.
     let budget = 3.0e7 / f64::from(n.max(10)).powi(2);
