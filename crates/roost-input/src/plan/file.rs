@@ -241,8 +241,10 @@ fn check_size(axes: &[Axis], combine: Combine, replicates: u32) -> Result<(), Lo
     Ok(())
 }
 
-/// Flattens nested tables into dotted keys, stopping at non-tables and at
-/// range tables (`{ from, to, step }`).
+/// Flattens nested tables into dotted keys, stopping at non-tables, at
+/// range tables (`{ from, to, step }`) and at tables that name a `kind`:
+/// those are one value of a table-valued parameter
+/// (`"controller.law" = { kind = "campo", … }`), set whole.
 fn flatten(prefix: &str, table: toml::Table, out: &mut Vec<(String, toml::Value)>) {
     for (k, v) in table {
         let key = if prefix.is_empty() {
@@ -251,7 +253,9 @@ fn flatten(prefix: &str, table: toml::Table, out: &mut Vec<(String, toml::Value)
             format!("{prefix}.{k}")
         };
         match v {
-            toml::Value::Table(t) if !t.contains_key("from") => flatten(&key, t, out),
+            toml::Value::Table(t) if !t.contains_key("from") && !t.contains_key("kind") => {
+                flatten(&key, t, out)
+            }
             other => out.push((key, other)),
         }
     }

@@ -777,6 +777,31 @@ mod tests {
     }
 
     #[test]
+    fn a_table_valued_parameter_is_set_whole_in_the_base_as_on_an_axis() {
+        let base = Plan::from_toml_str(
+            "version = 1\nreplicates = 1\n[base]\n\"controller.obstacle\" = { kind = \"timed-ccw\", min_ticks = 10, max_ticks = 29 }\n\
+             controller.law = { kind = \"campo\", theta = 0.01, rho = 1667.0, s = 6, integer = true }\n",
+        )
+        .unwrap();
+        let axis = Plan::from_toml_str(
+            "version = 1\nreplicates = 1\n[axes]\n\"controller.obstacle\" = [{ kind = \"timed-ccw\", min_ticks = 10, max_ticks = 29 }]\n\
+             \"controller.law\" = [{ kind = \"campo\", theta = 0.01, rho = 1667.0, s = 6, integer = true }]\n",
+        )
+        .unwrap();
+        let (b, a) = (&base.cells()[0].scenario, &axis.cells()[0].scenario);
+        assert_eq!(b.params, a.params);
+        assert_eq!(
+            b.params.controller.law,
+            roost_core::params::Law::Campo {
+                theta: 0.01,
+                rho: 1667.0,
+                s: 6,
+                integer: true
+            }
+        );
+    }
+
+    #[test]
     fn errors_carry_line_and_column() {
         let cases = [
             ("version = 1\nreplicates = 1\n[axes]\n\"controller.nope\" = [1]\n", "line 4, column 1: cell controller.nope=1: params.controller.nope"),
