@@ -97,6 +97,11 @@ pub const BOX_REPLICATES: u32 = 1000;
 /// over [`BOX_REPLICATES`] replicates, kept off 0 and 1 by half a
 /// replicate. Seeded by `seed`: the same runs give the same probability.
 pub fn drawn_at_top_probability(phis: &[f64], runs: u32, seed: u64) -> f64 {
+    let smoothed = |hits: u32| (f64::from(hits) + 0.5) / (f64::from(BOX_REPLICATES) + 1.0);
+    if phis.is_empty() {
+        // No runs: nothing says the box is drawn at the top.
+        return smoothed(0);
+    }
     let mut rng = Pcg32::for_purpose(seed, 0x626f78);
     let mut cumulative = vec![0.0; phis.len()];
     let mut sample = vec![0.0; runs as usize];
@@ -116,7 +121,7 @@ pub fn drawn_at_top_probability(phis: &[f64], runs: u32, seed: u64) -> f64 {
             hits += 1;
         }
     }
-    (f64::from(hits) + 0.5) / (f64::from(BOX_REPLICATES) + 1.0)
+    smoothed(hits)
 }
 
 /// A seed from a target's id (FNV-1a), so that each drawn fit draws its
@@ -534,6 +539,8 @@ mod tests {
         assert!((0.7..0.95).contains(&p), "{p}");
         // Deterministic per seed.
         assert_eq!(p, drawn_at_top_probability(&fifth, 200, 1));
+        // No runs: the smoothed zero, not a panic.
+        assert_eq!(drawn_at_top_probability(&[], 200, 1), 0.5 / 1001.0);
     }
 
     #[test]
