@@ -186,7 +186,7 @@ pub fn set_parameter(
                     value: value.to_string(),
                     expected: match e {
                         ScenarioError::Parse { message } => {
-                            message.trim_start_matches("in [params]: ").to_string()
+                            expected_of(message.trim_start_matches("in [params]: ")).to_string()
                         }
                         other => other.to_string(),
                     },
@@ -198,6 +198,16 @@ pub fn set_parameter(
         }
     }
     Ok(())
+}
+
+/// What a value was expected to be, from a parser's message: serde's
+/// "unknown variant `x`, expected `a` or `b`" says "`a` or `b`", since the
+/// error names the field and its value already.
+fn expected_of(message: &str) -> &str {
+    message
+        .strip_prefix("unknown variant `")
+        .and_then(|m| m.split_once("`, expected "))
+        .map_or(message, |(_, expected)| expected)
 }
 
 /// `scenario` as a TOML scenario file (the resolved values, so that
@@ -636,6 +646,24 @@ mod tests {
         assert_eq!(s.params.controller.b, 3.0);
         set_parameter(&mut s, "params.rab.range", toml::Value::Float(2.0)).unwrap();
         assert_eq!(s.params.rab.range, 2.0);
+        // A bad choice names the field, the value and the choices, once.
+        let e = set_parameter(&mut s, "rab.counted", toml::Value::String("all".into()))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "params.rab.counted = \"all\": expected `stay` or `every-robot`"
+        );
+        set_parameter(
+            &mut s,
+            "rab.counted",
+            toml::Value::String("every-robot".into()),
+        )
+        .unwrap();
+        assert_eq!(
+            s.params.rab.counted,
+            roost_core::params::RabCounted::EveryRobot
+        );
     }
 
     fn err(text: &str) -> String {
