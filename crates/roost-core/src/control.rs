@@ -282,6 +282,9 @@ enum Source<'v, 'a> {
         i: usize,
         near: &'v mut Near,
         count: &'v mut CountCache,
+        /// The travel up to which the robot's last scan holds
+        /// ([`View::scan_kept`]).
+        clear: &'v mut f64,
     },
     Script(&'v Script<'v>),
 }
@@ -319,6 +322,7 @@ impl<'v, 'a, C: Controller> Io<'v, 'a, C> {
         i: usize,
         near: &'v mut Near,
         count: &'v mut CountCache,
+        clear: &'v mut f64,
         accepts: KindMask,
         disturbed: bool,
     ) -> Self {
@@ -329,6 +333,7 @@ impl<'v, 'a, C: Controller> Io<'v, 'a, C> {
                 i,
                 near,
                 count,
+                clear,
             },
             scan: None,
             ground: None,
@@ -397,11 +402,17 @@ impl<'v, 'a, C: Controller> Io<'v, 'a, C> {
             return false;
         }
         match &mut self.source {
-            Source::World { view, i, near, .. } => {
+            Source::World {
+                view,
+                i,
+                near,
+                clear,
+                ..
+            } => {
                 if let Some(scan) = self.scan {
                     return scan.obstacle;
                 }
-                let scan = view.scan(*i, near);
+                let scan = view.scan_kept(*i, near, clear);
                 self.scan = Some(scan);
                 scan.obstacle
             }
@@ -486,6 +497,7 @@ impl<'v, 'a, C: Controller> Io<'v, 'a, C> {
                 i,
                 near,
                 count,
+                ..
             } => view.stay_messages_kept(*i, limit, near, count),
             Source::Script(script) => script.stay_messages.min(limit),
         }

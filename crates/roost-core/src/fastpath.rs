@@ -21,6 +21,9 @@ pub enum FastPath {
     /// No robot in front within reach and no wall near: no obstacle,
     /// without casting a ray.
     ScanClear,
+    /// A robot whose last scan found room around it is not scanned again
+    /// until the robots could have used up that room.
+    ScanCoast,
     /// A robot in a grid cell that no site comes near reads grey on every
     /// ground sensor, from one load.
     GroundFarCell,
@@ -62,10 +65,11 @@ pub enum FastPath {
 }
 
 /// Every fast path, in order.
-pub const ALL_PATHS: [FastPath; 17] = [
+pub const ALL_PATHS: [FastPath; 18] = [
     FastPath::ScanGrid,
     FastPath::ScanFront,
     FastPath::ScanClear,
+    FastPath::ScanCoast,
     FastPath::GroundFarCell,
     FastPath::GroundInside,
     FastPath::RabGrid,
@@ -89,6 +93,7 @@ impl FastPath {
             FastPath::ScanGrid => "scan-grid",
             FastPath::ScanFront => "scan-front",
             FastPath::ScanClear => "scan-clear",
+            FastPath::ScanCoast => "scan-coast",
             FastPath::GroundFarCell => "ground-far-cell",
             FastPath::GroundInside => "ground-inside",
             FastPath::RabGrid => "rab-grid",

@@ -39,6 +39,12 @@ pub struct Contacts {
     touched: Vec<bool>,
     found: Vec<u32>,
     pushed: Vec<u32>,
+    /// Where each robot the resolution moved stood before it (first push).
+    start: Vec<(u32, f64, f64)>,
+    /// Per robot: in `start`.
+    started: Vec<bool>,
+    /// How far the last resolution moved any robot, m.
+    push_reach: f64,
     cap_hits: u64,
 }
 
@@ -50,6 +56,7 @@ impl Contacts {
             radius,
             wall_limit,
             touched: vec![false; robots],
+            started: vec![false; robots],
             ..Contacts::default()
         }
     }
@@ -66,9 +73,18 @@ impl Contacts {
         &self.pushed
     }
 
+    /// How far the last resolution moved any robot, m (0 when it moved
+    /// none): with the wheels' step, a bound on how far a robot moved in
+    /// the tick, which [`crate::sensors::View::scan_kept`] relies on.
+    pub fn push_reach(&self) -> f64 {
+        self.push_reach
+    }
+
     /// Bytes held (for memory reports).
     pub fn heap_bytes(&self) -> usize {
         self.touched.len()
+            + self.started.len()
+            + 20 * self.start.capacity()
             + 4 * (self.active.capacity()
                 + self.next_active.capacity()
                 + self.found.capacity()
@@ -108,6 +124,9 @@ impl Contacts {
             touched,
             found,
             pushed,
+            start,
+            started,
+            push_reach,
             cap_hits,
         } = self;
         let (radius, wall_limit) = (*radius, *wall_limit);
@@ -162,6 +181,12 @@ impl Contacts {
                         // Coincident centres: separate along x.
                         (1.0, 0.0)
                     };
+                    for k in [i, j] {
+                        if !started[k] {
+                            started[k] = true;
+                            start.push((k as u32, x[k], y[k]));
+                        }
+                    }
                     let half = 0.5 * (min_dist - d);
                     x[i] -= half * nx;
                     y[i] -= half * ny;
@@ -186,6 +211,13 @@ impl Contacts {
         if !active.is_empty() {
             *cap_hits += 1;
         }
+        *push_reach = 0.0;
+        for &(k, sx, sy) in start.iter() {
+            let k = k as usize;
+            started[k] = false;
+            *push_reach = push_reach.max((x[k] - sx).hypot(y[k] - sy));
+        }
+        start.clear();
         sweeps
     }
 }
@@ -254,5 +286,37 @@ mod tests {
             max_overlap(x, y, r)
         );
         assert!(x.iter().zip(y).all(|(a, b)| a.hypot(*b) <= 1.0 + 1e-12));
+    }
+
+    /// The push reach is the farthest any robot was moved, however many
+    /// times it was pushed (the kept scans rely on it), and a resolution
+    /// that moves nobody reports 0.
+    #[test]
+    fn the_push_reach_is_the_farthest_any_robot_was_moved() {
+        let r = 0.085;
+        let mut rng = crate::rng::Pcg32::new(4, 4);
+        for trial in 0..50 {
+            let n = 40;
+            let mut poses = Poses {
+                x: (0..n).map(|_| 1.2 * rng.uniform() - 0.6).collect(),
+                y: (0..n).map(|_| 1.2 * rng.uniform() - 0.6).collect(),
+                hx: vec![1.0; n],
+                hy: vec![0.0; n],
+            };
+            let before = poses.clone();
+            let mut grid = Grid::new(1.0 + r, n);
+            grid.rebuild(&poses.x, &poses.y);
+            let moved: Vec<u32> = (0..n as u32).collect();
+            let mut contacts = Contacts::new(n, r, 1.0);
+            contacts.resolve(&moved, &mut poses, &moved, Some(&grid), 0.5);
+            let farthest = (0..n)
+                .map(|k| (poses.x[k] - before.x[k]).hypot(poses.y[k] - before.y[k]))
+                .fold(0.0, f64::max);
+            assert_eq!(contacts.push_reach(), farthest, "trial {trial}");
+            assert!(farthest > 0.0);
+            // Separated now: a second resolution moves nobody.
+            contacts.resolve(&moved, &mut poses, &moved, Some(&grid), 0.5);
+            assert_eq!(contacts.push_reach(), 0.0, "trial {trial}");
+        }
     }
 }

@@ -272,7 +272,19 @@ pub struct World<C: Controller = Aggregation> {
     moved: Vec<u32>,
     may_touch: Vec<u32>,
     contacts: Contacts,
+    /// A bound on how far any robot has moved since the world began (or
+    /// since the bound was last rebased), m: each tick adds the wheels'
+    /// step and the farthest push ([`View::travel`]).
+    travel: f64,
 }
+
+/// A scan's kept room is never more than this, m ([`View::scan_kept`]),
+/// so that adding it to the travel invalidates every kept scan.
+pub(crate) const MOST_ROOM: f64 = 1.0;
+
+/// The travel at which it is rebased to 0 (every kept scan dropped), so
+/// that it stays where rounding is far below the scans' margin.
+const TRAVEL_REBASE: f64 = 1e6;
 
 impl Swarm {
     /// The swarm of `scenario` and `seed` at tick 0, before any controller
@@ -453,6 +465,7 @@ impl<C: Controller> World<C> {
             moved: Vec::with_capacity(n),
             may_touch: Vec::new(),
             contacts: Contacts::new(n, radius, scenario.arena.radius - radius),
+            travel: 0.0,
             swarm: Swarm {
                 informed: ids
                     .iter()
@@ -565,6 +578,7 @@ impl<C: Controller> World<C> {
                 light_masks: &sw.light_masks,
                 beacons: &sw.beacons,
             },
+            travel: self.travel,
         }
     }
 
@@ -656,6 +670,8 @@ impl<C: Controller> World<C> {
                     stamps.moved(i, x, y, tick);
                 }
                 self.disturb(i, tick);
+                // A jump, which no kept scan allowed for.
+                self.travel += 2.0 * MOST_ROOM;
                 let moved = [i as u32];
                 self.contacts.resolve(
                     &moved,
@@ -938,7 +954,15 @@ impl<C: Controller> World<C> {
         }
         slot.skipped = false;
         let disturbed = slot.disturbed || !view.fast(FastPath::Undisturbed);
-        let mut io = Io::<C>::new(view, i, near, &mut slot.count, accepts, disturbed);
+        let mut io = Io::<C>::new(
+            view,
+            i,
+            near,
+            &mut slot.count,
+            &mut slot.clear,
+            accepts,
+            disturbed,
+        );
         let command = controller.step(robot, &mut io);
         slot.crowded = io.crowded();
         if let Some(sensor) = io.undeclared() {
@@ -1186,6 +1210,7 @@ impl<C: Controller> World<C> {
             let i = i as usize;
             self.grid.update(i, poses.x[i], poses.y[i]);
         }
+        let mut push = 0.0;
         if !self.may_touch.is_empty() {
             if act.crowded_only {
                 self.counters.add(
@@ -1207,6 +1232,17 @@ impl<C: Controller> World<C> {
                 slack,
             );
             self.rebin_pushed(self.swarm.tick + 1);
+            push = self.contacts.push_reach();
+        }
+        // The wheels move a centre by at most a step (wheel speeds are
+        // held to the cruise speed, to within 1e-6), the wall clamp and
+        // the pushes are projections that add at most the push.
+        self.travel += self.drive.step * (1.0 + 1e-5) + push;
+        if self.travel > TRAVEL_REBASE {
+            self.travel = 0.0;
+            for slot in &mut self.slots {
+                slot.clear = f64::NEG_INFINITY;
+            }
         }
         self.swarm.tick += 1;
     }
@@ -1383,6 +1419,9 @@ struct Slot {
     count: CountCache,
     /// The wheel speeds of [`Motion::Wheels`], m/s.
     speeds: [f32; 2],
+    /// The world's travel up to which its last scan holds
+    /// ([`View::scan_kept`]).
+    clear: f64,
 }
 
 impl Slot {
@@ -1411,6 +1450,7 @@ impl Default for Slot {
             since: 0,
             count: CountCache::default(),
             speeds: [0.0; 2],
+            clear: f64::NEG_INFINITY,
         }
     }
 }

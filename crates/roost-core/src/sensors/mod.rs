@@ -174,6 +174,10 @@ pub struct View<'a> {
     pub separated: bool,
     /// What the light sensor and the camera see.
     pub optics: Optics<'a>,
+    /// How far, at most, any robot may have moved since the world began
+    /// (m, a bound that only grows): what a robot's kept clear scan is
+    /// measured against ([`View::scan_kept`]).
+    pub travel: f64,
 }
 
 /// The lights and LEDs of a snapshot.
@@ -324,6 +328,7 @@ pub(crate) mod fixture {
                     light_masks: &self.light_masks,
                     beacons: &self.beacons,
                 },
+                travel: 0.0,
             }
         }
     }

@@ -160,6 +160,27 @@ impl View<'_> {
     /// robot is close enough to touch it by the end of the tick.
     #[inline]
     pub fn scan(&self, i: usize, near: &mut Near) -> Scan {
+        self.scan_kept(i, near, &mut f64::NEG_INFINITY.clone())
+    }
+
+    /// [`View::scan`] for a robot that keeps `clear`: the world's
+    /// [`View::travel`] up to which its last scan is known to hold. Below
+    /// it, no other robot can have come within the scan's reach, nor the
+    /// robot near the wall, so the scan finds nothing
+    /// ([`FastPath::ScanCoast`]). A scan that finds nothing sets `clear`
+    /// from the room it found: half the gap between the scan's reach and
+    /// the nearest robot (both may have moved), and the gap to where the
+    /// wall comes near.
+    #[inline]
+    pub fn scan_kept(&self, i: usize, near: &mut Near, clear: &mut f64) -> Scan {
+        let coast = self.fast(FastPath::ScanCoast);
+        if coast && self.travel < *clear {
+            near.counters.hit(FastPath::ScanCoast);
+            return Scan {
+                obstacle: false,
+                crowded: false,
+            };
+        }
         let r = self.cfg.body_radius;
         let (px, py) = (self.x[i], self.y[i]);
         let (hx, hy) = (self.hx[i], self.hy[i]);
@@ -173,6 +194,7 @@ impl View<'_> {
         let mut n_front = 0;
         let mut overflow = false;
         let mut crowded = false;
+        let mut nearest2 = f64::INFINITY;
         let mut visit = |j: u32| {
             if j as usize == i {
                 return;
@@ -180,6 +202,7 @@ impl View<'_> {
             let dx = self.x[j as usize] - px;
             let dy = self.y[j as usize] - py;
             let d2 = dx * dx + dy * dy;
+            nearest2 = nearest2.min(d2);
             crowded |= d2 < contact * contact;
             // Behind the robot cannot meet a front ray.
             if d2 < front_near * front_near && dx * hx + dy * hy > -r {
@@ -195,17 +218,38 @@ impl View<'_> {
         // their 3 × 3 block around the robot holds every robot within it;
         // robots made larger by their parameters query the square instead.
         let counters = &mut near.counters;
-        if !self.fast(FastPath::ScanGrid) {
+        // Every robot not visited is at least this far away.
+        let unvisited = if !self.fast(FastPath::ScanGrid) {
             (0..self.x.len() as u32).for_each(&mut visit);
+            f64::INFINITY
         } else if scan_reach <= self.grid.cell_size() {
             counters.hit(FastPath::ScanGrid);
             self.grid.for_each_around(i, &mut visit);
+            // Beyond the 3 × 3 cells: more than a cell side away.
+            self.grid.cell_size()
         } else {
             counters.hit(FastPath::ScanGrid);
             self.grid.for_each_near(px, py, scan_reach, |j| {
                 visit(j);
                 true
             });
+            0.0
+        };
+        // The distance from the centre within which the wall is not near.
+        let inner = reach.map_or(f64::INFINITY, |reach| {
+            (self.arena_radius - r - reach).max(0.0)
+        });
+        if coast && !crowded && n_front == 0 && !overflow {
+            // Nothing within the scan's reach: how long that lasts. Robots
+            // approach each other at most twice as fast as the travel
+            // grows, the wall once; the margin is far above rounding.
+            const MARGIN: f64 = 1e-7;
+            let robots = 0.5 * (nearest2.sqrt().min(unvisited) - scan_reach);
+            let wall = inner - (px * px + py * py).sqrt();
+            let room = robots.min(wall).min(crate::world::MOST_ROOM) - MARGIN;
+            if room > 0.0 {
+                *clear = self.travel + room;
+            }
         }
         let Some(reach) = reach else {
             return Scan {
@@ -213,7 +257,7 @@ impl View<'_> {
                 crowded,
             };
         };
-        let wall_near = px * px + py * py > (self.arena_radius - r - reach).max(0.0).powi(2);
+        let wall_near = px * px + py * py > inner * inner;
         if !wall_near && n_front == 0 && self.fast(FastPath::ScanClear) {
             counters.hit(FastPath::ScanClear);
             return Scan {
@@ -321,6 +365,89 @@ mod tests {
             );
         }
         let _ = ALL_PATHS;
+    }
+
+    /// The room a clear scan keeps is safe against the worst motion it
+    /// allows: every other robot driving straight at the robot by the
+    /// room while it drives at the nearest by as much, or it driving
+    /// straight at the wall by the room. The plain scan then still finds
+    /// nothing. Most clear scans keep some room, and a robot with a
+    /// neighbour within reach keeps none.
+    #[test]
+    fn a_kept_clear_scan_survives_the_worst_motion_it_allows() {
+        let mut rng = Pcg32::new(11, 3);
+        let (mut kept, mut clear_scans) = (0, 0);
+        for trial in 0..200 {
+            let n = 2 + trial % 30;
+            let spread = 3.9 * rng.uniform().sqrt();
+            let robots: Vec<(f64, f64, f64)> = (0..n)
+                .map(|_| {
+                    let (a, d) = (2.0 * PI * rng.uniform(), spread * rng.uniform().sqrt());
+                    (d * a.cos(), d * a.sin(), 2.0 * PI * rng.uniform())
+                })
+                .collect();
+            let f = Fixture::new(&robots, vec![State::RandomWalk; n]);
+            let v = f.view();
+            let plain = View {
+                paths: FastPaths::NONE,
+                ..f.view()
+            };
+            for i in 0..n {
+                let mut clear = f64::NEG_INFINITY;
+                let scan = v.scan_kept(i, &mut Near::new(), &mut clear);
+                assert_eq!(scan, plain.scan(i, &mut Near::new()));
+                if scan.obstacle || scan.crowded {
+                    assert_eq!(clear, f64::NEG_INFINITY, "trial {trial}, robot {i}");
+                    continue;
+                }
+                clear_scans += 1;
+                let room = clear - v.travel;
+                if room <= 0.0 {
+                    continue;
+                }
+                kept += 1;
+                let (px, py, _) = robots[i];
+                let toward = |(x, y, h): (f64, f64, f64), (tx, ty): (f64, f64), d: f64| {
+                    let len = (tx - x).hypot(ty - y).max(1e-12);
+                    (x + d * (tx - x) / len, y + d * (ty - y) / len, h)
+                };
+                let nearest = (0..n)
+                    .filter(|&j| j != i)
+                    .min_by(|&a, &b| {
+                        let da = (robots[a].0 - px).hypot(robots[a].1 - py);
+                        let db = (robots[b].0 - px).hypot(robots[b].1 - py);
+                        da.total_cmp(&db)
+                    })
+                    .map(|j| (robots[j].0, robots[j].1));
+                let mut closing = robots.clone();
+                for (j, pose) in closing.iter_mut().enumerate() {
+                    *pose = if j == i {
+                        nearest.map_or(*pose, |to| toward(*pose, to, room))
+                    } else {
+                        toward(*pose, (px, py), room)
+                    };
+                }
+                let out = (px * 2.0, py * 2.0);
+                let mut outward = robots.clone();
+                outward[i] = toward(robots[i], out, room);
+                for moved in [closing, outward] {
+                    let g = Fixture::new(&moved, vec![State::RandomWalk; n]);
+                    let plain = View {
+                        paths: FastPaths::NONE,
+                        ..g.view()
+                    };
+                    let after = plain.scan(i, &mut Near::new());
+                    assert!(
+                        !after.obstacle && !after.crowded,
+                        "trial {trial}, robot {i}: room {room} was too much"
+                    );
+                }
+            }
+        }
+        assert!(
+            kept > clear_scans / 2,
+            "room kept in {kept} of {clear_scans} clear scans"
+        );
     }
 
     #[test]
