@@ -31,7 +31,7 @@ pub const MAX_TICKS: u64 = 1_000_000_000_000;
 /// bytes: its columns (poses, brain, broadcast state, control slot), its
 /// share of the neighbour grid (at most 8 cells per robot) and of the
 /// contact solver, and the scratch of the initial placement. Measured from
-/// `World::heap_bytes` (271 bytes per robot at N = 1,000 in arena III;
+/// `World::heap_bytes` (272 bytes per robot at N = 1,000 in arena III;
 /// a test keeps this bound above it).
 pub const BYTES_PER_ROBOT: u64 = 288;
 

@@ -42,11 +42,39 @@ pub const MIN_CELL: f64 = 0.5;
 impl Grid {
     /// A grid for an arena of wall radius `radius` holding `robots` robots.
     pub fn new(radius: f64, robots: usize) -> Grid {
-        let extent = 2.0 * radius;
-        // At most max(8 N, 4096) cells: fine for the paper's arenas, bounded
-        // (≈ 32 bytes per robot) for a million robots.
+        Grid::with_cell(radius, robots, Grid::smallest_cell(radius, robots))
+    }
+
+    /// The finest cell side for such a grid, m: at least [`MIN_CELL`], and
+    /// at most max(8 N, 4096) cells, fine for the paper's arenas, bounded
+    /// (≈ 32 bytes per robot) for a million robots.
+    fn smallest_cell(radius: f64, robots: usize) -> f64 {
         let max_cells = (8 * robots).max(4096) as f64;
-        let cell = MIN_CELL.max(extent / max_cells.sqrt());
+        MIN_CELL.max(2.0 * radius / max_cells.sqrt())
+    }
+
+    /// A grid as [`Grid::new`] whose cells tile, k × k each, the square
+    /// cells of a coarser grid of side at least `coarse` (m) and at most
+    /// 2 N + 1024 cells: the cells of the change stamps, whose cell a
+    /// moving robot then gets from its grid cell ([`Grid::update`])
+    /// instead of from its position again. Returns the grid and k.
+    pub fn tiling(radius: f64, robots: usize, coarse: f64) -> (Grid, usize) {
+        let extent = 2.0 * radius;
+        let coarse = coarse
+            .max(extent / ((2 * robots + 1024) as f64).sqrt())
+            .max(1e-3);
+        let fine = Grid::smallest_cell(radius, robots);
+        let k = ((coarse / fine).round() as usize).max(1);
+        let mut cell = coarse / k as f64;
+        // k cells must span the coarse side, rounding included.
+        while cell * (k as f64) < coarse {
+            cell = f64::from_bits(cell.to_bits() + 1);
+        }
+        (Grid::with_cell(radius, robots, cell.max(fine)), k)
+    }
+
+    fn with_cell(radius: f64, robots: usize, cell: f64) -> Grid {
+        let extent = 2.0 * radius;
         let side = ((extent / cell).ceil() as usize).max(1);
         let stride = side + 2;
         Grid {
@@ -109,10 +137,22 @@ impl Grid {
         self.cell
     }
 
+    /// Cells per row (and per column), border excluded.
+    pub fn side(&self) -> usize {
+        self.side
+    }
+
     #[inline]
     fn coord(&self, v: f64) -> usize {
         let c = ((v - self.origin) * self.inv_cell) as isize;
         c.clamp(0, self.side as isize - 1) as usize
+    }
+
+    /// The column and row of the cell holding (x, y) (positions beyond
+    /// the grid in its edge cells).
+    #[inline]
+    pub fn coords(&self, x: f64, y: f64) -> (usize, usize) {
+        (self.coord(x), self.coord(y))
     }
 
     /// Index of the cell holding (x, y), row-major (in the array with its
@@ -163,14 +203,24 @@ impl Grid {
         }
     }
 
-    /// Re-bins robot i after it moved to (x, y).
-    #[inline]
-    pub fn update(&mut self, i: usize, x: f64, y: f64) {
-        let c = self.cell_at(x, y);
+    /// Re-bins robot i after it moved to (x, y); returns its cell's
+    /// column and row.
+    #[inline(always)]
+    pub fn update(&mut self, i: usize, x: f64, y: f64) -> (usize, usize) {
+        let (cx, cy) = self.coords(x, y);
+        let c = ((cy + 1) * self.stride + cx + 1) as u32;
         if c != self.cell_of[i] {
-            self.unlink(i);
-            self.link(i, c);
+            self.relink(i, c);
         }
+        (cx, cy)
+    }
+
+    /// Moves robot i to cell c: out of line, since a move crosses a cell
+    /// border only once in tens of ticks.
+    #[inline(never)]
+    fn relink(&mut self, i: usize, c: u32) {
+        self.unlink(i);
+        self.link(i, c);
     }
 
     /// Calls `visit(j)` for every robot binned in a cell that overlaps the

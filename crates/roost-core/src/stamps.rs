@@ -8,8 +8,12 @@
 //! it, or that started or stopped broadcasting Stay. A count made at tick
 //! t0 is still exact at tick t when no cell in the 3 × 3 block around the
 //! receiver carries a stamp newer than t0: every sender and every blocker
-//! it could involve lies in that block, unchanged. (Message noise and drops
-//! depend on the tick, so with them nothing is reused.)
+//! it could involve lies in that block, unchanged. (Message noise and
+//! drops depend on the tick, so with them nothing is reused.) The cells
+//! are k × k cells of the neighbour grid, so a moving robot's stamp cell
+//! comes from its grid cell, not from its position a second time.
+
+use crate::spatial::Grid;
 
 /// A count of Stay messages kept by a robot for reuse.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -67,52 +71,41 @@ impl Default for CountCache {
 /// slower in docs/PERFORMANCE.md.)
 #[derive(Clone, Debug)]
 pub struct Stamps {
-    origin: f64,
-    inv_cell: f64,
-    side: usize,
     /// Row length of the padded arrays: side + 2.
     stride: usize,
+    /// The stamp column (and row) of each grid column (and row): the
+    /// stamp cells are k × k cells of the neighbour grid
+    /// ([`Grid::tiling`]).
+    of_grid: Vec<u32>,
     tick: Vec<u64>,
     cell_of: Vec<u32>,
 }
 
 impl Stamps {
-    /// Stamps for an arena of wall radius `radius` with counts of reach
-    /// `reach`, robots at `x`, `y`; everything as of tick 0.
-    pub fn new(radius: f64, reach: f64, x: &[f64], y: &[f64]) -> Stamps {
-        let extent = 2.0 * radius;
-        // Coarse enough that a count's reach spans at most one cell each
-        // way, and at most 2 N + 1024 cells, however large the arena (about
-        // 16 bytes per robot).
-        let max_cells = (2 * x.len() + 1024) as f64;
-        let cell = reach.max(extent / max_cells.sqrt()).max(1e-3);
-        let side = ((extent / cell).ceil() as usize).max(1);
+    /// Stamps whose cells are k × k cells of `grid`, from
+    /// [`Grid::tiling`] with the reach of a count, robots at `x`, `y`;
+    /// everything as of tick 0.
+    pub fn on_grid(grid: &Grid, k: usize, x: &[f64], y: &[f64]) -> Stamps {
+        let side = grid.side().div_ceil(k);
         let stride = side + 2;
         let mut s = Stamps {
-            origin: -radius,
-            inv_cell: 1.0 / cell,
-            side,
             stride,
+            of_grid: (0..grid.side()).map(|g| (g / k) as u32).collect(),
             tick: vec![0; stride * stride],
             cell_of: Vec::with_capacity(x.len()),
         };
         for (&px, &py) in x.iter().zip(y) {
-            let c = s.cell_at(px, py);
+            let (gx, gy) = grid.coords(px, py);
+            let c = s.cell_at(gx, gy);
             s.cell_of.push(c);
         }
         s
     }
 
-    #[inline]
-    fn coord(&self, v: f64) -> usize {
-        let c = ((v - self.origin) * self.inv_cell) as isize;
-        c.clamp(0, self.side as isize - 1) as usize
-    }
-
-    /// The padded index of the cell holding (x, y).
-    #[inline]
-    fn cell_at(&self, x: f64, y: f64) -> u32 {
-        ((self.coord(y) + 1) * self.stride + self.coord(x) + 1) as u32
+    /// The padded index of the stamp cell holding grid cell (gx, gy).
+    #[inline(always)]
+    fn cell_at(&self, gx: usize, gy: usize) -> u32 {
+        ((self.of_grid[gy] as usize + 1) * self.stride + self.of_grid[gx] as usize + 1) as u32
     }
 
     /// Cell c changed as of control tick `tick`.
@@ -122,11 +115,12 @@ impl Stamps {
         *t = (*t).max(tick);
     }
 
-    /// Robot i is now at (x, y): its cell, and the one it left, changed as
-    /// of control tick `tick`.
+    /// Robot i is now in grid cell (gx, gy) (what [`Grid::update`]
+    /// returned): its cell, and the one it left, changed as of control
+    /// tick `tick`.
     #[inline(always)]
-    pub fn moved(&mut self, i: usize, x: f64, y: f64, tick: u64) {
-        let c = self.cell_at(x, y);
+    pub fn moved(&mut self, i: usize, (gx, gy): (usize, usize), tick: u64) {
+        let c = self.cell_at(gx, gy);
         let old = self.cell_of[i];
         self.stamp(c, tick);
         if old != c {
@@ -189,7 +183,7 @@ impl Stamps {
 
     /// Bytes held.
     pub fn heap_bytes(&self) -> usize {
-        8 * self.tick.len() + 4 * self.cell_of.len()
+        8 * self.tick.len() + 4 * (self.cell_of.len() + self.of_grid.len())
     }
 }
 
@@ -201,16 +195,17 @@ mod tests {
     fn a_change_is_seen_around_it_and_not_beyond() {
         let x = [0.0, 0.5, 3.0];
         let y = [0.0, 0.0, 0.0];
-        let mut s = Stamps::new(4.0, 1.1, &x, &y);
+        let (grid, k) = Grid::tiling(4.0, x.len(), 1.1);
+        let mut s = Stamps::on_grid(&grid, k, &x, &y);
         assert_eq!(s.newest_around(0), 0);
-        s.moved(1, 0.51, 0.0, 7);
+        s.moved(1, grid.coords(0.51, 0.0), 7);
         assert_eq!(s.newest_around(0), 7);
         assert_eq!(s.newest_around(2), 0, "3 m away");
         s.flipped(2, 9);
         assert_eq!(s.newest_around(2), 9);
         assert_eq!(s.newest_around(0), 7);
         // Leaving a cell stamps it too.
-        s.moved(1, 2.9, 0.0, 12);
+        s.moved(1, grid.coords(2.9, 0.0), 12);
         assert_eq!(s.newest_around(0), 12);
     }
 
@@ -223,7 +218,10 @@ mod tests {
         let n = 40;
         let mut x: Vec<f64> = (0..n).map(|_| 10.0 * rng.uniform() - 5.0).collect();
         let mut y: Vec<f64> = (0..n).map(|_| 10.0 * rng.uniform() - 5.0).collect();
-        let mut s = Stamps::new(4.0, 1.0, &x, &y);
+        let (grid, k) = Grid::tiling(4.0, n, 1.0);
+        let mut s = Stamps::on_grid(&grid, k, &x, &y);
+        // The stamp cells span at least the reach.
+        assert!(k as f64 * grid.cell_size() >= 1.0);
         let mut own = vec![0u64; n];
         let mut memo = AroundMemo::default();
         for tick in 1..300u64 {
@@ -232,13 +230,16 @@ mod tests {
                 if rng.uniform() < 0.5 {
                     x[i] = 10.0 * rng.uniform() - 5.0;
                     y[i] = 10.0 * rng.uniform() - 5.0;
-                    s.moved(i, x[i], y[i], tick);
+                    s.moved(i, grid.coords(x[i], y[i]), tick);
                 } else {
                     s.flipped(i, tick);
                 }
                 own[i] = tick;
             }
-            let cell = |k: usize| (s.coord(x[k]) as i64, s.coord(y[k]) as i64);
+            let cell = |j: usize| {
+                let (gx, gy) = grid.coords(x[j], y[j]);
+                (s.of_grid[gx] as i64, s.of_grid[gy] as i64)
+            };
             for i in 0..n {
                 let (cx, cy) = cell(i);
                 // Every stamp is made where a robot is or was; the newest

@@ -380,7 +380,9 @@ impl<C: Controller> World<C> {
         let resting = scenario.resting_robots();
         let mut poses = place_robots(scenario, seed, &resting)?;
         let acceptance = scenario.acceptance();
-        let mut grid = Grid::new(scenario.arena.radius, n);
+        // The stamp cells span a count's reach: senders within the range,
+        // blockers within a body radius more.
+        let (mut grid, tiles) = Grid::tiling(scenario.arena.radius, n, params.rab.range + radius);
         let mut ids: Vec<u32> = (0..n as u32).collect();
         if spatial {
             ids.sort_by_key(|&id| {
@@ -397,14 +399,7 @@ impl<C: Controller> World<C> {
             .collect();
         grid.mark_far_from(&site_reach);
         let quiet_channel = params.rab.packet_drop == 0.0 && params.rab.distance_noise == 0.0;
-        let stamps = quiet_channel.then(|| {
-            Stamps::new(
-                scenario.arena.radius,
-                params.rab.range + radius,
-                &poses.x,
-                &poses.y,
-            )
-        });
+        let stamps = quiet_channel.then(|| Stamps::on_grid(&grid, tiles, &poses.x, &poses.y));
         let longest = controller.longest_quiet();
         let robots: Vec<C::Robot> = ids
             .iter()
@@ -665,10 +660,7 @@ impl<C: Controller> World<C> {
                 let poses = &mut self.swarm.poses;
                 poses.x[i] = x;
                 poses.y[i] = y;
-                self.grid.update(i, x, y);
-                if let Some(stamps) = &mut self.stamps {
-                    stamps.moved(i, x, y, tick);
-                }
+                self.rebin(i, tick);
                 self.disturb(i, tick);
                 // A jump, which no kept scan allowed for.
                 self.travel += 2.0 * MOST_ROOM;
@@ -737,12 +729,20 @@ impl<C: Controller> World<C> {
     fn rebin_pushed(&mut self, next_tick: u64) {
         for n in 0..self.contacts.pushed().len() {
             let k = self.contacts.pushed()[n] as usize;
-            let (x, y) = (self.swarm.poses.x[k], self.swarm.poses.y[k]);
-            self.grid.update(k, x, y);
-            if let Some(stamps) = &mut self.stamps {
-                stamps.moved(k, x, y, next_tick);
-            }
+            self.rebin(k, next_tick);
             self.disturb(k, next_tick);
+        }
+    }
+
+    /// Re-bins robot k in the grid, and stamps its move as of control
+    /// tick `tick`.
+    #[inline(always)]
+    fn rebin(&mut self, k: usize, tick: u64) {
+        let cell = self
+            .grid
+            .update(k, self.swarm.poses.x[k], self.swarm.poses.y[k]);
+        if let Some(stamps) = &mut self.stamps {
+            stamps.moved(k, cell, tick);
         }
     }
 
@@ -1196,19 +1196,24 @@ impl<C: Controller> World<C> {
         self.flipped = lists.flipped;
         let seen_at = sw.tick + 1;
         let poses = &sw.poses;
-        if let Some(stamps) = &mut self.stamps {
-            for &i in &self.moved {
-                let i = i as usize;
-                stamps.moved(i, poses.x[i], poses.y[i], seen_at);
+        match &mut self.stamps {
+            Some(stamps) => {
+                for &i in &self.moved {
+                    let i = i as usize;
+                    let cell = self.grid.update(i, poses.x[i], poses.y[i]);
+                    stamps.moved(i, cell, seen_at);
+                }
+                // Moves are binned first, so a flipped robot's cell is current.
+                for &i in &self.flipped {
+                    stamps.flipped(i as usize, seen_at);
+                }
             }
-            // Moves are binned first, so a flipped robot's cell is current.
-            for &i in &self.flipped {
-                stamps.flipped(i as usize, seen_at);
+            None => {
+                for &i in &self.moved {
+                    let i = i as usize;
+                    self.grid.update(i, poses.x[i], poses.y[i]);
+                }
             }
-        }
-        for &i in &self.moved {
-            let i = i as usize;
-            self.grid.update(i, poses.x[i], poses.y[i]);
         }
         let mut push = 0.0;
         if !self.may_touch.is_empty() {
