@@ -15,11 +15,43 @@
 
 const NONE: u32 = u32::MAX;
 
+/// The arithmetic that bins a position into a cell of a [`Grid`], apart
+/// from the grid, so that actuation (on any thread) can bin the robots it
+/// moves while the grid itself is updated on one.
+#[derive(Clone, Copy, Debug)]
+pub struct Bins {
+    origin: f64,
+    inv_cell: f64,
+    side: usize,
+    stride: usize,
+}
+
+impl Bins {
+    #[inline(always)]
+    fn coord(&self, v: f64) -> usize {
+        let c = ((v - self.origin) * self.inv_cell) as isize;
+        c.clamp(0, self.side as isize - 1) as usize
+    }
+
+    /// The column and row of the cell holding (x, y) (positions beyond
+    /// the grid in its edge cells).
+    #[inline(always)]
+    pub fn coords(&self, x: f64, y: f64) -> (usize, usize) {
+        (self.coord(x), self.coord(y))
+    }
+
+    /// The padded index of the cell at column and row `(cx, cy)`.
+    #[inline(always)]
+    pub fn index(&self, (cx, cy): (usize, usize)) -> u32 {
+        ((cy + 1) * self.stride + cx + 1) as u32
+    }
+}
+
 /// Robots binned by cell; see the module documentation.
 #[derive(Clone, Debug)]
 pub struct Grid {
+    bins: Bins,
     origin: f64,
-    inv_cell: f64,
     cell: f64,
     side: usize,
     /// Row length of the padded cell array: side + 2. A border of empty
@@ -78,8 +110,13 @@ impl Grid {
         let side = ((extent / cell).ceil() as usize).max(1);
         let stride = side + 2;
         Grid {
+            bins: Bins {
+                origin: -radius,
+                inv_cell: 1.0 / cell,
+                side,
+                stride,
+            },
             origin: -radius,
-            inv_cell: 1.0 / cell,
             cell,
             side,
             stride,
@@ -142,17 +179,21 @@ impl Grid {
         self.side
     }
 
+    /// The grid's binning arithmetic.
+    pub fn bins(&self) -> Bins {
+        self.bins
+    }
+
     #[inline]
     fn coord(&self, v: f64) -> usize {
-        let c = ((v - self.origin) * self.inv_cell) as isize;
-        c.clamp(0, self.side as isize - 1) as usize
+        self.bins.coord(v)
     }
 
     /// The column and row of the cell holding (x, y) (positions beyond
     /// the grid in its edge cells).
     #[inline]
     pub fn coords(&self, x: f64, y: f64) -> (usize, usize) {
-        (self.coord(x), self.coord(y))
+        self.bins.coords(x, y)
     }
 
     /// Index of the cell holding (x, y), row-major (in the array with its
@@ -207,12 +248,17 @@ impl Grid {
     /// column and row.
     #[inline(always)]
     pub fn update(&mut self, i: usize, x: f64, y: f64) -> (usize, usize) {
-        let (cx, cy) = self.coords(x, y);
-        let c = ((cy + 1) * self.stride + cx + 1) as u32;
+        let cell = self.coords(x, y);
+        self.settle(i, self.bins.index(cell));
+        cell
+    }
+
+    /// Re-bins robot i into cell c (its position's [`Bins::index`]).
+    #[inline(always)]
+    pub fn settle(&mut self, i: usize, c: u32) {
         if c != self.cell_of[i] {
             self.relink(i, c);
         }
-        (cx, cy)
     }
 
     /// Moves robot i to cell c: out of line, since a move crosses a cell

@@ -81,6 +81,22 @@ pub struct Stamps {
     cell_of: Vec<u32>,
 }
 
+/// Which stamp cell holds a grid cell, apart from the stamps, so that
+/// actuation on any thread can find a moved robot's stamp cell.
+#[derive(Clone, Copy, Debug)]
+pub struct StampBins<'a> {
+    of_grid: &'a [u32],
+    stride: usize,
+}
+
+impl StampBins<'_> {
+    /// The padded index of the stamp cell holding grid cell (gx, gy).
+    #[inline(always)]
+    pub fn index(&self, (gx, gy): (usize, usize)) -> u32 {
+        ((self.of_grid[gy] as usize + 1) * self.stride + self.of_grid[gx] as usize + 1) as u32
+    }
+}
+
 impl Stamps {
     /// Stamps whose cells are k × k cells of `grid`, from
     /// [`Grid::tiling`] with the reach of a count, robots at `x`, `y`;
@@ -102,10 +118,18 @@ impl Stamps {
         s
     }
 
+    /// Which stamp cell holds each grid cell, for binning on any thread.
+    pub fn bins(&self) -> StampBins<'_> {
+        StampBins {
+            of_grid: &self.of_grid,
+            stride: self.stride,
+        }
+    }
+
     /// The padded index of the stamp cell holding grid cell (gx, gy).
     #[inline(always)]
     fn cell_at(&self, gx: usize, gy: usize) -> u32 {
-        ((self.of_grid[gy] as usize + 1) * self.stride + self.of_grid[gx] as usize + 1) as u32
+        self.bins().index((gx, gy))
     }
 
     /// Cell c changed as of control tick `tick`.
@@ -120,7 +144,13 @@ impl Stamps {
     /// tick `tick`.
     #[inline(always)]
     pub fn moved(&mut self, i: usize, (gx, gy): (usize, usize), tick: u64) {
-        let c = self.cell_at(gx, gy);
+        self.moved_to(i, self.cell_at(gx, gy), tick);
+    }
+
+    /// [`Stamps::moved`] with the stamp cell already found
+    /// ([`StampBins::index`]).
+    #[inline(always)]
+    pub fn moved_to(&mut self, i: usize, c: u32, tick: u64) {
         let old = self.cell_of[i];
         self.stamp(c, tick);
         if old != c {

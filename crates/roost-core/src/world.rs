@@ -32,8 +32,8 @@ use crate::rng::Pcg32;
 use crate::scenario::{KindId, KindMask, Scenario, ALL_KINDS};
 use crate::sensors::camera::Led;
 use crate::sensors::{Near, Optics, SensorConfig, View};
-use crate::spatial::Grid;
-use crate::stamps::{CountCache, Stamps};
+use crate::spatial::{Bins, Grid};
+use crate::stamps::{CountCache, StampBins, Stamps};
 use crate::state::{Motion, State};
 use crate::wheels::{self, Drive};
 
@@ -269,7 +269,7 @@ pub struct World<C: Controller = Aggregation> {
     flipped: Vec<u32>,
     /// Scratch for counting messages on the calling thread.
     near: Near,
-    moved: Vec<u32>,
+    moved: Vec<Moved>,
     may_touch: Vec<u32>,
     contacts: Contacts,
     /// A bound on how far any robot has moved since the world began (or
@@ -1104,10 +1104,13 @@ impl<C: Controller> World<C> {
     }
 
     fn finish_tick(&mut self, pool: Option<&Pool>) {
+        let crowded_only = self.paths.has(FastPath::ContactsCrowded);
         let act = Actuation {
             drive: self.drive,
             wall_limit: self.wall_limit,
-            crowded_only: self.paths.has(FastPath::ContactsCrowded),
+            crowded_only,
+            bins: self.grid.bins(),
+            stamp_bins: self.stamps.as_ref().map(Stamps::bins),
         };
         let mut lists = Lists {
             moved: std::mem::take(&mut self.moved),
@@ -1195,13 +1198,13 @@ impl<C: Controller> World<C> {
         self.may_touch = lists.may_touch;
         self.flipped = lists.flipped;
         let seen_at = sw.tick + 1;
-        let poses = &sw.poses;
+        // Actuation binned each moved robot: what is left is serial, and
+        // short.
         match &mut self.stamps {
             Some(stamps) => {
-                for &i in &self.moved {
-                    let i = i as usize;
-                    let cell = self.grid.update(i, poses.x[i], poses.y[i]);
-                    stamps.moved(i, cell, seen_at);
+                for m in &self.moved {
+                    self.grid.settle(m.robot as usize, m.cell);
+                    stamps.moved_to(m.robot as usize, m.stamp, seen_at);
                 }
                 // Moves are binned first, so a flipped robot's cell is current.
                 for &i in &self.flipped {
@@ -1209,15 +1212,14 @@ impl<C: Controller> World<C> {
                 }
             }
             None => {
-                for &i in &self.moved {
-                    let i = i as usize;
-                    self.grid.update(i, poses.x[i], poses.y[i]);
+                for m in &self.moved {
+                    self.grid.settle(m.robot as usize, m.cell);
                 }
             }
         }
         let mut push = 0.0;
         if !self.may_touch.is_empty() {
-            if act.crowded_only {
+            if crowded_only {
                 self.counters.add(
                     FastPath::ContactsCrowded,
                     (self.moved.len() - self.may_touch.len()) as u64,
@@ -1320,15 +1322,28 @@ fn metres(v: f64) -> String {
 
 /// What actuation needs to know of the world.
 #[derive(Clone, Copy)]
-struct Actuation {
+struct Actuation<'a> {
     drive: Drive,
     wall_limit: f64,
     /// Whether only robots whose scan found another near may touch one
     /// ([`FastPath::ContactsCrowded`]).
     crowded_only: bool,
+    /// How the grid bins a position.
+    bins: Bins,
+    /// How the change stamps bin a grid cell, when there are stamps.
+    stamp_bins: Option<StampBins<'a>>,
 }
 
-impl Actuation {
+/// A robot that moved this tick, with its new grid and stamp cells
+/// (the stamp cell 0 when there are no stamps).
+#[derive(Clone, Copy, Debug)]
+struct Moved {
+    robot: u32,
+    cell: u32,
+    stamp: u32,
+}
+
+impl Actuation<'_> {
     /// Broadcasts robot i's new state and applies its wheel command,
     /// listing it if it moved (and if it may touch another, and if its
     /// Stay-ness changed).
@@ -1360,7 +1375,12 @@ impl Actuation {
         let speeds = C::WHEELS.then_some(slot.speeds);
         if wheels::actuate(&self.drive, slot.motion, speeds, x, y, hx, hy) {
             physics::clamp_to_wall(x, y, self.wall_limit);
-            lists.moved.push(i as u32);
+            let cell = self.bins.coords(*x, *y);
+            lists.moved.push(Moved {
+                robot: i as u32,
+                cell: self.bins.index(cell),
+                stamp: self.stamp_bins.map_or(0, |b| b.index(cell)),
+            });
             if slot.crowded || !self.crowded_only {
                 lists.may_touch.push(i as u32);
             }
@@ -1394,7 +1414,7 @@ impl Actuation {
 /// changed, each in index order.
 #[derive(Default)]
 struct Lists {
-    moved: Vec<u32>,
+    moved: Vec<Moved>,
     may_touch: Vec<u32>,
     flipped: Vec<u32>,
 }
