@@ -50,14 +50,12 @@ impl Bins {
 /// Robots binned by cell; see the module documentation.
 #[derive(Clone, Debug)]
 pub struct Grid {
+    /// The origin, cell count per row and row length of the padded cell
+    /// array (side + 2: a border of empty cells lets
+    /// [`Grid::for_each_around`] read a robot's 3 × 3 cells without
+    /// clamping).
     bins: Bins,
-    origin: f64,
     cell: f64,
-    side: usize,
-    /// Row length of the padded cell array: side + 2. A border of empty
-    /// cells lets [`Grid::for_each_around`] read a robot's 3 × 3 cells
-    /// without clamping.
-    stride: usize,
     head: Vec<u32>,
     next: Vec<u32>,
     prev: Vec<u32>,
@@ -116,10 +114,7 @@ impl Grid {
                 side,
                 stride,
             },
-            origin: -radius,
             cell,
-            side,
-            stride,
             head: vec![NONE; stride * stride],
             next: vec![NONE; robots],
             prev: vec![NONE; robots],
@@ -135,8 +130,8 @@ impl Grid {
     /// beyond the grid are binned there).
     pub fn mark_far_from(&mut self, discs: &[(f64, f64, f64)]) {
         const MARGIN: f64 = 1e-6;
-        let (side, stride) = (self.side, self.stride);
-        let edge = |k: usize| self.origin + k as f64 * self.cell;
+        let (side, stride) = (self.bins.side, self.bins.stride);
+        let edge = |k: usize| self.bins.origin + k as f64 * self.cell;
         let low = |k: usize| if k == 0 { f64::NEG_INFINITY } else { edge(k) };
         let high = |k: usize| {
             if k + 1 == side {
@@ -176,7 +171,7 @@ impl Grid {
 
     /// Cells per row (and per column), border excluded.
     pub fn side(&self) -> usize {
-        self.side
+        self.bins.side
     }
 
     /// The grid's binning arithmetic.
@@ -205,7 +200,7 @@ impl Grid {
     /// The padded index of the cell holding (x, y).
     #[inline]
     fn cell_at(&self, x: f64, y: f64) -> u32 {
-        ((self.coord(y) + 1) * self.stride + self.coord(x) + 1) as u32
+        self.bins.index(self.coords(x, y))
     }
 
     #[inline]
@@ -282,7 +277,7 @@ impl Grid {
         // Half-open ranges: an inclusive range's iterator carries an
         // exhaustion flag that cost a third of the query (callgrind).
         for cy in y0 + 1..y1 + 2 {
-            let row = cy * self.stride;
+            let row = cy * self.bins.stride;
             for cx in x0 + 1..x1 + 2 {
                 let mut j = self.head[row + cx];
                 while j != NONE {
@@ -304,7 +299,7 @@ impl Grid {
     #[inline]
     pub fn for_each_around(&self, i: usize, mut visit: impl FnMut(u32)) {
         let c = self.cell_of[i] as usize;
-        let s = self.stride;
+        let s = self.bins.stride;
         for row in [c - s - 1, c - 1, c + s - 1] {
             for cell in &self.head[row..row + 3] {
                 let mut j = *cell;

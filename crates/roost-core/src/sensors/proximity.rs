@@ -160,7 +160,8 @@ impl View<'_> {
     /// robot is close enough to touch it by the end of the tick.
     #[inline]
     pub fn scan(&self, i: usize, near: &mut Near) -> Scan {
-        self.scan_kept(i, near, &mut f64::NEG_INFINITY.clone())
+        let mut unkept = f64::NEG_INFINITY;
+        self.scan_kept(i, near, &mut unkept)
     }
 
     /// [`View::scan`] for a robot that keeps `clear`: the world's
