@@ -308,6 +308,16 @@ mod tests {
     use crate::state::State;
     use std::f64::consts::PI;
 
+    /// n robots uniform in the disc of radius `spread`, random headings.
+    fn crowd(rng: &mut Pcg32, n: usize, spread: f64) -> Vec<(f64, f64, f64)> {
+        (0..n)
+            .map(|_| {
+                let (a, d) = (2.0 * PI * rng.uniform(), spread * rng.uniform().sqrt());
+                (d * a.cos(), d * a.sin(), 2.0 * PI * rng.uniform())
+            })
+            .collect()
+    }
+
     /// The twin: the scan with no fast path gives the obstacle test of
     /// every combination of the scan's paths, on random crowds (sparse and
     /// packed, some overlapping, near the wall), and each path is taken.
@@ -319,12 +329,7 @@ mod tests {
         for trial in 0..60 {
             let spread = if trial % 3 == 0 { 0.8 } else { 3.5 };
             let n = 20 + (trial * 7) % 80;
-            let robots: Vec<(f64, f64, f64)> = (0..n)
-                .map(|_| {
-                    let (a, d) = (2.0 * PI * rng.uniform(), spread * rng.uniform().sqrt());
-                    (d * a.cos(), d * a.sin(), 2.0 * PI * rng.uniform())
-                })
-                .collect();
+            let robots = crowd(&mut rng, n, spread);
             let f = Fixture::new(&robots, vec![State::RandomWalk; n]);
             let plain = View {
                 paths: FastPaths::NONE,
@@ -381,12 +386,7 @@ mod tests {
         for trial in 0..200 {
             let n = 2 + trial % 30;
             let spread = 3.9 * rng.uniform().sqrt();
-            let robots: Vec<(f64, f64, f64)> = (0..n)
-                .map(|_| {
-                    let (a, d) = (2.0 * PI * rng.uniform(), spread * rng.uniform().sqrt());
-                    (d * a.cos(), d * a.sin(), 2.0 * PI * rng.uniform())
-                })
-                .collect();
+            let robots = crowd(&mut rng, n, spread);
             let f = Fixture::new(&robots, vec![State::RandomWalk; n]);
             let v = f.view();
             let plain = View {
