@@ -1199,7 +1199,8 @@ impl<C: Controller> World<C> {
         self.flipped = lists.flipped;
         let seen_at = sw.tick + 1;
         // Actuation binned each moved robot: what is left is serial, and
-        // short.
+        // short. One loop per case, since the compiler keeps a stamps
+        // test inside a shared loop.
         match &mut self.stamps {
             Some(stamps) => {
                 for m in &self.moved {
