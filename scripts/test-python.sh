@@ -2,7 +2,8 @@
 # The Python package (python/): builds and installs the wheel with the
 # README's install line (`pip install ./python`, through maturin), then runs
 # its tests (`pytest python/tests`, which compare it with the `roost` binary
-# of `cargo test --profile ci`) and executes the example notebook
+# of `cargo test --profile ci`), the tests of the ARGoS comparison scripts
+# (`pytest scripts/argos`), and executes the example notebook
 # (examples/notebook.ipynb) with nbclient; any cell error fails.
 #
 # The wheel is built in the `ci` profile (MATURIN_PEP517_ARGS, unless set),
@@ -70,6 +71,9 @@ echo "== python: pytest python/tests"
 # compiled half) must not shadow the installed package: pytest runs with
 # rootdir-relative imports of python/tests only.
 python3 -m pytest -q -p no:cacheprovider python/tests
+
+echo "== python: pytest scripts/argos (the ARGoS comparison scripts' arithmetic)"
+python3 -m pytest -q -p no:cacheprovider scripts/argos
 
 echo "== python: examples/notebook.ipynb"
 python3 python/tests/run_notebook.py examples/notebook.ipynb

@@ -70,6 +70,8 @@ def write_config(template, path, args, seed, output):
     exp.set("random_seed", str(seed))
     loop = root.find("loop_functions")
     loop.set("library", args.loop)
+    if args.loop_label:
+        loop.set("label", args.loop_label)
     loop.set("output", output)
     loop.set("radiusSpot", str(s["radius_spot"]))
     loop.set("blackSpotSize", str(s["offset"]))
@@ -187,6 +189,9 @@ def main():
     p.add_argument("--argos-version", default="3.0.0-beta48")
     p.add_argument("--controller", required=True, help="the built libfootbot_aggregation.so")
     p.add_argument("--loop", required=True, help="the built libaggregation_loop_functions.so")
+    p.add_argument("--loop-label", help="the loop functions' label in --loop, if not the template's "
+                   "(aggregation_leave_events: the authors' loop functions plus roost's leave "
+                   "counts, scripts/argos/leaves/)")
     p.add_argument("--template", required=True, help="experiments/aggregation.argos of the authors' tree")
     p.add_argument("--controller-commit", default="a706ebd")
     p.add_argument("--template-commit", default="9e70177")

@@ -1,0 +1,78 @@
+//! Leave events by what the leaving robot heard, in the format of roost's
+//! ARGoS loop functions `aggregation_leave_events`
+//! (scripts/argos/leaves/leave_events.cpp); scripts/argos/leaves.py
+//! compares the two. Every tick, every robot that stood (in Stay, its
+//! walk-in done) at the end of the previous tick is one robot-tick of
+//! exposure at (pre, k, n, ground), and a leave if it is no longer in Stay:
+//! k is the count of robots in Stay on its site at the end of the previous
+//! tick, n the Stay messages it hears in this tick (the n of its leave
+//! draw), ground how many of its four ground sensors are over a site in
+//! this tick, pre 1 while no site has held half the swarm. Prints `seed pre
+//! k n ground ticks leaves`.
+//!
+//! cargo run --release -p roost --example leaves -- EXP N PROFILE RHO FIRST LAST TICKS
+use roost_core::{Experiment, Profile, Scenario, State, World};
+use std::collections::BTreeMap;
+
+fn main() {
+    let a: Vec<String> = std::env::args().collect();
+    if a.len() != 8 {
+        eprintln!("usage: leaves EXP N PROFILE RHO FIRST_SEED LAST_SEED TICKS");
+        std::process::exit(2);
+    }
+    let exp = Experiment::from_number(a[1].parse().unwrap()).unwrap();
+    let robots: u32 = a[2].parse().unwrap();
+    let profile = Profile::from_name(&a[3]).unwrap();
+    let rho: f64 = a[4].parse().unwrap();
+    let (first, last): (u64, u64) = (a[5].parse().unwrap(), a[6].parse().unwrap());
+    let ticks: u64 = a[7].parse().unwrap();
+    let s = Scenario::preset(exp, robots, rho, profile).unwrap();
+    let sites = &s.arena.sites;
+    println!("seed pre k n ground ticks leaves");
+    for seed in first..=last {
+        let mut w = World::new(&s, seed).unwrap();
+        let mut cells: BTreeMap<(bool, u32, u32, usize), (u64, u64)> = BTreeMap::new();
+        let mut half_seen = false;
+        for _ in 0..ticks {
+            // Each robot's site (if it is in Stay on one) and the sites' counts.
+            let on_site = |i: usize| {
+                let (x, y) = (w.xs()[i], w.ys()[i]);
+                sites
+                    .iter()
+                    .position(|k| (x - k.x).hypot(y - k.y) <= k.radius)
+            };
+            let site: Vec<Option<usize>> = (0..w.len())
+                .map(|i| (w.states()[i] == State::Stay).then(|| on_site(i)).flatten())
+                .collect();
+            let mut count = vec![0u32; sites.len()];
+            for k in site.iter().flatten() {
+                count[*k] += 1;
+            }
+            half_seen |= count.iter().any(|&c| 2 * c >= robots);
+            let pre = !half_seen;
+            let standing: Vec<Option<(u32, u32, usize)>> = (0..w.len())
+                .map(|i| {
+                    (w.states()[i] == State::Stay && w.brains()[i].standing()).then(|| {
+                        let ground = w.ground_under(i).iter().filter(|s| s.is_some()).count();
+                        (
+                            site[i].map_or(0, |k| count[k]),
+                            w.stay_messages_heard(i),
+                            ground,
+                        )
+                    })
+                })
+                .collect();
+            w.step();
+            for (i, cell) in standing.iter().enumerate() {
+                if let Some((k, n, ground)) = *cell {
+                    let cell = cells.entry((pre, k, n, ground)).or_default();
+                    cell.0 += 1;
+                    cell.1 += u64::from(w.states()[i] != State::Stay);
+                }
+            }
+        }
+        for ((pre, k, n, ground), (t, l)) in cells {
+            println!("{seed} {} {k} {n} {ground} {t} {l}", u8::from(pre));
+        }
+    }
+}
