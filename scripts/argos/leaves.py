@@ -58,12 +58,14 @@ def read_runs(path):
     """The runs of one file: `pre k n ground ticks leaves` (one run: the
     ARGoS loop functions' RUN.txt.leaves) or the same with a `seed` column
     first (one run per seed: the roost example's output, or ARGoS runs
-    gathered into one file). A run is a Counter over (pre, k, c, 0 for
-    ticks / 1 for leaves)."""
+    gathered into one file, after `#` lines saying where they come from). A
+    run is a Counter over (pre, k, c, 0 for ticks / 1 for leaves)."""
     runs = collections.defaultdict(collections.Counter)
     fields = ["pre", "k", "n", "ground", "ticks", "leaves"]
     with open(path) as f:
         head = f.readline().split()
+        while head and head[0].startswith("#"):  # provenance lines
+            head = f.readline().split()
         if head not in (fields, ["seed"] + fields):
             raise SystemExit(f"{path}: expected the header `[seed] {' '.join(fields)}`, got {head}")
         for number, line in enumerate(f, 2):

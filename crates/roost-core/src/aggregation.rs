@@ -777,8 +777,9 @@ impl Controller for Aggregation {
 
 /// B after a grey tick at w ticks walked: floor(factor × w). An obstacle
 /// on a grey tick sets w = B + 1 first, so B can grow geometrically in a
-/// crowd at the rim; the code's 32-bit `int` then wraps negative, which
-/// ends the walk-in, and so does this.
+/// crowd at the rim. Past 2³¹ − 1 this ends the walk-in (B = 0); the
+/// authors' code, whose B is unsigned, ends it at the next obstacle
+/// instead (docs/MODEL.md §3.6).
 fn border_budget(factor: f64, walked: u32) -> u32 {
     let budget = (factor * f64::from(walked)).floor();
     if budget > f64::from(i32::MAX) {

@@ -10,14 +10,17 @@
 //! this tick, pre 1 while no site has held half the swarm. Prints `seed pre
 //! k n ground ticks leaves`.
 //!
-//! cargo run --release -p roost --example leaves -- EXP N PROFILE RHO FIRST LAST TICKS
+//! cargo run --release -p roost --example leaves -- EXP N PROFILE RHO FIRST LAST TICKS [KEY=VALUE...]
+//!
+//! KEY=VALUE sets a model parameter as `roost run --set` does
+//! (e.g. `controller.b=2.1`).
 use roost_core::{Experiment, Profile, Scenario, State, World};
 use std::collections::BTreeMap;
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();
-    if a.len() != 8 {
-        eprintln!("usage: leaves EXP N PROFILE RHO FIRST_SEED LAST_SEED TICKS");
+    if a.len() < 8 {
+        eprintln!("usage: leaves EXP N PROFILE RHO FIRST_SEED LAST_SEED TICKS [KEY=VALUE...]");
         std::process::exit(2);
     }
     let exp = Experiment::from_number(a[1].parse().unwrap()).unwrap();
@@ -26,7 +29,12 @@ fn main() {
     let rho: f64 = a[4].parse().unwrap();
     let (first, last): (u64, u64) = (a[5].parse().unwrap(), a[6].parse().unwrap());
     let ticks: u64 = a[7].parse().unwrap();
-    let s = Scenario::preset(exp, robots, rho, profile).unwrap();
+    let mut s = Scenario::preset(exp, robots, rho, profile).unwrap();
+    for kv in &a[8..] {
+        let (path, value) = kv.split_once('=').expect("KEY=VALUE");
+        let value = toml::from_str::<toml::Table>(&format!("v = {value}")).unwrap()["v"].clone();
+        roost_input::set_parameter(&mut s, path, value).unwrap();
+    }
     let sites = &s.arena.sites;
     println!("seed pre k n ground ticks leaves");
     for seed in first..=last {

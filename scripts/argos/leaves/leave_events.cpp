@@ -87,7 +87,12 @@ public:
          auto& cCtrl = static_cast<CFootBotAggregation&>(cBot.GetControllableEntity().GetController());
          if(cCtrl.GetStateStep() == "STAY") {
             vecStay[i] = true;
-            vecStanding[i] = cCtrl.*CPeek::WalkedIn() >= static_cast<int>(cCtrl.*CPeek::WalkInBudget());
+            // StayStep's own test, `goBlackPoint < walkInsideSpot`: int
+            // against unsigned int, so an unsigned comparison. A runaway
+            // walk-in's budget grows by half at each grey reading, past
+            // 2^31; a signed comparison would call it standing.
+            vecStanding[i] = static_cast<unsigned int>(cCtrl.*CPeek::WalkedIn()) >=
+                             cCtrl.*CPeek::WalkInBudget();
             const CVector3& cPos = cBot.GetEmbodiedEntity().GetOriginAnchor().Position;
             CVector2 cXY(cPos.GetX(), cPos.GetY());
             for(size_t s = 0; s < m_vecSpots.size(); ++s) {
