@@ -46,7 +46,7 @@ import random
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from phases import pct, seed_of  # noqa: E402
+from phases import pct, seed_of, seed_range, write_text  # noqa: E402
 
 NMAX = 12  # n above this is pooled into NMAX (resting neighbours heard)
 GROUND = 5  # ground sensors over a site: 0 .. 4
@@ -255,21 +255,14 @@ def main():
     lo, hi = (int(x) for x in args.pool.split("-"))
     if not 1 <= lo <= hi <= args.robots:
         p.error(f"--pool {args.pool}: expected LO-HI with 1 <= LO <= HI <= {args.robots} (--robots)")
-    keep = None
-    if args.seeds:
-        s0, s1 = (int(x) for x in args.seeds.split("-"))
-        keep = range(s0, s1 + 1)
+    keep = seed_range(args.seeds)
     a = [run for f in args.argos for seed, run in read_runs(f) if keep is None or seed in keep]
     r = [run for f in args.roost for _, run in read_runs(f)]
     if not a or not r:
         p.error("need both --argos and --roost runs")
     text = report(a, r, args.robots, [0, 1] if args.all else [1], list(range(lo, hi + 1)),
                   args.reps, args.seed, args.title)
-    if args.summary:
-        with open(args.summary, "w") as f:
-            f.write(text)
-    else:
-        sys.stdout.write(text)
+    write_text(text, args.summary)
 
 
 if __name__ == "__main__":

@@ -41,7 +41,7 @@ import random
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from phases import pct, read_argos, read_roost, seed_of  # noqa: E402
+from phases import pct, read_argos, read_roost, seed_of, seed_range, write_text  # noqa: E402
 
 
 def tally(rows, h):
@@ -189,21 +189,14 @@ def main():
     lo, hi = (int(x) for x in args.pool.split("-"))
     if not 1 <= lo <= hi < h:
         p.error(f"--pool {args.pool}: expected LO-HI with 1 <= LO <= HI < {h} (half of --robots)")
-    keep = None
-    if args.seeds:
-        s0, s1 = (int(x) for x in args.seeds.split("-"))
-        keep = range(s0, s1 + 1)
+    keep = seed_range(args.seeds)
     a = [tally(read_argos(f, args.robots, args.sites), h) for f in args.argos
          if keep is None or seed_of(f) in keep]
     r = [tally(read_roost(f), h) for f in args.roost]
     if not a or not r:
         p.error("need both --argos and --roost runs")
     text = report(a, r, h, args.reps, args.seed, list(range(lo, hi + 1)), args.title)
-    if args.summary:
-        with open(args.summary, "w") as f:
-            f.write(text)
-    else:
-        sys.stdout.write(text)
+    write_text(text, args.summary)
 
 
 if __name__ == "__main__":

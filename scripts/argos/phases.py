@@ -86,6 +86,23 @@ def seed_of(path):
     return int(found[-1])
 
 
+def seed_range(spec):
+    """`--seeds LO-HI` as a range (None: every seed)."""
+    if not spec:
+        return None
+    lo, hi = (int(x) for x in spec.split("-"))
+    return range(lo, hi + 1)
+
+
+def write_text(text, path):
+    """The report to `--summary PATH`, or to stdout."""
+    if path:
+        with open(path, "w") as f:
+            f.write(text)
+    else:
+        sys.stdout.write(text)
+
+
 def read_argos(path, robots, sites):
     rows = []
     with open(path) as f:
@@ -450,10 +467,7 @@ def main():
     p.add_argument("--summary", help="write the comparison (Markdown) here (default: stdout)")
     p.add_argument("--title", default="arena I, N = 20")
     args = p.parse_args()
-    keep = None
-    if args.seeds:
-        lo, hi = (int(x) for x in args.seeds.split("-"))
-        keep = range(lo, hi + 1)
+    keep = seed_range(args.seeds)
     argos = []
     for path in args.argos:
         s = seed_of(path)
@@ -470,11 +484,7 @@ def main():
         return
     table, _ = analyse(argos, roost, args.ticks, args.reps, args.seed)
     text = report(argos, roost, table, args.ticks, args.reps, args.seed, args.title, args.hold)
-    if args.summary:
-        with open(args.summary, "w") as f:
-            f.write(text)
-    else:
-        sys.stdout.write(text)
+    write_text(text, args.summary)
 
 
 if __name__ == "__main__":
