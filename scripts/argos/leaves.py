@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
-"""Why robots leave small aggregates, ARGoS against roost: how many resting
-neighbours a standing robot hears in an aggregate of k robots, and how
-likely it is to leave given what it hears.
+"""Why robots leave small aggregates (or join them), ARGoS against roost:
+how many resting neighbours a standing robot (or a walker over a site)
+hears at an aggregate of k robots, and how likely it is to leave (join)
+given what it hears.
 
 Standard library only. Reads the leave counts of both simulators, one cell
 per (pre, k, n, ground): robot-ticks of standing robots and the leaves
@@ -16,6 +17,9 @@ the swarm):
            (tests/data/argos/leaves-*.txt);
   --roost  the output of `cargo run --release -p roost --example leaves`
            (a `seed` column first).
+Files of join counts (last column `joins`: walkers over a site, k the
+count on the nearest site, the example's `--joins`) are read the same
+way, with join rates for leave rates; an analysis takes one kind.
 Per size k it reports the leave rate per standing robot (per 100 s), the
 mean n, and the share of robot-ticks with fewer than four sensors over the
 site (on its rim); per n, the leave rate given n of robots wholly on a site
@@ -52,6 +56,14 @@ NMAX = 12  # n above this is pooled into NMAX (resting neighbours heard)
 GROUND = 5  # ground sensors over a site: 0 .. 4
 CELLS = (NMAX + 1) * GROUND  # c = n * GROUND + ground
 TICKS_PER_100S = 1000
+# The words of the report, per event counted.
+EVENTS = {
+    "leaves": dict(who="standing robots", Rate="Leave rate", rate="leave rate", zero="0 (off site)",
+                   given_n="robots wholly on a site (ground 4)", n_ground=lambda g: g == GROUND - 1),
+    "joins": dict(who="walkers with a ground sensor over a site", Rate="Join rate", rate="join rate",
+                  zero="0 (empty site)", given_n="walkers over a site (any ground)",
+                  n_ground=lambda g: True),
+}
 
 
 def read_runs(path):
@@ -61,13 +73,14 @@ def read_runs(path):
     gathered into one file, after `#` lines saying where they come from). A
     run is a Counter over (pre, k, c, 0 for ticks / 1 for leaves)."""
     runs = collections.defaultdict(collections.Counter)
-    fields = ["pre", "k", "n", "ground", "ticks", "leaves"]
     with open(path) as f:
         head = f.readline().split()
         while head and head[0].startswith("#"):  # provenance lines
             head = f.readline().split()
-        if head not in (fields, ["seed"] + fields):
-            raise SystemExit(f"{path}: expected the header `[seed] {' '.join(fields)}`, got {head}")
+        fields = ["pre", "k", "n", "ground", "ticks", head[-1] if head else ""]
+        if fields[-1] not in EVENTS or head not in (fields, ["seed"] + fields):
+            raise SystemExit(f"{path}: expected the header `[seed] pre k n ground ticks "
+                             f"leaves|joins`, got {head}")
         for number, line in enumerate(f, 2):
             v = line.split()
             if len(v) != len(head):
@@ -79,7 +92,7 @@ def read_runs(path):
             c = min(n, NMAX) * GROUND + g
             runs[seed][(pre, k, c, 0)] += t
             runs[seed][(pre, k, c, 1)] += l
-    return sorted(runs.items())
+    return fields[-1], sorted(runs.items())
 
 
 def matrices(a, r, pres, ks, keep=lambda n, g: True, by_k=False):
@@ -193,14 +206,15 @@ def line(label, matrices_, reps, rng, extra=True):
     return text
 
 
-def report(a, r, robots, pres, pool_ks, reps, seed, title):
+def report(a, r, robots, pres, pool_ks, reps, seed, title, event="leaves"):
+    words = EVENTS[event]
     rng = random.Random(seed)
     h = math.ceil(robots / 2)
     when = "before the first aggregate of half the swarm" if pres == [1] else "over whole runs"
-    head = "| {} | robot-ticks A / r | leaves A / r | rate A / r | ratio r / A [90 %] | p |"
-    out = [f"# Leaves from aggregates, by size, by what was heard, by where: {title}", "",
-           f"ARGoS {len(a)} runs, roost {len(r)} runs; standing robots {when}. "
-           f"Leave rates per standing robot per 100 s; n: Stay messages heard at the draw "
+    head = "| {} | robot-ticks A / r | " + event + " A / r | rate A / r | ratio r / A [90 %] | p |"
+    out = [f"# {event.capitalize()}, by aggregate size, by what was heard, by where: {title}", "",
+           f"ARGoS {len(a)} runs, roost {len(r)} runs; {words['who']} {when}. "
+           f"{words['Rate']}s per robot per 100 s; n: Stay messages heard at the draw "
            f"(n >= {NMAX} pooled); rim: fewer than four ground sensors over the site. "
            f"Intervals 90 %, {reps} resamples of the runs; p: permutation of the runs' labels; "
            f"seed {seed}.", "",
@@ -208,21 +222,21 @@ def report(a, r, robots, pres, pool_ks, reps, seed, title):
     sizes = [([k], str(k)) for k in range(0, h)] + [(list(range(h, robots + 1)), f">= {h}")]
     sizes.append((pool_ks, f"{pool_ks[0]}-{pool_ks[-1]} pooled"))
     for ks, label in sizes:
-        out.append(line("0 (off site)" if ks == [0] else label, matrices(a, r, pres, ks), reps, rng))
+        out.append(line(words["zero"] if ks == [0] else label, matrices(a, r, pres, ks), reps, rng))
     on_site = list(range(1, robots + 1))
-    out += ["", f"Leave rate given n, robots wholly on a site (ground 4; all k >= 1, {when}):",
+    out += ["", f"{words['Rate']} given n, {words['given_n']}, all k >= 1, {when}:",
             "", head.format("n"), "|---|---|---|---|---|---|"]
     for n in range(NMAX + 1):
-        keep = lambda m, g, n=n: m == n and g == GROUND - 1
+        keep = lambda m, g, n=n: m == n and words["n_ground"](g)
         out.append(line(str(n) if n < NMAX else f">= {NMAX}",
                         matrices(a, r, pres, on_site, keep), reps, rng, extra=False))
-    out += ["", f"Leave rate given the ground sensors over the site (all n, all k >= 1, {when}):",
+    out += ["", f"{words['Rate']} given the ground sensors over the site (all n, all k >= 1, {when}):",
             "", head.format("ground"), "|---|---|---|---|---|---|"]
     for g in range(GROUND):
         keep = lambda m, q, g=g: q == g
         out.append(line(str(g), matrices(a, r, pres, on_site, keep), reps, rng, extra=False))
     ma, mr, cells = matrices(a, r, pres, pool_ks, by_k=True)
-    out += ["", f"The leave rate at k = {pool_ks[0]}-{pool_ks[-1]}, roost / ARGoS, split into "
+    out += ["", f"The {words['rate']} at k = {pool_ks[0]}-{pool_ks[-1]}, roost / ARGoS, split into "
             "the time spent at each size (k-mix), where robots stand and what they hear at a "
             "size (situation), and how they respond to it:",
             "", "| factor | value [90 %] | p |", "|---|---|---|"]
@@ -256,12 +270,20 @@ def main():
     if not 1 <= lo <= hi <= args.robots:
         p.error(f"--pool {args.pool}: expected LO-HI with 1 <= LO <= HI <= {args.robots} (--robots)")
     keep = seed_range(args.seeds)
-    a = [run for f in args.argos for seed, run in read_runs(f) if keep is None or seed in keep]
-    r = [run for f in args.roost for _, run in read_runs(f)]
+    events, a, r = set(), [], []
+    for f in args.argos + args.roost:
+        event, runs = read_runs(f)
+        events.add(event)
+        if f in args.argos:
+            a += [run for seed, run in runs if keep is None or seed in keep]
+        else:
+            r += [run for _, run in runs]
     if not a or not r:
         p.error("need both --argos and --roost runs")
+    if len(events) > 1:
+        p.error(f"the files count different events: {' and '.join(sorted(events))}")
     text = report(a, r, args.robots, [0, 1] if args.all else [1], list(range(lo, hi + 1)),
-                  args.reps, args.seed, args.title)
+                  args.reps, args.seed, args.title, events.pop())
     write_text(text, args.summary)
 
 

@@ -100,3 +100,20 @@ def test_the_permutation_test_finds_a_real_difference_and_not_a_false_one():
         assert lo < value < hi
         assert (p < 0.01) == far
         assert (lo > 1) == far
+
+
+def test_a_file_says_which_events_it_counts(tmp_path):
+    joins = tmp_path / "run-7.txt.joins"
+    joins.write_text("pre k n ground ticks joins\n1 3 2 4 100 5\n")
+    event, runs = leaves.read_runs(str(joins))
+    assert event == "joins" and [seed for seed, _ in runs] == [7]
+    assert runs[0][1][(1, 3, 2 * leaves.GROUND + 4, 0)] == 100
+    assert runs[0][1][(1, 3, 2 * leaves.GROUND + 4, 1)] == 5
+    other = tmp_path / "bad.txt"
+    other.write_text("seed pre k n ground ticks stays\n1 1 3 2 4 100 5\n")
+    try:
+        leaves.read_runs(str(other))
+    except SystemExit as e:
+        assert "leaves|joins" in str(e)
+    else:
+        raise AssertionError("an unknown event was read")

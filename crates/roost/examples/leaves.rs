@@ -1,16 +1,23 @@
-//! Leave events by what the leaving robot heard, in the format of roost's
+//! Leave (or join) events by what the robot heard, in the format of roost's
 //! ARGoS loop functions `aggregation_leave_events`
 //! (scripts/argos/leaves/leave_events.cpp); scripts/argos/leaves.py
-//! compares the two. Every tick, every robot that stood (in Stay, its
-//! walk-in done) at the end of the previous tick is one robot-tick of
-//! exposure at (pre, k, n, ground), and a leave if it is no longer in Stay:
-//! k is the count of robots in Stay on its site at the end of the previous
-//! tick, n the Stay messages it hears in this tick (the n of its leave
-//! draw), ground how many of its four ground sensors are over a site in
-//! this tick, pre 1 while no site has held half the swarm. Prints `seed pre
-//! k n ground ticks leaves`.
+//! compares the two.
 //!
-//! cargo run --release -p roost --example leaves -- EXP N PROFILE RHO FIRST LAST TICKS [KEY=VALUE...]
+//! Leaves: every tick, every robot that stood (in Stay, its walk-in done)
+//! at the end of the previous tick is one robot-tick of exposure at (pre,
+//! k, n, ground), and a leave if it is no longer in Stay: k is the count of
+//! robots in Stay on its site at the end of the previous tick, n the Stay
+//! messages it hears in this tick (the n of its draw), ground how many of
+//! its four ground sensors are over a site in this tick, pre 1 while no
+//! site has held half the swarm. Prints `seed pre k n ground ticks leaves`.
+//!
+//! Joins (`--joins`): every robot that was walking (RW) at the end of the
+//! previous tick and has a ground sensor over a site in this tick (where
+//! it draws P_join) is one robot-tick at (pre, k, n, ground), k being the
+//! count on the site nearest to it, and a join if it is in Stay after the
+//! tick. Prints `seed pre k n ground ticks joins`.
+//!
+//! cargo run --release -p roost --example leaves -- [--joins] EXP N PROFILE RHO FIRST LAST TICKS [KEY=VALUE...]
 //!
 //! KEY=VALUE sets a model parameter as `roost run --set` does
 //! (e.g. `controller.b=2.1`).
@@ -18,9 +25,15 @@ use roost_core::{Experiment, Profile, Scenario, State, World};
 use std::collections::BTreeMap;
 
 fn main() {
-    let a: Vec<String> = std::env::args().collect();
+    let mut a: Vec<String> = std::env::args().collect();
+    let joins = a.get(1).is_some_and(|x| x == "--joins");
+    if joins {
+        a.remove(1);
+    }
     if a.len() < 8 {
-        eprintln!("usage: leaves EXP N PROFILE RHO FIRST_SEED LAST_SEED TICKS [KEY=VALUE...]");
+        eprintln!(
+            "usage: leaves [--joins] EXP N PROFILE RHO FIRST_SEED LAST_SEED TICKS [KEY=VALUE...]"
+        );
         std::process::exit(2);
     }
     let exp = Experiment::from_number(a[1].parse().unwrap()).unwrap();
@@ -36,21 +49,24 @@ fn main() {
         roost_input::set_parameter(&mut s, path, value).unwrap();
     }
     let sites = &s.arena.sites;
-    println!("seed pre k n ground ticks leaves");
+    println!(
+        "seed pre k n ground ticks {}",
+        if joins { "joins" } else { "leaves" }
+    );
     for seed in first..=last {
         let mut w = World::new(&s, seed).unwrap();
         let mut cells: BTreeMap<(bool, u32, u32, usize), (u64, u64)> = BTreeMap::new();
         let mut half_seen = false;
         for _ in 0..ticks {
+            let distance =
+                |i: usize, k: usize| (w.xs()[i] - sites[k].x).hypot(w.ys()[i] - sites[k].y);
             // Each robot's site (if it is in Stay on one) and the sites' counts.
-            let on_site = |i: usize| {
-                let (x, y) = (w.xs()[i], w.ys()[i]);
-                sites
-                    .iter()
-                    .position(|k| (x - k.x).hypot(y - k.y) <= k.radius)
-            };
             let site: Vec<Option<usize>> = (0..w.len())
-                .map(|i| (w.states()[i] == State::Stay).then(|| on_site(i)).flatten())
+                .map(|i| {
+                    (w.states()[i] == State::Stay)
+                        .then(|| (0..sites.len()).find(|&k| distance(i, k) <= sites[k].radius))
+                        .flatten()
+                })
                 .collect();
             let mut count = vec![0u32; sites.len()];
             for k in site.iter().flatten() {
@@ -58,24 +74,27 @@ fn main() {
             }
             half_seen |= count.iter().any(|&c| 2 * c >= robots);
             let pre = !half_seen;
-            let standing: Vec<Option<(u32, u32, usize)>> = (0..w.len())
+            let exposed: Vec<Option<(u32, u32, usize)>> = (0..w.len())
                 .map(|i| {
-                    (w.states()[i] == State::Stay && w.brains()[i].standing()).then(|| {
-                        let ground = w.ground_under(i).iter().filter(|s| s.is_some()).count();
-                        (
-                            site[i].map_or(0, |k| count[k]),
-                            w.stay_messages_heard(i),
-                            ground,
-                        )
-                    })
+                    let ground = w.ground_under(i).iter().filter(|s| s.is_some()).count();
+                    let k = if joins {
+                        let in_reach = w.states()[i] == State::RandomWalk && ground > 0;
+                        let nearest = (0..sites.len())
+                            .min_by(|&p, &q| distance(i, p).total_cmp(&distance(i, q)));
+                        nearest.filter(|_| in_reach).map(|k| count[k])
+                    } else {
+                        let stands = w.states()[i] == State::Stay && w.brains()[i].standing();
+                        stands.then(|| site[i].map_or(0, |k| count[k]))
+                    };
+                    k.map(|k| (k, w.stay_messages_heard(i), ground))
                 })
                 .collect();
             w.step();
-            for (i, cell) in standing.iter().enumerate() {
+            for (i, cell) in exposed.iter().enumerate() {
                 if let Some((k, n, ground)) = *cell {
                     let cell = cells.entry((pre, k, n, ground)).or_default();
                     cell.0 += 1;
-                    cell.1 += u64::from(w.states()[i] != State::Stay);
+                    cell.1 += u64::from((w.states()[i] == State::Stay) == joins);
                 }
             }
         }

@@ -10,7 +10,12 @@
 // site this tick (noiseless; with none, CheckSpot sends it away whatever
 // it hears); pre: 1 while no site has held half the swarm yet. At the end
 // it writes `pre k n ground ticks leaves` lines to OUTPUT.leaves, OUTPUT
-// being the authors' `output` attribute. scripts/argos/leaves.py compares them with
+// being the authors' `output` attribute. Joins likewise, to OUTPUT.joins
+// (`pre k n ground ticks joins`): every robot that was walking (WALK) at
+// the end of the previous tick and has a ground sensor over a site this
+// tick (where WalkStep draws P_join) is one robot-tick at (pre, k, n,
+// ground), k being the count on the site nearest to it, and a join if it
+// is in STAY now. scripts/argos/leaves.py compares them with
 // roost's (`cargo run --release -p roost --example leaves`). Build: see
 // scripts/argos/README.md.
 #include "loop_functions/aggregation_loop_functions/aggregation.h"
@@ -77,14 +82,25 @@ public:
       if(m_vecWasStanding.empty()) {
          m_vecWasStanding.assign(unRobots, false);
          m_vecWasK.assign(unRobots, 0);
+         m_vecWasWalking.assign(unRobots, false);
+         m_vecWasNearK.assign(unRobots, 0);
       }
-      std::vector<int> vecSite(unRobots, -1);
-      std::vector<bool> vecStay(unRobots, false), vecStanding(unRobots, false);
+      std::vector<int> vecSite(unRobots, -1), vecNearest(unRobots, 0);
+      std::vector<bool> vecStay(unRobots, false), vecStanding(unRobots, false),
+         vecWalking(unRobots, false);
       std::vector<unsigned int> vecCount(m_vecSpots.size(), 0);
       size_t i = 0;
       for(auto& it : tBots) {
          CFootBotEntity& cBot = *any_cast<CFootBotEntity*>(it.second);
          auto& cCtrl = static_cast<CFootBotAggregation&>(cBot.GetControllableEntity().GetController());
+         const CVector3& cWhere = cBot.GetEmbodiedEntity().GetOriginAnchor().Position;
+         CVector2 cAt(cWhere.GetX(), cWhere.GetY());
+         for(size_t s = 1; s < m_vecSpots.size(); ++s) {
+            if((m_vecSpots[s] - cAt).Length() < (m_vecSpots[vecNearest[i]] - cAt).Length()) {
+               vecNearest[i] = s;
+            }
+         }
+         vecWalking[i] = cCtrl.GetStateStep() == "WALK";
          if(cCtrl.GetStateStep() == "STAY") {
             vecStay[i] = true;
             // StayStep's own test, `goBlackPoint < walkInsideSpot`: int
@@ -93,10 +109,8 @@ public:
             // 2^31; a signed comparison would call it standing.
             vecStanding[i] = static_cast<unsigned int>(cCtrl.*CPeek::WalkedIn()) >=
                              cCtrl.*CPeek::WalkInBudget();
-            const CVector3& cPos = cBot.GetEmbodiedEntity().GetOriginAnchor().Position;
-            CVector2 cXY(cPos.GetX(), cPos.GetY());
             for(size_t s = 0; s < m_vecSpots.size(); ++s) {
-               if((m_vecSpots[s] - cXY).Length() <= m_fSpotRadius) {
+               if((m_vecSpots[s] - cAt).Length() <= m_fSpotRadius) {
                   vecSite[i] = s;
                   ++vecCount[s];
                }
@@ -109,6 +123,15 @@ public:
             ++tCell.first;
             if(!vecStay[i]) ++tCell.second;
          }
+         if(m_vecWasWalking[i]) {
+            unsigned int unGround = SensorsOnSite(cCtrl);
+            if(unGround > 0) {
+               auto& tCell = m_mapJoins[std::make_tuple(m_bWasPre, m_vecWasNearK[i],
+                                                        cCtrl.CountNeighbours() - 1, unGround)];
+               ++tCell.first;
+               if(vecStay[i]) ++tCell.second;
+            }
+         }
          ++i;
       }
       for(unsigned int unC : vecCount) {
@@ -117,34 +140,46 @@ public:
       for(i = 0; i < unRobots; ++i) {
          m_vecWasStanding[i] = vecStanding[i];
          m_vecWasK[i] = vecSite[i] < 0 ? 0 : vecCount[vecSite[i]];
+         m_vecWasWalking[i] = vecWalking[i];
+         m_vecWasNearK[i] = vecCount[vecNearest[i]];
       }
       m_bWasPre = !m_bHalfSeen;
    }
 
    void Destroy() override {
-      std::FILE* pFile = std::fopen((m_strOutput + ".leaves").c_str(), "w");
+      Write(m_mapCells, "leaves");
+      Write(m_mapJoins, "joins");
+      CAggregation::Destroy();
+   }
+
+private:
+   using TCells = std::map<std::tuple<bool, unsigned int, unsigned int, unsigned int>,
+                           std::pair<unsigned long, unsigned long>>;
+
+   void Write(const TCells& t_cells, const std::string& str_event) {
+      std::string strPath = m_strOutput + "." + str_event;
+      std::FILE* pFile = std::fopen(strPath.c_str(), "w");
       if(pFile == nullptr) {
-         THROW_ARGOSEXCEPTION("cannot write " << m_strOutput << ".leaves");
+         THROW_ARGOSEXCEPTION("cannot write " << strPath);
       }
-      std::fprintf(pFile, "pre k n ground ticks leaves\n");
-      for(auto& c : m_mapCells) {
+      std::fprintf(pFile, "pre k n ground ticks %s\n", str_event.c_str());
+      for(auto& c : t_cells) {
          std::fprintf(pFile, "%d %u %u %u %lu %lu\n", std::get<0>(c.first) ? 1 : 0,
                       std::get<1>(c.first), std::get<2>(c.first), std::get<3>(c.first),
                       c.second.first, c.second.second);
       }
       std::fclose(pFile);
-      CAggregation::Destroy();
    }
 
-private:
    std::vector<CVector2> m_vecSpots;
    Real m_fSpotRadius = 0;
    std::string m_strOutput;
    std::vector<bool> m_vecWasStanding;
    std::vector<unsigned int> m_vecWasK;
    bool m_bHalfSeen = false, m_bWasPre = true;
-   std::map<std::tuple<bool, unsigned int, unsigned int, unsigned int>,
-            std::pair<unsigned long, unsigned long>> m_mapCells;
+   std::vector<bool> m_vecWasWalking;
+   std::vector<unsigned int> m_vecWasNearK;
+   TCells m_mapCells, m_mapJoins;
 };
 
 REGISTER_LOOP_FUNCTIONS(CLeaveEvents, "aggregation_leave_events");
