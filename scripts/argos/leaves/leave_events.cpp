@@ -119,7 +119,7 @@ public:
          if(m_vecWasStanding[i]) {
             auto tKey = std::make_tuple(m_bWasPre, m_vecWasK[i], cCtrl.CountNeighbours() - 1,
                                         SensorsOnSite(cCtrl));
-            auto& tCell = m_mapCells[tKey];
+            auto& tCell = m_mapLeaves[tKey];
             ++tCell.first;
             if(!vecStay[i]) ++tCell.second;
          }
@@ -147,7 +147,7 @@ public:
    }
 
    void Destroy() override {
-      Write(m_mapCells, "leaves");
+      Write(m_mapLeaves, "leaves");
       Write(m_mapJoins, "joins");
       CAggregation::Destroy();
    }
@@ -179,7 +179,7 @@ private:
    bool m_bHalfSeen = false, m_bWasPre = true;
    std::vector<bool> m_vecWasWalking;
    std::vector<unsigned int> m_vecWasNearK;
-   TCells m_mapCells, m_mapJoins;
+   TCells m_mapLeaves, m_mapJoins;
 };
 
 REGISTER_LOOP_FUNCTIONS(CLeaveEvents, "aggregation_leave_events");
