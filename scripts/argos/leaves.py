@@ -50,7 +50,7 @@ import random
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from phases import pct, seed_of, seed_range, write_text  # noqa: E402
+from phases import fmt, resample_test, seed_of, seed_range, write_text  # noqa: E402
 
 NMAX = 12  # n above this is pooled into NMAX (resting neighbours heard)
 GROUND = 5  # ground sensors over a site: 0 .. 4
@@ -153,31 +153,12 @@ def factors(a, r, cells):
 
 
 def boot_and_perm(a_rows, r_rows, fn, reps, rng):
-    """fn(summed A, summed r) -> value (>0) or None: observed, 90 % interval
-    and a two-sided permutation p on the log scale."""
-    obs = fn(summed(a_rows), summed(r_rows))
-    if obs is None:
-        return None, None, None, None
-    boots = []
-    for _ in range(reps):
-        v = fn(summed([a_rows[rng.randrange(len(a_rows))] for _ in a_rows]),
-               summed([r_rows[rng.randrange(len(r_rows))] for _ in r_rows]))
-        if v is not None and v > 0:
-            boots.append(v)
-    boots.sort()
-    pool = a_rows + r_rows
-    hits = tried = 0
-    for _ in range(reps):
-        rng.shuffle(pool)
-        v = fn(summed(pool[:len(a_rows)]), summed(pool[len(a_rows):]))
-        if v is not None and v > 0:
-            tried += 1
-            hits += abs(math.log(v)) >= abs(math.log(obs)) - 1e-12
-    return obs, pct(boots, 0.05), pct(boots, 0.95), (hits + 1) / (tried + 1)
-
-
-def fmt(x, spec):
-    return "-" if x is None else format(x, spec)
+    """fn(summed A, summed r) -> a ratio (> 0) or None: observed, 90 %
+    interval and a two-sided permutation p on the log scale."""
+    def value(a, r):
+        v = fn(summed(a), summed(r))
+        return v if v is not None and v > 0 else None
+    return resample_test(a_rows, r_rows, value, lambda v: abs(math.log(v)), reps, rng)
 
 
 def describe(t, l, cells):

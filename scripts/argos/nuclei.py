@@ -41,7 +41,7 @@ import random
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from phases import pct, read_argos, read_roost, seed_of, seed_range, write_text  # noqa: E402
+from phases import fmt, read_argos, read_roost, resample_test, seed_of, seed_range, write_text  # noqa: E402
 
 
 def tally(rows, h):
@@ -112,35 +112,18 @@ STATS = {  # name: fn(runs, ks) -> value or None
 
 def compare(a, r, name, ks, reps, rng, as_ratio):
     """ARGoS's and roost's value, roost - ARGoS (or roost / ARGoS) with its
-    90 % interval, and the permutation p."""
+    90 % interval, and the permutation p (for ratios on the log scale, so
+    that the test is symmetric)."""
     fn = STATS[name]
 
-    def effect(x, y):  # on the log scale for ratios, so that the test is symmetric
-        if x is None or y is None or (as_ratio and (x <= 0 or y <= 0)):
+    def value(x, y):
+        va, vr = fn(x, ks), fn(y, ks)
+        if va is None or vr is None or (as_ratio and (va <= 0 or vr <= 0)):
             return None
-        return math.log(y / x) if as_ratio else y - x
+        return vr / va if as_ratio else vr - va
 
-    va, vr = fn(a, ks), fn(r, ks)
-    obs = effect(va, vr)
-    if obs is None:
-        return va, vr, None, None, None, None
-    boots = sorted(v for v in (effect(fn([a[rng.randrange(len(a))] for _ in a], ks),
-                                      fn([r[rng.randrange(len(r))] for _ in r], ks))
-                               for _ in range(reps)) if v is not None)
-    pool = a + r
-    hits = tried = 0
-    for _ in range(reps):
-        rng.shuffle(pool)
-        v = effect(fn(pool[:len(a)], ks), fn(pool[len(a):], ks))
-        if v is not None:
-            tried += 1
-            hits += abs(v) >= abs(obs) - 1e-12
-    back = math.exp if as_ratio else (lambda x: x)
-    return va, vr, back(obs), back(pct(boots, 0.05)), back(pct(boots, 0.95)), (hits + 1) / (tried + 1)
-
-
-def fmt(x, spec):
-    return "-" if x is None else format(x, spec)
+    distance = (lambda v: abs(math.log(v))) if as_ratio else abs
+    return (fn(a, ks), fn(r, ks)) + resample_test(a, r, value, distance, reps, rng)
 
 
 def report(a, r, h, reps, seed, pool_ks, title):

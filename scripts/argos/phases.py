@@ -250,6 +250,34 @@ def boot_diff(a_items, b_items, fn, reps, rng):
     return pct(out, 0.05), pct(out, 0.95)
 
 
+def resample_test(a, r, value, distance, reps, rng):
+    """value(ARGoS runs, roost runs) -> a comparison (a difference or a
+    ratio), or None where undefined; distance(v): how far v is from no
+    difference. Returns the observed value, its percentile 90 % interval
+    from resampling each simulator's runs, and the two-sided permutation p
+    of the runs' labels (resamples and relabellings where value is None are
+    left out)."""
+    obs = value(a, r)
+    if obs is None:
+        return None, None, None, None
+    boots = sorted(v for v in (value([a[rng.randrange(len(a))] for _ in a],
+                                     [r[rng.randrange(len(r))] for _ in r])
+                               for _ in range(reps)) if v is not None)
+    pool = list(a) + list(r)
+    hits = tried = 0
+    for _ in range(reps):
+        rng.shuffle(pool)
+        v = value(pool[:len(a)], pool[len(a):])
+        if v is not None:
+            tried += 1
+            hits += distance(v) >= distance(obs) - 1e-12
+    return obs, pct(boots, 0.05), pct(boots, 0.95), (hits + 1) / (tried + 1)
+
+
+def fmt(x, spec):
+    return "-" if x is None else format(x, spec)
+
+
 def fisher(a, n1, b, n2):
     """Two-sided Fisher exact p for a/n1 against b/n2."""
     k = a + b
