@@ -76,17 +76,22 @@ fn main() {
             let pre = !half_seen;
             let exposed: Vec<Option<(u32, u32, usize)>> = (0..w.len())
                 .map(|i| {
-                    let ground = w.ground_under(i).iter().filter(|s| s.is_some()).count();
-                    let k = if joins {
-                        let in_reach = w.states()[i] == State::RandomWalk && ground > 0;
+                    let ground = || w.ground_under(i).iter().filter(|s| s.is_some()).count();
+                    let (k, ground) = if joins {
+                        if w.states()[i] != State::RandomWalk {
+                            return None;
+                        }
+                        let ground = ground();
                         let nearest = (0..sites.len())
                             .min_by(|&p, &q| distance(i, p).total_cmp(&distance(i, q)));
-                        nearest.filter(|_| in_reach).map(|k| count[k])
+                        (nearest.filter(|_| ground > 0).map(|k| count[k])?, ground)
                     } else {
-                        let stands = w.states()[i] == State::Stay && w.brains()[i].standing();
-                        stands.then(|| site[i].map_or(0, |k| count[k]))
+                        if w.states()[i] != State::Stay || !w.brains()[i].standing() {
+                            return None;
+                        }
+                        (site[i].map_or(0, |k| count[k]), ground())
                     };
-                    k.map(|k| (k, w.stay_messages_heard(i), ground))
+                    Some((k, w.stay_messages_heard(i), ground))
                 })
                 .collect();
             w.step();
