@@ -17,7 +17,7 @@ flag: ``--rho: rho = 1.5: ...``).
 from __future__ import annotations
 
 import os
-from typing import Any, Dict, List, Optional, Tuple, Union
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 from . import _roost
 
@@ -133,6 +133,7 @@ def fold_curve(
 
 def master(
     *,
+    arena: str = "I",
     profile: str = "paper",
     robots: int = 20,
     informed: float = 0.0,
@@ -142,23 +143,23 @@ def master(
     packing: str = "turnover",
     seed: int = 1,
 ) -> Dict[str, Any]:
-    """The master equation of the FSM model (docs/ODE.md §13) for arena I
-    with ``robots`` robots, a share ``informed`` of them informed, from an
+    """The master equation of the FSM model (docs/ODE.md §13) for ``arena``
+    ("I", "II" or "III") with ``robots`` robots, a share ``informed`` of them informed, from an
     empty arena over ``duration`` seconds (``roost ode master --json``
     without a store). ``pool`` is "mixed" (white recruits the share
     1 − ρ_I of every free robot, the ODE's approximation), "exact" (the
     informed counted apart) or "both".
 
-    Returns a dict: scenario (profile, robots, informed, informed_count,
-    duration) and forecasts, one per pool, each with pool, states,
+    Returns a dict: scenario (arena, profile, robots, informed,
+    informed_count, duration) and forecasts, one per pool, each with pool, states,
     p_black, p_white, p_consensus (probabilities of a > 90 % aggregate at
     the end), mean_phi, largest (P(the largest site holds k robots),
     k = 0..N), t90_quartiles (s, None where fewer runs get there), times
     and reached (the distribution function of the time to 90 %)."""
     return dict(
         _roost._ode_master(
-            profile=profile, robots=robots, informed=informed, duration=duration,
-            grid=grid, pool=pool, packing=packing, seed=seed,
+            arena=arena, profile=profile, robots=robots, informed=informed,
+            duration=duration, grid=grid, pool=pool, packing=packing, seed=seed,
         )
     )
 
@@ -172,14 +173,19 @@ def master_against(
     seed: int = 1,
     packing: str = "turnover",
     measure: int = 0,
+    arenas: Optional[Sequence[str]] = None,
+    max_states: int = 3_000_000,
 ) -> Dict[str, Any]:
-    """The master equation of the FSM model against every arena I cell of
-    ``store`` (``roost ode master --store``: the same numbers as its
-    master.json). With ``measure`` > 0 also the semi-empirical model, its
-    rates measured in that many runs per condition.
+    """The master equation of the FSM model against every cell of
+    ``store`` in ``arenas`` (default: every arena it has; ``roost ode
+    master --store``: the same numbers as its master.json). With
+    ``measure`` > 0 also the semi-empirical model, its rates measured in
+    that many runs per condition. A condition whose chain would have more
+    than ``max_states`` states is returned unsolved, with the reason.
 
     Returns a dict with conditions: one per condition, model and pool,
-    each with condition, model, pool, profile, robots, cells (per ρ_I: the
+    each with condition, model, pool, profile, robots, sites (kind and
+    rates index per site), rates (per site geometry), unsolved, cells (per ρ_I: the
     shares black, white, consensus and white_eligible as runs, of,
     interval, model and the binomial p; the KS distances largest and time
     with their bootstrap p; sim_median and model_median, s) and targets."""
@@ -187,6 +193,7 @@ def master_against(
         _roost._ode_master_store(
             os.fspath(store), pool=pool, grid=grid, bootstrap=bootstrap, seed=seed,
             packing=packing, measure=measure,
+            arenas=None if arenas is None else list(arenas), max_states=max_states,
         )
     )
 

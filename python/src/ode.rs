@@ -338,16 +338,26 @@ fn store_settings(
         seed,
         fsm: fsm_options(packing, seed)?,
         measure_runs: measure,
+        ..roost_report::stochastic::Settings::default()
     })
 }
 
-/// The FSM model's master equation for one arena I scenario, from an empty
+/// An arena by its name ("I", "II", "III"), naming the field `arena`.
+fn arena_of(name: &str) -> PyResult<roost_core::Experiment> {
+    roost_core::Experiment::ALL
+        .into_iter()
+        .find(|e| e.roman() == name)
+        .ok_or_else(|| args::value_error("arena", format!("{name:?}"), "\"I\", \"II\" or \"III\""))
+}
+
+/// The FSM model's master equation for one preset scenario, from an empty
 /// arena (`roost ode master` without --store, as JSON).
 #[pyfunction]
-#[pyo3(signature = (*, profile="paper", robots=20, informed=0.0, duration=10_000.0, grid=200, pool="both", packing="turnover", seed=1))]
+#[pyo3(signature = (*, arena="I", profile="paper", robots=20, informed=0.0, duration=10_000.0, grid=200, pool="both", packing="turnover", seed=1))]
 #[allow(clippy::too_many_arguments)]
 fn _ode_master<'py>(
     py: Python<'py>,
+    arena: &str,
     profile: &str,
     robots: u32,
     informed: f64,
@@ -364,22 +374,23 @@ fn _ode_master<'py>(
             "\"paper\" or \"argos-2018\"",
         ));
     };
+    let arena = arena_of(arena)?;
     let pools = roost_ode::master::Pool::parse(pool).map_err(ode_err)?;
     let fsm = fsm_options(packing, seed)?;
     let v = py
         .detach(|| {
             roost_report::stochastic::forecast_scenario(
-                p, robots, informed, duration, grid, &pools, &fsm,
+                arena, p, robots, informed, duration, grid, &pools, &fsm,
             )
         })
         .map_err(ode_err)?;
     crate::json_to_py(py, &v)
 }
 
-/// The FSM model's master equation against every arena I cell of a store
-/// (`roost ode master --store`, as its master.json).
+/// The FSM model's master equation against every cell of a store in the
+/// given arenas (`roost ode master --store`, as its master.json).
 #[pyfunction]
-#[pyo3(signature = (store, *, pool="both", grid=200, bootstrap=2000, seed=1, packing="turnover", measure=0))]
+#[pyo3(signature = (store, *, pool="both", grid=200, bootstrap=2000, seed=1, packing="turnover", measure=0, arenas=None, max_states=roost_ode::master::MAX_STATES))]
 #[allow(clippy::too_many_arguments)]
 fn _ode_master_store<'py>(
     py: Python<'py>,
@@ -390,8 +401,14 @@ fn _ode_master_store<'py>(
     seed: u64,
     packing: &str,
     measure: u32,
+    arenas: Option<Vec<String>>,
+    max_states: usize,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let set = store_settings(pool, grid, bootstrap, seed, packing, measure)?;
+    let mut set = store_settings(pool, grid, bootstrap, seed, packing, measure)?;
+    if let Some(names) = arenas {
+        set.arenas = names.iter().map(|n| arena_of(n)).collect::<PyResult<_>>()?;
+    }
+    set.max_states = max_states;
     let solved = py
         .detach(|| roost_report::stochastic::master_against_store(&store, &set))
         .map_err(|e| crate::pipeline::pipeline_err(e.into()))?;

@@ -124,6 +124,19 @@ def test_master_is_the_cli_forecast(cli: Cli) -> None:
     assert py["forecasts"][1]["p_white"] == 0.0
 
 
+def test_master_takes_the_arena_like_the_cli(cli: Cli) -> None:
+    args = ["--arena", "II", "--robots", "20", "--pool", "mixed", "--grid", "20"]
+    j = cli.json("ode", "master", *args, "--json")
+    py = roost.ode.master(arena="II", robots=20, pool="mixed", grid=20)
+    assert py == j
+    assert py["scenario"]["arena"] == "II"
+    f = py["forecasts"][0]
+    # No informed robot: two white sites win about twice as often as one black.
+    assert f["p_white"] / f["p_black"] == pytest.approx(2.0, rel=0.05)
+    with pytest.raises(ValueError, match='arena = "IV"'):
+        roost.ode.master(arena="IV")
+
+
 def test_master_refuses_bad_values_with_the_cli_message(cli: Cli) -> None:
     for call, args in [
         (lambda: roost.ode.master(informed=1.5), ["--informed", "1.5"]),

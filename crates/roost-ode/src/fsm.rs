@@ -199,16 +199,15 @@ fn geometry_error(why: impl Into<String>) -> OdeError {
     OdeError::NoData { why: why.into() }
 }
 
-/// The arena I geometry: the black site (the white one is its mirror).
-fn site_of(s: &Scenario) -> Result<(f64, f64, f64), OdeError> {
+/// The geometry of site `index`: its centre and radius.
+fn site_of(s: &Scenario, index: usize) -> Result<(f64, f64, f64), OdeError> {
     let sites = &s.arena.sites;
-    if sites.len() != 2 {
-        return Err(geometry_error(format!(
-            "the FSM model needs an arena with two sites (arena I); this one has {}",
+    let b = sites.get(index).ok_or_else(|| {
+        geometry_error(format!(
+            "the FSM model of site {index}: the arena has {} sites",
             sites.len()
-        )));
-    }
-    let b = &sites[0];
+        ))
+    })?;
     Ok((b.x, b.y, b.radius))
 }
 
@@ -547,8 +546,22 @@ fn turn_ticks(s: &Scenario) -> f64 {
 }
 
 /// Derives the FSM model for `scenario` (arena I geometry, the scenario's
-/// controller, its N).
+/// controller, its N): the rates of its black site, which the white one
+/// mirrors.
 pub fn derive(scenario: &Scenario, opts: &Options) -> Result<FsmModel, OdeError> {
+    let sites = scenario.arena.sites.len();
+    if sites != 2 {
+        return Err(geometry_error(format!(
+            "the FSM model needs an arena with two sites (arena I); this one has {sites}"
+        )));
+    }
+    derive_site(scenario, opts, 0)
+}
+
+/// Derives the FSM model of one site of any arena: the rates of a site of
+/// its radius at its distance from the centre, the walk's region being the
+/// arena's (A1: the other sites do not change them).
+pub fn derive_site(scenario: &Scenario, opts: &Options, site: usize) -> Result<FsmModel, OdeError> {
     // The model is the arena's and the controller's: how the robots start
     // is not part of it (and a resting start names a site that the
     // derivation's own empty arenas do not have).
@@ -557,7 +570,7 @@ pub fn derive(scenario: &Scenario, opts: &Options) -> Result<FsmModel, OdeError>
         ..scenario.clone()
     };
     let scenario = &own;
-    let (sx, sy, r_site) = site_of(scenario)?;
+    let (sx, sy, r_site) = site_of(scenario, site)?;
     let p = &scenario.params;
     let c = &p.controller;
     let n = scenario.robots;

@@ -143,9 +143,32 @@ impl Pool {
     }
 }
 
-/// Largest chain the solver builds: about 130 bytes a state.
+/// One site of the chain's arena.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+pub struct SiteSpec {
+    /// Black sites recruit every free robot; white ones only the
+    /// non-informed.
+    pub black: bool,
+    /// Index of the site's rates in the chain's tables. Sites of one kind
+    /// with the same rates are exchangeable, and the chain keeps one state
+    /// per set of their counts (an exact lumping).
+    pub rates: usize,
+}
+
+/// Arena I: one black and one white site with the same rates.
+pub const ARENA_I: [SiteSpec; 2] = [
+    SiteSpec {
+        black: true,
+        rates: 0,
+    },
+    SiteSpec {
+        black: false,
+        rates: 0,
+    },
+];
+
+/// Largest chain the solver builds (memory: [`bytes_per_state`]).
 pub const MAX_STATES: usize = 3_000_000;
-const BYTES_PER_STATE: usize = 130;
 const CHUNK: f64 = 500.0;
 const TAIL: f64 = 1e-13;
 /// Probabilities below this do not spread (their outflow is dropped): at
@@ -153,28 +176,79 @@ const TAIL: f64 = 1e-13;
 /// most states of a chain hold less for most of its course.
 const NEGLIGIBLE: f64 = 1e-30;
 
+/// Memory of one state: its counts, two transitions per site, its exit
+/// rate and the solver's four vectors; about 130 bytes in arena I.
+pub fn bytes_per_state(sites: &[SiteSpec]) -> usize {
+    let columns: usize = sites.iter().map(|s| if s.black { 2 } else { 1 }).sum();
+    80 + 2 * columns + 24 * sites.len()
+}
+
+fn choose(n: u64, k: u64) -> f64 {
+    (0..k).fold(1.0, |c, j| c * (n - j) as f64 / (j + 1) as f64)
+}
+
 /// Number of states of the chain for N robots of which `informed` are
-/// informed.
+/// informed, in arena I.
 pub fn state_count(robots: u32, informed: u32, pool: Pool) -> usize {
-    let tri = |m: u32| (m as usize + 1) * (m as usize + 2) / 2;
-    match pool {
-        Pool::Mixed => tri(robots),
-        Pool::Exact => (informed as usize + 1) * tri(robots - informed),
+    estimated_states(&ARENA_I, robots, informed, pool)
+}
+
+/// Number of states of the chain on `sites`: exact when no two sites are
+/// exchangeable, else the count before lumping divided by the orders of
+/// each set of exchangeable sites (a little under the true count).
+pub fn estimated_states(sites: &[SiteSpec], robots: u32, informed: u32, pool: Pool) -> usize {
+    let m = sites.len() as u64;
+    let blacks = sites.iter().filter(|s| s.black).count() as u64;
+    let (ni, nu) = (
+        u64::from(informed.min(robots)),
+        u64::from(robots - informed.min(robots)),
+    );
+    let raw = match pool {
+        Pool::Mixed => choose(u64::from(robots) + m, m),
+        Pool::Exact => choose(ni + blacks, blacks) * choose(nu + m, m),
+    };
+    let mut sorted = sites.to_vec();
+    sorted.sort();
+    let mut orders = 1.0;
+    let mut run = 0.0;
+    for (j, s) in sorted.iter().enumerate() {
+        run = if j > 0 && sorted[j - 1] == *s {
+            run + 1.0
+        } else {
+            1.0
+        };
+        orders *= run;
     }
+    (raw / orders).round().min(usize::MAX as f64) as usize
 }
 
 /// The chain's number of states, or the error that names N, that number
-/// and its memory when it is over [`MAX_STATES`].
+/// and its memory when it is over [`MAX_STATES`], in arena I.
 pub fn check_size(robots: u32, informed: u32, pool: Pool) -> Result<usize, OdeError> {
-    let count = state_count(robots, informed.min(robots), pool);
+    check_size_of(&ARENA_I, robots, informed, pool)
+}
+
+/// [`check_size`] for the chain on `sites`.
+pub fn check_size_of(
+    sites: &[SiteSpec],
+    robots: u32,
+    informed: u32,
+    pool: Pool,
+) -> Result<usize, OdeError> {
+    let count = estimated_states(sites, robots, informed.min(robots), pool);
     if count > MAX_STATES {
+        let (about, on) = if sites == ARENA_I {
+            ("", String::new())
+        } else {
+            ("about ", format!(" on {} sites", sites.len()))
+        };
         return Err(OdeError::invalid(
             "robots",
             robots,
             format!(
-                "a chain the exact solver can hold: N = {robots} with the {} pool has {count} states, about {} MB, over its limit of {MAX_STATES} states",
+                "a chain the exact solver can hold: N = {robots} with the {} pool{on} has {about}{count} states, about {} MB, over its limit of {MAX_STATES} states",
                 pool.name(),
-                count * BYTES_PER_STATE / 1_000_000
+                count.saturating_mul(bytes_per_state(sites)) / 1_000_000
             ),
         ));
     }
@@ -204,9 +278,19 @@ pub struct Chain {
     robots: u32,
     informed: u32,
     pool: Pool,
-    /// (informed on black, non-informed on black, on white); under
-    /// [`Pool::Mixed`] the first is 0 and the second is k_b.
-    states: Vec<[u16; 3]>,
+    /// The sites, black ones first, exchangeable ones adjacent.
+    sites: Vec<SiteSpec>,
+    /// First column of each site in a state.
+    columns: Vec<usize>,
+    /// Columns of a state: (informed, non-informed) per black site, the
+    /// count per white site; under [`Pool::Mixed`] a black site's informed
+    /// column is 0. In arena I: (informed on black, non-informed on black,
+    /// on white).
+    width: usize,
+    /// The states, `width` counts each, in lexicographic order; of
+    /// exchangeable sites only the arrangement with their counts in
+    /// decreasing order.
+    states: Vec<u16>,
     /// Transitions out of state s: `first[s]..first[s + 1]`.
     first: Vec<u32>,
     to: Vec<u32>,
@@ -340,11 +424,43 @@ pub struct Path {
 }
 
 impl Chain {
-    /// The chain of `rates` with `informed` of its N robots informed.
-    /// Errors: more informed robots than N, rates that are negative or not
-    /// finite, or a chain over [`MAX_STATES`] (with its memory estimate).
+    /// The chain of `rates` in arena I with `informed` of its N robots
+    /// informed. Errors: more informed robots than N, rates that are
+    /// negative or not finite, or a chain over [`MAX_STATES`] (with its
+    /// memory estimate).
     pub fn new(rates: &impl SiteRates, informed: u32, pool: Pool) -> Result<Chain, OdeError> {
-        let n = rates.robots();
+        Chain::on_sites(&[RateTable::of(rates)], &ARENA_I, informed, pool)
+    }
+
+    /// The chain of an arena with any number of sites: `sites` names each
+    /// site's kind and its rates in `tables` (every table for the same N).
+    /// Errors as [`Chain::new`], and a site whose rates are missing.
+    pub fn on_sites(
+        tables: &[RateTable],
+        sites: &[SiteSpec],
+        informed: u32,
+        pool: Pool,
+    ) -> Result<Chain, OdeError> {
+        let Some(n) = tables.first().map(SiteRates::robots) else {
+            return Err(OdeError::invalid("rates", 0, "at least one table of rates"));
+        };
+        if sites.is_empty() {
+            return Err(OdeError::invalid("sites", 0, "at least one site"));
+        }
+        if let Some(s) = sites.iter().find(|s| s.rates >= tables.len()) {
+            return Err(OdeError::invalid(
+                "rates",
+                s.rates,
+                format!("the index of one of the {} tables", tables.len()),
+            ));
+        }
+        if let Some(t) = tables.iter().find(|t| t.robots() != n) {
+            return Err(OdeError::invalid(
+                "robots",
+                t.robots(),
+                format!("the same N in every table ({n})"),
+            ));
+        }
         if informed > n {
             return Err(OdeError::invalid(
                 "informed",
@@ -355,105 +471,212 @@ impl Chain {
         if n > u32::from(u16::MAX) {
             return Err(OdeError::invalid("robots", n, "at most 65535"));
         }
-        let count = check_size(n, informed, pool)?;
-        let table = RateTable::of(rates);
-        for (name, v) in [("join", &table.join), ("leave", &table.leave)] {
-            if let Some((k, x)) = v
-                .iter()
-                .enumerate()
-                .find(|(_, x)| !(x.is_finite() && **x >= 0.0))
-            {
-                return Err(OdeError::invalid(
-                    name,
-                    x,
-                    format!("a finite rate >= 0 at k = {k}"),
-                ));
+        let count = check_size_of(sites, n, informed, pool)?;
+        for table in tables {
+            for (name, v) in [("join", &table.join), ("leave", &table.leave)] {
+                if let Some((k, x)) = v
+                    .iter()
+                    .enumerate()
+                    .find(|(_, x)| !(x.is_finite() && **x >= 0.0))
+                {
+                    return Err(OdeError::invalid(
+                        name,
+                        x,
+                        format!("a finite rate >= 0 at k = {k}"),
+                    ));
+                }
             }
+        }
+        let mut sites = sites.to_vec();
+        // Black first (true sorts last), exchangeable sites adjacent.
+        sites.sort_by_key(|s| (!s.black, s.rates));
+        let mut columns = Vec::with_capacity(sites.len());
+        let mut width = 0;
+        for s in &sites {
+            columns.push(width);
+            width += if s.black { 2 } else { 1 };
         }
         // Informed robots of the Mixed pool are not tracked apart.
         let (ni, nu) = match pool {
             Pool::Mixed => (0u32, n),
             Pool::Exact => (informed, n - informed),
         };
-        let white_share = f64::from(n - informed) / f64::from(n.max(1));
-        let side = nu as usize + 1;
-        let mut index = vec![u32::MAX; (ni as usize + 1) * side * side];
-        let key = |i: u32, u: u32, w: u32| (i as usize * side + u as usize) * side + w as usize;
-        let mut states = Vec::with_capacity(count);
-        for i in 0..=ni {
-            for u in 0..=nu {
-                for w in 0..=nu - u {
-                    index[key(i, u, w)] = states.len() as u32;
-                    states.push([i as u16, u as u16, w as u16]);
+        let mut chain = Chain {
+            robots: n,
+            informed,
+            pool,
+            sites,
+            columns,
+            width,
+            states: Vec::with_capacity(count * width),
+            first: Vec::with_capacity(count + 1),
+            to: Vec::new(),
+            rate: Vec::new(),
+            exit: Vec::with_capacity(count),
+            lambda: 0.0,
+        };
+        let mut cur = vec![0u16; width];
+        let mut states = std::mem::take(&mut chain.states);
+        chain.enumerate(0, &mut cur, ni as u16, nu as u16, &mut states);
+        chain.states = states;
+        chain.link(tables, ni, nu);
+        Ok(chain)
+    }
+
+    /// Appends every canonical state whose sites from `j` on hold at most
+    /// `rest_i` informed and `rest_u` other robots, in lexicographic order.
+    fn enumerate(&self, j: usize, cur: &mut [u16], rest_i: u16, rest_u: u16, out: &mut Vec<u16>) {
+        let Some(site) = self.sites.get(j) else {
+            out.extend_from_slice(cur);
+            return;
+        };
+        let c = self.columns[j];
+        // An exchangeable site holds no more than the one before it.
+        let same = j > 0 && self.sites[j - 1] == *site;
+        if site.black {
+            let (pi, pu) = if same {
+                (cur[c - 2], cur[c - 1])
+            } else {
+                (u16::MAX, u16::MAX)
+            };
+            for i in 0..=rest_i.min(pi) {
+                let top = if i == pi { pu.min(rest_u) } else { rest_u };
+                for u in 0..=top {
+                    cur[c] = i;
+                    cur[c + 1] = u;
+                    self.enumerate(j + 1, cur, rest_i - i, rest_u - u, out);
                 }
             }
+            cur[c] = 0;
+            cur[c + 1] = 0;
+        } else {
+            let top = if same { cur[c - 1].min(rest_u) } else { rest_u };
+            for w in 0..=top {
+                cur[c] = w;
+                self.enumerate(j + 1, cur, rest_i, rest_u - w, out);
+            }
+            cur[c] = 0;
         }
-        let mut first = Vec::with_capacity(count + 1);
-        let mut to = Vec::with_capacity(count * 4);
-        let mut rate = Vec::with_capacity(count * 4);
-        let mut exit = Vec::with_capacity(count);
-        for s in &states {
+    }
+
+    /// Puts the counts of exchangeable sites in decreasing order.
+    fn canonical(&self, v: &mut [u16]) {
+        let mut j = 0;
+        while j < self.sites.len() {
+            let mut end = j + 1;
+            while end < self.sites.len() && self.sites[end] == self.sites[j] {
+                end += 1;
+            }
+            if end - j > 1 {
+                let per = if self.sites[j].black { 2 } else { 1 };
+                let (a, b) = (self.columns[j], self.columns[end - 1] + per);
+                let mut tuples: Vec<&[u16]> = v[a..b].chunks(per).collect();
+                tuples.sort_by(|x, y| y.cmp(x));
+                let sorted: Vec<u16> = tuples.concat();
+                v[a..b].copy_from_slice(&sorted);
+            }
+            j = end;
+        }
+    }
+
+    /// The state's counts.
+    fn row(&self, s: usize) -> &[u16] {
+        &self.states[s * self.width..(s + 1) * self.width]
+    }
+
+    /// Index of the state with these counts (already canonical).
+    fn find(&self, key: &[u16]) -> Option<usize> {
+        let (mut lo, mut hi) = (0, self.len());
+        while lo < hi {
+            let mid = (lo + hi) / 2;
+            match self.row(mid).cmp(key) {
+                std::cmp::Ordering::Less => lo = mid + 1,
+                std::cmp::Ordering::Greater => hi = mid,
+                std::cmp::Ordering::Equal => return Some(mid),
+            }
+        }
+        None
+    }
+
+    /// Builds the transitions: per state, every site's gains (black: an
+    /// informed, then a non-informed robot), then every site's losses.
+    fn link(&mut self, tables: &[RateTable], ni: u32, nu: u32) {
+        let n = self.robots;
+        let white_share = f64::from(n - self.informed) / f64::from(n.max(1));
+        let (mut first, mut to, mut rate, mut exit) = (
+            std::mem::take(&mut self.first),
+            Vec::with_capacity(self.len() * 2 * self.sites.len()),
+            Vec::with_capacity(self.len() * 2 * self.sites.len()),
+            std::mem::take(&mut self.exit),
+        );
+        let mut next = vec![0u16; self.width];
+        for s in 0..self.len() {
             first.push(to.len() as u32);
-            let (i, u, w) = (u32::from(s[0]), u32::from(s[1]), u32::from(s[2]));
-            let b = i + u;
+            let here = self.row(s).to_vec();
+            let (mut on_i, mut on_u) = (0u32, 0u32);
+            for (site, &c) in self.sites.iter().zip(&self.columns) {
+                if site.black {
+                    on_i += u32::from(here[c]);
+                    on_u += u32::from(here[c + 1]);
+                } else {
+                    on_u += u32::from(here[c]);
+                }
+            }
+            let (free_i, free_u) = (f64::from(ni - on_i), f64::from(nu - on_u));
             let mut total = 0.0;
-            let mut push = |target: usize, r: f64| {
+            let mut push = |column: usize, up: bool, r: f64| {
                 if r > 0.0 {
-                    to.push(index[target]);
+                    next.copy_from_slice(&here);
+                    if up {
+                        next[column] += 1;
+                    } else {
+                        next[column] -= 1;
+                    }
+                    self.canonical(&mut next);
+                    let target = self.find(&next).expect("a neighbouring state exists");
+                    to.push(target as u32);
                     rate.push(r);
                     total += r;
                 }
             };
-            let (jb, jw) = (table.join[b as usize], table.join[w as usize]);
-            match pool {
-                Pool::Mixed => {
-                    let free = f64::from(n - b - w);
-                    if b + w < n {
-                        push(key(0, u + 1, w), free * jb);
-                        push(key(0, u, w + 1), free * white_share * jw);
-                    }
-                }
-                Pool::Exact => {
-                    let free_i = f64::from(ni - i);
-                    let free_u = f64::from(nu - u - w);
-                    if i < ni {
-                        push(key(i + 1, u, w), free_i * jb);
-                    }
-                    if u + w < nu {
-                        push(key(i, u + 1, w), free_u * jb);
-                        push(key(i, u, w + 1), free_u * jw);
-                    }
+            for (site, &c) in self.sites.iter().zip(&self.columns) {
+                let t = &tables[site.rates];
+                if site.black {
+                    let k = usize::from(here[c]) + usize::from(here[c + 1]);
+                    push(c, true, free_i * t.join[k]);
+                    push(c + 1, true, free_u * t.join[k]);
+                } else {
+                    let k = usize::from(here[c]);
+                    let share = if self.pool == Pool::Mixed {
+                        white_share
+                    } else {
+                        1.0
+                    };
+                    push(c, true, free_u * share * t.join[k]);
                 }
             }
-            if i > 0 {
-                push(key(i - 1, u, w), f64::from(i) * table.leave[b as usize]);
-            }
-            if u > 0 {
-                push(key(i, u - 1, w), f64::from(u) * table.leave[b as usize]);
-            }
-            if w > 0 {
-                push(key(i, u, w - 1), f64::from(w) * table.leave[w as usize]);
+            for (site, &c) in self.sites.iter().zip(&self.columns) {
+                let t = &tables[site.rates];
+                if site.black {
+                    let (i, u) = (here[c], here[c + 1]);
+                    let k = usize::from(i + u);
+                    push(c, false, f64::from(i) * t.leave[k]);
+                    push(c + 1, false, f64::from(u) * t.leave[k]);
+                } else {
+                    let w = here[c];
+                    push(c, false, f64::from(w) * t.leave[usize::from(w)]);
+                }
             }
             exit.push(total);
         }
         first.push(to.len() as u32);
-        let lambda = exit.iter().copied().fold(0.0, f64::max) * 1.02;
-        Ok(Chain {
-            robots: n,
-            informed,
-            pool,
-            states,
-            first,
-            to,
-            rate,
-            exit,
-            lambda,
-        })
+        self.lambda = exit.iter().copied().fold(0.0, f64::max) * 1.02;
+        (self.first, self.to, self.rate, self.exit) = (first, to, rate, exit);
     }
 
     /// Number of states.
     pub fn len(&self) -> usize {
-        self.states.len()
+        self.states.len() / self.width
     }
 
     /// Whether the chain has no states (never: N = 0 has one).
@@ -461,15 +684,24 @@ impl Chain {
         self.states.is_empty()
     }
 
-    /// (k_b, k_w) of state s.
+    /// (N_b, N_w) of state s: the largest count on a black and on a white
+    /// site (0 for a kind the arena lacks).
     pub fn counts(&self, s: usize) -> (u32, u32) {
-        let [i, u, w] = self.states[s];
-        (u32::from(i) + u32::from(u), u32::from(w))
+        let v = self.row(s);
+        let (mut b, mut w) = (0u32, 0u32);
+        for (site, &c) in self.sites.iter().zip(&self.columns) {
+            if site.black {
+                b = b.max(u32::from(v[c]) + u32::from(v[c + 1]));
+            } else {
+                w = w.max(u32::from(v[c]));
+            }
+        }
+        (b, w)
     }
 
-    /// (informed on black, non-informed on black, on white) of state s.
-    pub fn state(&self, s: usize) -> [u32; 3] {
-        self.states[s].map(u32::from)
+    /// The columns of state s (see [`Chain::index_of`]).
+    pub fn state(&self, s: usize) -> Vec<u32> {
+        self.row(s).iter().map(|&x| u32::from(x)).collect()
     }
 
     /// The transitions out of state s: (target state, rate).
@@ -549,12 +781,20 @@ impl Chain {
         self.forecast_from(0, duration, grid, &consensus)
     }
 
-    /// The state (informed on black, non-informed on black, on white), if
-    /// the chain has it.
-    pub fn index_of(&self, state: [u32; 3]) -> Option<usize> {
-        let key = state.map(|v| u16::try_from(v).unwrap_or(u16::MAX));
-        // States are enumerated in lexicographic order.
-        self.states.binary_search(&key).ok()
+    /// The state with these columns (per black site its informed and
+    /// non-informed robots, per white site its count; exchangeable sites
+    /// in any order), if the chain has it. In arena I: (informed on black,
+    /// non-informed on black, on white).
+    pub fn index_of(&self, state: &[u32]) -> Option<usize> {
+        if state.len() != self.width {
+            return None;
+        }
+        let mut key: Vec<u16> = state
+            .iter()
+            .map(|&v| u16::try_from(v).unwrap_or(u16::MAX))
+            .collect();
+        self.canonical(&mut key);
+        self.find(&key)
     }
 
     /// From state `start`: the counts at `duration`, and on `grid` equally
@@ -648,14 +888,13 @@ impl Chain {
 
     /// The chain's drift at state s divided by N: the expected rate of
     /// change of the fractions, in the order of [`Chain::state`].
-    pub fn drift(&self, s: usize) -> [f64; 3] {
+    pub fn drift(&self, s: usize) -> Vec<f64> {
         let here = self.state(s);
         let n = f64::from(self.robots);
-        let mut d = [0.0; 3];
+        let mut d = vec![0.0; self.width];
         for (t, r) in self.transitions(s) {
-            let there = self.state(t);
-            for k in 0..3 {
-                d[k] += r * (f64::from(there[k]) - f64::from(here[k])) / n;
+            for (k, (a, b)) in self.state(t).iter().zip(&here).enumerate() {
+                d[k] += r * (f64::from(*a) - f64::from(*b)) / n;
             }
         }
         d
@@ -778,7 +1017,8 @@ mod tests {
                 let chain = Chain::new(&a, informed, pool).unwrap();
                 let model = Model::new(kind, params).unwrap();
                 for s in 0..chain.len() {
-                    let [i, u, w] = chain.state(s).map(|x| f64::from(x) / f64::from(n));
+                    let v = chain.state(s);
+                    let [i, u, w] = [0, 1, 2].map(|k| f64::from(v[k]) / f64::from(n));
                     let u_ode = match pool {
                         Pool::Mixed => [u, w, 0.0],
                         Pool::Exact => [i, u, w],
@@ -787,7 +1027,7 @@ mod tests {
                     let got = chain.drift(s);
                     let got = match pool {
                         Pool::Mixed => [got[1], got[2], 0.0],
-                        Pool::Exact => got,
+                        Pool::Exact => [got[0], got[1], got[2]],
                     };
                     for k in 0..3 {
                         assert!(
@@ -870,6 +1110,128 @@ mod tests {
             check(&format!("reached by {}", f.times[g]), got, f.reached[g]);
         }
         assert!(f.reached[7] > 0.2 && f.reached[7] < 0.95, "{:?}", f.reached);
+    }
+
+    fn sites(kinds: &[(bool, usize)]) -> Vec<SiteSpec> {
+        kinds
+            .iter()
+            .map(|&(black, rates)| SiteSpec { black, rates })
+            .collect()
+    }
+
+    fn sticky(n: u32) -> RateTable {
+        RateTable::of(&Ame {
+            params: Params {
+                mu: 0.01,
+                eps: 0.05,
+                gamma: 400.0,
+                sigma: 2.0,
+            },
+            robots: n,
+        })
+    }
+
+    #[test]
+    fn exchangeable_sites_are_lumped_exactly() {
+        // The same rates under two indices keep the sites apart: the full
+        // chain. Lumping must change the state count, not the law.
+        let n = 12;
+        let t = sticky(n);
+        let tables = [t.clone(), t.clone(), t];
+        for (lumped, full, informed) in [
+            (
+                sites(&[(true, 0), (false, 0), (false, 0)]),
+                sites(&[(true, 0), (false, 1), (false, 2)]),
+                3,
+            ),
+            (
+                sites(&[(true, 0), (true, 0), (false, 0), (false, 0)]),
+                sites(&[(true, 0), (true, 1), (false, 0), (false, 2)]),
+                4,
+            ),
+        ] {
+            for pool in Pool::ALL {
+                let a = Chain::on_sites(&tables, &lumped, informed, pool).unwrap();
+                let b = Chain::on_sites(&tables, &full, informed, pool).unwrap();
+                assert!(a.len() < b.len(), "{} {}", a.len(), b.len());
+                assert_eq!(
+                    a.len(),
+                    estimated_states(&lumped, n, informed, pool).max(a.len())
+                );
+                assert_eq!(b.len(), estimated_states(&full, n, informed, pool));
+                let (fa, fb) = (
+                    a.forecast(1500.0, 4).unwrap(),
+                    b.forecast(1500.0, 4).unwrap(),
+                );
+                for (x, y) in fa
+                    .counts
+                    .iter()
+                    .zip(&fb.counts)
+                    .chain(fa.reached.iter().zip(&fb.reached))
+                {
+                    assert!((x - y).abs() < 1e-12, "{pool:?}: {x} vs {y}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_lumped_count_is_close_to_its_estimate() {
+        let arena_iii = sites(&[(true, 0), (true, 0), (false, 0), (false, 0)]);
+        for pool in Pool::ALL {
+            let c = Chain::on_sites(&[sticky(20)], &arena_iii, 6, pool).unwrap();
+            let e = estimated_states(&arena_iii, 20, 6, pool);
+            assert!(
+                e <= c.len() && c.len() < e + e / 5,
+                "{pool:?}: {} vs {e}",
+                c.len()
+            );
+        }
+    }
+
+    #[test]
+    fn two_white_sites_win_twice_as_often_as_one_black() {
+        // Arena II at rho_I = 0: three sites with the same rates.
+        let arena_ii = sites(&[(true, 0), (false, 0), (false, 0)]);
+        for pool in Pool::ALL {
+            let f = Chain::on_sites(&[sticky(15)], &arena_ii, 0, pool)
+                .unwrap()
+                .forecast(4000.0, 2)
+                .unwrap();
+            let (b, w) = (f.p_black(), f.p_white());
+            assert!(b > 0.05 && (w - 2.0 * b).abs() < 1e-12, "{pool:?}: {b} {w}");
+            assert!((f.counts.iter().sum::<f64>() - 1.0).abs() < 1e-10);
+        }
+    }
+
+    #[test]
+    fn gillespie_paths_follow_the_exact_distribution_on_four_sites() {
+        let arena_iii = sites(&[(true, 0), (true, 0), (false, 0), (false, 0)]);
+        let chain = Chain::on_sites(&[sticky(10)], &arena_iii, 3, Pool::Exact).unwrap();
+        let t = 3000.0;
+        let f = chain.forecast(t, 1).unwrap();
+        let runs = 20_000;
+        let mut rng = Pcg32::new(11, 3);
+        let mut largest = [0u32; 11];
+        let mut reached = 0;
+        for _ in 0..runs {
+            let p = chain.gillespie(t, &mut rng);
+            largest[p.black.max(p.white) as usize] += 1;
+            reached += u32::from(p.reached.is_some());
+        }
+        let check = |what: &str, got: u32, p: f64| {
+            let sd = (p * (1.0 - p) / f64::from(runs)).sqrt();
+            let share = f64::from(got) / f64::from(runs);
+            assert!(
+                (share - p).abs() <= 4.5 * sd + 1e-9,
+                "{what}: {share} vs {p} (sd {sd})"
+            );
+        };
+        for (k, (&got, p)) in largest.iter().zip(f.largest()).enumerate() {
+            check(&format!("largest = {k}"), got, p);
+        }
+        check("reached", reached, f.reached[0]);
+        assert!(f.reached[0] > 0.2 && f.reached[0] < 0.95, "{:?}", f.reached);
     }
 
     #[test]

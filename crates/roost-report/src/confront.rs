@@ -18,6 +18,8 @@ use crate::ReportError;
 /// The arena I runs of one variant and one swarm size.
 #[derive(Clone, Debug)]
 pub struct Condition {
+    /// The arena.
+    pub arena: Experiment,
     /// The variant: the cell key without arena, N and ρ_I ("" when the
     /// plan varies nothing else).
     pub variant: String,
@@ -38,21 +40,31 @@ pub struct Condition {
 }
 
 impl Condition {
-    /// "N = 20" or "N = 20 [profile=argos-2018]".
+    /// "N = 20, paper" or "N = 20 [profile=argos-2018]", after "arena II, "
+    /// outside arena I.
     pub fn label(&self) -> String {
+        let arena = match self.arena {
+            Experiment::I => String::new(),
+            a => format!("arena {}, ", a.roman()),
+        };
         if self.variant.is_empty() {
-            format!("N = {}, {}", self.robots, self.profile)
+            format!("{arena}N = {}, {}", self.robots, self.profile)
         } else {
-            format!("N = {} [{}]", self.robots, self.variant)
+            format!("{arena}N = {} [{}]", self.robots, self.variant)
         }
     }
 
-    /// A file-name tag: `N20` or `N20-profile_argos-2018`.
+    /// A file-name tag: `N20` or `N20-profile_argos-2018`, after `II-`
+    /// outside arena I.
     pub fn tag(&self) -> String {
+        let arena = match self.arena {
+            Experiment::I => String::new(),
+            a => format!("{}-", a.roman()),
+        };
         if self.variant.is_empty() {
-            format!("N{}", self.robots)
+            format!("{arena}N{}", self.robots)
         } else {
-            format!("N{}-{}", self.robots, crate::file_tag(&self.variant))
+            format!("{arena}N{}-{}", self.robots, crate::file_tag(&self.variant))
         }
     }
 }
@@ -70,46 +82,82 @@ fn no_data(path: &Path, why: impl Into<String>) -> ReportError {
 /// period is left out of the courses). Errors: the store has no arena I
 /// runs, or (with `courses`) none of them has a time course.
 pub fn load_conditions(path: &Path, courses: bool) -> Result<Vec<Condition>, ReportError> {
-    let arena_i = |a: Option<Experiment>| a == Some(Experiment::I);
-    let study = crate::load::load_study(path, |c| courses && arena_i(c.arena))?;
-    // Per (variant, N): the scenario of its cell of the lowest rho_I.
-    let mut scenario_of: BTreeMap<(String, u32), (u32, Option<Scenario>)> = BTreeMap::new();
-    for c in study.cells.iter().filter(|c| arena_i(c.arena)) {
-        let key = (study.variants[usize::from(c.variant)].clone(), c.robots);
+    load_conditions_in(path, courses, &[Experiment::I])
+}
+
+/// [`load_conditions`] for the runs of `arenas` (per arena, variant and
+/// N): a run's counts are the largest on a black and on a white site,
+/// N_b and N_w of docs/MODEL.md §6. Errors: the store has no runs in them.
+pub fn load_conditions_in(
+    path: &Path,
+    courses: bool,
+    arenas: &[Experiment],
+) -> Result<Vec<Condition>, ReportError> {
+    let wanted = |a: Option<Experiment>| a.is_some_and(|a| arenas.contains(&a));
+    let study = crate::load::load_study(path, |c| courses && wanted(c.arena))?;
+    // Per (arena, variant, N): the scenario of its cell of the lowest rho_I.
+    type Key = (u8, String, u32);
+    let mut scenario_of: BTreeMap<Key, (u32, Option<Scenario>)> = BTreeMap::new();
+    for c in study.cells.iter().filter(|c| wanted(c.arena)) {
+        let Some(arena) = c.arena else { continue };
+        let key = (
+            arena.number(),
+            study.variants[usize::from(c.variant)].clone(),
+            c.robots,
+        );
         let m = rho_milli(c.informed);
         let better = scenario_of.get(&key).is_none_or(|(have, _)| m < *have);
         if better {
             scenario_of.insert(key, (m, c.scenario()));
         }
     }
-    let mut groups: BTreeMap<(String, u32), Vec<&RunRecord>> = BTreeMap::new();
-    for r in study.runs.iter().filter(|r| arena_i(r.arena)) {
+    let mut groups: BTreeMap<Key, Vec<&RunRecord>> = BTreeMap::new();
+    for r in study.runs.iter().filter(|r| wanted(r.arena)) {
+        let Some(arena) = r.arena else { continue };
         let v = study
             .variants
             .get(usize::from(r.variant))
             .cloned()
             .unwrap_or_default();
-        groups.entry((v, r.robots)).or_default().push(r);
+        groups
+            .entry((arena.number(), v, r.robots))
+            .or_default()
+            .push(r);
     }
     if groups.is_empty() {
+        let names: Vec<&str> = arenas.iter().map(|a| a.roman()).collect();
         return Err(no_data(
             path,
-            "the store has no runs in arena I (the ODE models describe two sites, one black and one white): sweep arena I, e.g. `roost sweep --preset quick`",
+            if arenas == [Experiment::I] {
+                "the store has no runs in arena I (the ODE models describe two sites, one black and one white): sweep arena I, e.g. `roost sweep --preset quick`".to_string()
+            } else {
+                format!("the store has no runs in arena {}", names.join(", "))
+            },
         ));
     }
     let mut out = Vec::new();
-    for ((variant, robots), runs) in groups {
+    for ((number, variant, robots), runs) in groups {
+        let arena = Experiment::from_number(number).unwrap_or(Experiment::I);
         let first = runs[0];
-        let site = |colour: Colour| first.site_kinds.iter().position(|k| k == colour.name());
-        let (Some(bs), Some(ws)) = (site(Colour::Black), site(Colour::White)) else {
-            continue;
+        let sites = |colour: Colour| -> Vec<usize> {
+            (0..first.site_kinds.len())
+                .filter(|&j| first.site_kinds[j] == colour.name())
+                .collect()
         };
+        let (bs, ws) = (sites(Colour::Black), sites(Colour::White));
+        if bs.is_empty() || ws.is_empty() {
+            continue;
+        }
+        let largest = |c: &[u32], of: &[usize]| of.iter().map(|&j| c[j]).max().unwrap_or(0);
         let dt = first.sample_every as f64 / 10.0;
         let mut data_runs = Vec::with_capacity(runs.len());
         let mut t90 = Vec::with_capacity(runs.len());
         for r in &runs {
             let to16 = |c: u32| c.min(u32::from(u16::MAX)) as u16;
-            let last = [to16(r.final_counts[bs]), to16(r.final_counts[ws])];
+            let last = [
+                to16(largest(&r.final_counts, &bs)),
+                to16(largest(&r.final_counts, &ws)),
+            ];
             let mut counts = Vec::new();
             if let Some(s) = study.series.get(&r.run_id) {
                 if r.sample_every == first.sample_every {
@@ -118,7 +166,7 @@ pub fn load_conditions(path: &Path, courses: bool) -> Result<Vec<Condition>, Rep
                             break;
                         }
                         let c = s.sample(k);
-                        counts.push([to16(c[bs]), to16(c[ws])]);
+                        counts.push([to16(largest(c, &bs)), to16(largest(c, &ws))]);
                     }
                 }
             }
@@ -130,7 +178,7 @@ pub fn load_conditions(path: &Path, courses: bool) -> Result<Vec<Condition>, Rep
             t90.push(r.first_tick_over_90.map(|t| t as f64 / 10.0));
         }
         let (_, scenario) = scenario_of
-            .remove(&(variant.clone(), robots))
+            .remove(&(number, variant.clone(), robots))
             .unwrap_or((0, None));
         let profile = study
             .cells
@@ -138,6 +186,7 @@ pub fn load_conditions(path: &Path, courses: bool) -> Result<Vec<Condition>, Rep
             .find(|c| c.key == first.cell)
             .map_or_else(String::new, |c| c.profile.clone());
         out.push(Condition {
+            arena,
             variant,
             profile,
             robots,
@@ -1687,7 +1736,7 @@ fn master_tables(
     models: &[Option<FsmModel>],
 ) -> Result<(), ReportError> {
     use crate::stochastic::{self, Settings, DERIVED};
-    use roost_ode::master::Pool;
+    use roost_ode::master::{Pool, RateTable, ARENA_I};
     let set = Settings::default();
     let mut solved = Vec::new();
     for (c, m) in conds.iter().zip(models) {
@@ -1695,7 +1744,8 @@ fn master_tables(
             solved.push(stochastic::solve_condition(
                 c,
                 DERIVED,
-                m,
+                &[RateTable::of(m)],
+                &ARENA_I,
                 Pool::Exact,
                 &set,
             )?);
@@ -1733,6 +1783,7 @@ mod tests {
             }
         }
         Condition {
+            arena: Experiment::I,
             variant: String::new(),
             profile: "paper".into(),
             robots: 10,

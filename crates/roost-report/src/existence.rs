@@ -212,7 +212,7 @@ pub fn existence(path: &Path, s: &Settings) -> Result<Vec<ConditionExistence>, R
                     let nu = c.robots - informed;
                     let half = f64::from(nu) / 2.0;
                     let start = chain
-                        .index_of([0, 0, nu])
+                        .index_of(&[0, 0, nu])
                         .expect("every count state exists");
                     let target: Vec<bool> = (0..chain.len())
                         .map(|st| f64::from(chain.counts(st).1) <= half)

@@ -1,6 +1,6 @@
 //! The master equation of the FSM model (`roost_ode::master`) against the
 //! simulation's distributions (docs/ODE.md §13): for every condition of a
-//! store's arena I runs (variant × N) and every ρ_I cell, the model's
+//! store's runs (arena × variant × N) and every ρ_I cell, the model's
 //! probabilities of ending with a > 90 % aggregate on black, on white and on
 //! either, its distribution of the final largest aggregate and of the time
 //! to a > 90 % aggregate, each set against the runs with an interval or a
@@ -17,14 +17,14 @@
 use std::path::Path;
 
 use roost_core::rng::Pcg32;
-use roost_ode::fsm::{derive, FsmModel, Options as FsmOptions};
-use roost_ode::master::{Chain, Forecast, Pool, RateTable, SiteRates};
+use roost_ode::fsm::{derive_site, FsmModel, Options as FsmOptions};
+use roost_ode::master::{estimated_states, Chain, Forecast, Pool, RateTable, SiteSpec};
 use serde::Serialize;
 
-use roost_core::Scenario;
+use roost_core::{Colour, Experiment, Scenario};
 use roost_ode::measured::semi_empirical;
 
-use crate::confront::{load_conditions, Condition};
+use crate::confront::{load_conditions_in, Condition};
 use crate::markup::Table;
 use crate::stats::Proportion;
 use crate::ReportError;
@@ -59,6 +59,11 @@ pub struct Settings {
     /// Runs per condition in which the semi-empirical model's rates are
     /// measured (0: the derived model only).
     pub measure_runs: u32,
+    /// The arenas whose runs are compared (those the store has).
+    pub arenas: Vec<Experiment>,
+    /// A condition and pool whose chain would have more states at any of
+    /// its ρ_I is left unsolved, with the reason.
+    pub max_states: usize,
 }
 
 impl Default for Settings {
@@ -70,6 +75,8 @@ impl Default for Settings {
             seed: 1,
             fsm: FsmOptions::default(),
             measure_runs: 0,
+            arenas: Experiment::ALL.to_vec(),
+            max_states: roost_ode::master::MAX_STATES,
         }
     }
 }
@@ -180,12 +187,17 @@ pub struct Solved {
     pub robots: u32,
     /// The pool.
     pub pool: Pool,
-    /// The per-robot rates the chain was built from, k = 0..=N.
-    pub rates: RateTable,
-    /// Per ρ_I cell.
+    /// The arena's sites as the chain sees them: kind and rates.
+    pub sites: Vec<SiteSpec>,
+    /// The per-robot rates the chain was built from, k = 0..=N, one table
+    /// per site geometry (`sites[j].rates` indexes them).
+    pub rates: Vec<RateTable>,
+    /// Per ρ_I cell (none when the chain was not solved).
     pub cells: Vec<Cell>,
     /// The targets.
     pub targets: Targets,
+    /// Why the chain was not solved: more states than the settings allow.
+    pub unsolved: Option<String>,
 }
 
 /// Exact two-sided binomial p (the sum of the probabilities no larger than
@@ -365,101 +377,217 @@ fn targets(cells: &[Cell]) -> Targets {
     }
 }
 
-/// Solves `rates` for every ρ_I cell of a condition and sets it against
-/// the runs.
+/// The chain's view of a scenario's arena: each black or white site with
+/// the index of its rates, one per distinct geometry (radius and distance
+/// from the centre: the derivation's A1 makes these the rates' only
+/// dependence), and for each geometry the index of a site that has it.
+/// Errors: a site of another kind, or no black or no white site.
+pub fn site_specs(scenario: &Scenario) -> Result<(Vec<SiteSpec>, Vec<usize>), String> {
+    let arena = &scenario.arena;
+    let black = arena.kind_named(Colour::Black.name());
+    let white = arena.kind_named(Colour::White.name());
+    let mut specs = Vec::new();
+    let mut shapes: Vec<(f64, f64, usize)> = Vec::new();
+    for (j, site) in arena.sites.iter().enumerate() {
+        let is_black = Some(site.kind) == black;
+        if !is_black && Some(site.kind) != white {
+            return Err(format!(
+                "site {j} is neither black nor white: the master equation knows only those two kinds"
+            ));
+        }
+        let d = site.x.hypot(site.y);
+        let same =
+            |s: &(f64, f64, usize)| (s.0 - site.radius).abs() < 1e-9 && (s.1 - d).abs() < 1e-9;
+        let rates = match shapes.iter().position(same) {
+            Some(k) => k,
+            None => {
+                shapes.push((site.radius, d, j));
+                shapes.len() - 1
+            }
+        };
+        specs.push(SiteSpec {
+            black: is_black,
+            rates,
+        });
+    }
+    if !specs.iter().any(|s| s.black) || specs.iter().all(|s| s.black) {
+        return Err("the master equation needs a black and a white site".into());
+    }
+    Ok((specs, shapes.iter().map(|s| s.2).collect()))
+}
+
+/// Solves the chain of `tables` on `sites` for every ρ_I cell of a
+/// condition and sets it against the runs; a chain larger than
+/// `s.max_states` at any cell is left unsolved, with the reason.
 pub fn solve_condition(
     c: &Condition,
     model: &str,
-    rates: &impl SiteRates,
+    tables: &[RateTable],
+    sites: &[SiteSpec],
     pool: Pool,
     s: &Settings,
 ) -> Result<Solved, ReportError> {
     let (rhos, idx) = c.data.strata();
     let mut rng = Pcg32::new(s.seed, u64::from(c.robots));
-    let mut cells = Vec::new();
-    for (j, &rho) in rhos.iter().enumerate() {
-        let pick = |i: &usize| idx[*i] == j;
-        let members: Vec<usize> = (0..c.data.runs.len()).filter(pick).collect();
-        let last: Vec<[u16; 2]> = members.iter().map(|&i| c.data.runs[i].last).collect();
-        let t90: Vec<Option<f64>> = members.iter().map(|&i| c.t90[i]).collect();
-        let informed = informed_of(rho, c.robots);
-        let ctx = || format!("the master equation of {}, rho_I = {rho}", c.label());
-        let chain = Chain::new(rates, informed, pool).map_err(|cause| ReportError::Ode {
-            context: ctx(),
-            cause,
-        })?;
-        let f = chain
-            .forecast(c.duration, s.grid)
-            .map_err(|cause| ReportError::Ode {
-                context: ctx(),
-                cause,
-            })?;
-        let mut cell = compare_cell(rho, &f, &last, &t90, s.draws, &mut rng);
-        cell.states = chain.len();
-        cells.push(cell);
-    }
-    let targets = targets(&cells);
-    Ok(Solved {
+    let mut solved = Solved {
         condition: c.label(),
         model: model.into(),
         profile: c.profile.clone(),
         robots: c.robots,
         pool,
-        rates: RateTable::of(rates),
-        cells,
-        targets,
-    })
+        sites: sites.to_vec(),
+        rates: tables.to_vec(),
+        cells: Vec::new(),
+        targets: targets(&[]),
+        unsolved: None,
+    };
+    let largest = rhos
+        .iter()
+        .map(|&rho| estimated_states(sites, c.robots, informed_of(rho, c.robots), pool))
+        .max()
+        .unwrap_or(0);
+    if largest > s.max_states {
+        solved.unsolved = Some(format!(
+            "its chain has about {largest} states at some rho_I, over the limit of {}",
+            s.max_states
+        ));
+        return Ok(solved);
+    }
+    // The cells' chains are solved on every core; the comparisons, which
+    // draw from one generator, follow in cell order.
+    let forecasts = parallel_map(&rhos, |&rho| {
+        let informed = informed_of(rho, c.robots);
+        let chain = Chain::on_sites(tables, sites, informed, pool)?;
+        Ok((chain.forecast(c.duration, s.grid)?, chain.len()))
+    });
+    for (j, (&rho, solved_cell)) in rhos.iter().zip(forecasts).enumerate() {
+        let (f, states) = solved_cell.map_err(|cause| ReportError::Ode {
+            context: format!("the master equation of {}, rho_I = {rho}", c.label()),
+            cause,
+        })?;
+        let pick = |i: &usize| idx[*i] == j;
+        let members: Vec<usize> = (0..c.data.runs.len()).filter(pick).collect();
+        let last: Vec<[u16; 2]> = members.iter().map(|&i| c.data.runs[i].last).collect();
+        let t90: Vec<Option<f64>> = members.iter().map(|&i| c.t90[i]).collect();
+        let mut cell = compare_cell(rho, &f, &last, &t90, s.draws, &mut rng);
+        cell.states = states;
+        solved.cells.push(cell);
+    }
+    solved.targets = targets(&solved.cells);
+    Ok(solved)
 }
 
-/// The FSM model's master equation against every arena I condition of the
-/// store at `path`, with each pool of the settings.
+/// `f` of every item, on as many threads as the machine has cores, in the
+/// items' order.
+fn parallel_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(items.len());
+    if threads <= 1 {
+        return items.iter().map(f).collect();
+    }
+    let next = AtomicUsize::new(0);
+    let mut out: Vec<(usize, R)> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..threads)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut done = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        let Some(item) = items.get(i) else { break };
+                        done.push((i, f(item)));
+                    }
+                    done
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .flat_map(|w| w.join().expect("a solver thread panicked"))
+            .collect()
+    });
+    out.sort_by_key(|(i, _)| *i);
+    out.into_iter().map(|(_, r)| r).collect()
+}
+
+/// The derived FSM model of every site geometry of `scenario`, with the
+/// chain's sites: what the master equation of a condition is built from.
+pub fn derive_sites(
+    scenario: &Scenario,
+    fsm: &FsmOptions,
+) -> Result<(Vec<SiteSpec>, Vec<FsmModel>), roost_ode::OdeError> {
+    let (specs, shapes) =
+        site_specs(scenario).map_err(|why| roost_ode::OdeError::NoData { why })?;
+    let models = shapes
+        .iter()
+        .map(|&j| derive_site(scenario, fsm, j))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((specs, models))
+}
+
+/// The FSM model's master equation against every condition of the store
+/// at `path` in the settings' arenas, with each pool of the settings.
 pub fn master_against_store(path: &Path, s: &Settings) -> Result<Vec<Solved>, ReportError> {
     // The grid before the store is read (a run length is always > 0).
     roost_ode::master::check_horizon(1.0, s.grid).map_err(|cause| ReportError::Ode {
         context: "the master equation's settings".into(),
         cause,
     })?;
-    let conds = load_conditions(path, false)?;
+    let conds = load_conditions_in(path, false, &s.arenas)?;
     let mut out = Vec::new();
     for c in &conds {
         let Some(scenario) = &c.scenario else {
             continue;
         };
-        let model: FsmModel = derive(scenario, &s.fsm).map_err(|cause| ReportError::Ode {
-            context: format!("deriving the FSM model of arena I, {}", c.label()),
+        let (sites, models) = derive_sites(scenario, &s.fsm).map_err(|cause| ReportError::Ode {
+            context: format!("deriving the FSM model of {}", c.label()),
             cause,
         })?;
+        let tables: Vec<RateTable> = models.iter().map(RateTable::of).collect();
         for &pool in &s.pools {
-            out.push(solve_condition(c, DERIVED, &model, pool, s)?);
+            out.push(solve_condition(c, DERIVED, &tables, &sites, pool, s)?);
         }
         if s.measure_runs > 0 {
-            let measured = semi_empirical(scenario, &model, s.measure_runs, MEASURE_EVERY)
+            // Measured over every site at once: one table for all.
+            let measured = semi_empirical(scenario, &models[0], s.measure_runs, MEASURE_EVERY)
                 .map_err(|cause| ReportError::Ode {
-                    context: format!("measuring the rates of arena I, {}", c.label()),
+                    context: format!("measuring the rates of {}", c.label()),
                     cause,
                 })?;
+            let one: Vec<SiteSpec> = sites.iter().map(|x| SiteSpec { rates: 0, ..*x }).collect();
             for &pool in &s.pools {
-                out.push(solve_condition(c, MEASURED, &measured, pool, s)?);
+                out.push(solve_condition(
+                    c,
+                    MEASURED,
+                    &[RateTable::of(&measured)],
+                    &one,
+                    pool,
+                    s,
+                )?);
             }
         }
     }
     if out.is_empty() {
         return Err(ReportError::NoData {
             path: path.to_path_buf(),
-            why: "no arena I condition has a stored scenario to derive the FSM model from".into(),
+            why: "no condition has a stored scenario to derive the FSM model from".into(),
         });
     }
     Ok(out)
 }
 
-/// The master equation's forecast for one arena I scenario, from an empty
-/// arena: per pool, its states, P(> 90 % on black, on white, on either),
-/// the mean fractions, the distribution of the final largest aggregate, the
-/// quartiles of the time to 90 % and that time's distribution function on
-/// the grid. Bad input (ρ_I outside [0, 1], a duration that is not > 0, no
-/// grid, a chain over the solver's limit, a swarm arena I cannot hold)
-/// errs before anything is derived, naming the field.
+/// The master equation's forecast for one preset scenario (arena, profile,
+/// N, ρ_I), from an empty arena: per pool, its states, P(> 90 % on black,
+/// on white, on either), the mean fractions, the distribution of the final
+/// largest aggregate, the quartiles of the time to 90 % and that time's
+/// distribution function on the grid. Bad input (ρ_I outside [0, 1], a
+/// duration that is not > 0, no grid, a chain over the solver's limit, a
+/// swarm the arena cannot hold) errs before anything is derived, naming the
+/// field.
+#[allow(clippy::too_many_arguments)]
 pub fn forecast_scenario(
+    arena: Experiment,
     profile: roost_core::Profile,
     robots: u32,
     informed: f64,
@@ -471,16 +599,20 @@ pub fn forecast_scenario(
     use roost_ode::OdeError;
     roost_ode::model::validate_rho("informed", informed)?;
     roost_ode::master::check_horizon(duration, grid)?;
-    let count = informed_of(informed, robots);
-    for &pool in pools {
-        roost_ode::master::check_size(robots, count, pool)?;
-    }
-    let scenario = Scenario::preset(roost_core::Experiment::I, robots, informed, profile)
+    let scenario = Scenario::preset(arena, robots, informed, profile)
         .map_err(|e| OdeError::invalid("robots", robots, e))?;
-    let model = derive(&scenario, fsm)?;
+    let (sites, models) = {
+        let (specs, _) = site_specs(&scenario).map_err(|why| OdeError::NoData { why })?;
+        let count = informed_of(informed, robots);
+        for &pool in pools {
+            roost_ode::master::check_size_of(&specs, robots, count, pool)?;
+        }
+        derive_sites(&scenario, fsm)?
+    };
+    let tables: Vec<RateTable> = models.iter().map(RateTable::of).collect();
     let mut rows = Vec::new();
     for &pool in pools {
-        let chain = Chain::new(&model, scenario.informed_count(), pool)?;
+        let chain = Chain::on_sites(&tables, &sites, scenario.informed_count(), pool)?;
         let f = chain.forecast(duration, grid)?;
         rows.push(serde_json::json!({
             "pool": pool.name(), "states": chain.len(),
@@ -492,8 +624,9 @@ pub fn forecast_scenario(
     }
     Ok(serde_json::json!({
         "scenario": {
-            "profile": profile.name(), "robots": robots, "informed": informed,
-            "informed_count": scenario.informed_count(), "duration": duration,
+            "arena": arena.roman(), "profile": profile.name(), "robots": robots,
+            "informed": informed, "informed_count": scenario.informed_count(),
+            "duration": duration,
         },
         "forecasts": rows,
     }))
@@ -581,6 +714,13 @@ pub fn targets_table(solved: &[Solved]) -> Table {
     );
     let mark = |ok: bool| if ok { " ok" } else { " MISSED" };
     for s in solved {
+        if let Some(why) = &s.unsolved {
+            let mut row = vec![s.condition.clone(), s.model.clone(), s.pool.name().into()];
+            row.push(format!("not solved: {why}"));
+            row.resize(8, "-".into());
+            t.rows.push(row);
+            continue;
+        }
         let g = &s.targets;
         let bad = |f: fn(&Cell) -> f64| s.cells.iter().filter(|c| f(c) < 0.01).count();
         t.rows.push(vec![

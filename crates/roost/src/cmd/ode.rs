@@ -46,15 +46,19 @@ pub enum OdeCommand {
     /// Exit status as for `roost ode fit`.
     Compare(CompareArgs),
     /// The master equation of the FSM model (the stochastic model whose
-    /// mean-field limit is its ODE), solved exactly by uniformisation. With
-    /// --store: against every arena I cell of the store (P of a > 90 %
-    /// aggregate on black, on white and on either, KS tests of the final
-    /// largest aggregate and of the time to 90 %, the targets). Without:
-    /// the forecast of one scenario (--profile, --robots, --informed).
+    /// mean-field limit is its ODE), solved exactly by uniformisation, in
+    /// arena I, II or III (one chain state per set of counts of the
+    /// exchangeable sites). With --store: against every cell of the store
+    /// (P of a > 90 % aggregate on black, on white and on either, KS tests
+    /// of the final largest aggregate and of the time to 90 %, the
+    /// targets); a condition whose chain is over --max-states is listed as
+    /// not solved. Without: the forecast of one scenario (--arena,
+    /// --profile, --robots, --informed).
     ///
-    /// Exit status: 0 on success; 2 for a bad flag, a store without arena I
-    /// runs, or a chain too large for the exact solver (the message gives
-    /// its size); 1 when a file cannot be written.
+    /// Exit status: 0 on success; 2 for a bad flag, a store without runs
+    /// in the arenas, or (without --store) a chain too large for the exact
+    /// solver (the message gives its size); 1 when a file cannot be
+    /// written.
     Master(MasterArgs),
     /// Where the white state exists: a store swept with the resting start
     /// (plans/existence.toml: the non-informed robots start on white), the
@@ -110,7 +114,7 @@ pub enum PoolArg {
 /// Flags of `roost ode master`.
 #[derive(Args)]
 pub struct MasterArgs {
-    /// Store whose arena I runs the model is set against.
+    /// Store whose runs the model is set against.
     #[arg(long, value_name = "FILE")]
     store: Option<PathBuf>,
     /// White's pool of free robots.
@@ -156,12 +160,45 @@ pub struct MasterArgs {
     /// informed robots; 0: the derived model only).
     #[arg(long, value_name = "RUNS", default_value_t = 0)]
     measure: u32,
+    /// With --store: the arenas whose runs are compared (default: every
+    /// arena the store has). Without: the scenario's arena (default I).
+    #[arg(long, value_enum, value_delimiter = ',', value_name = "ARENA")]
+    arena: Vec<ArenaArg>,
+    /// With --store: a condition whose chain would have more states is
+    /// reported as not solved (a solve takes about a second per 10^5
+    /// states at N = 100).
+    #[arg(long, value_name = "STATES", default_value_t = roost_ode::master::MAX_STATES)]
+    max_states: usize,
     /// Folder for the CSV tables and master.json (with --store).
     #[arg(long, value_name = "DIR", default_value = "roost-out/ode-master")]
     out: PathBuf,
     /// Print JSON instead of the tables.
     #[arg(long)]
     json: bool,
+}
+
+/// Arena flag values.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum ArenaArg {
+    /// Two sites: one black, one white.
+    #[value(name = "I")]
+    I,
+    /// Three sites: one black, two white.
+    #[value(name = "II")]
+    Ii,
+    /// Four sites: two black, two white.
+    #[value(name = "III")]
+    Iii,
+}
+
+impl From<ArenaArg> for roost_core::Experiment {
+    fn from(a: ArenaArg) -> Self {
+        match a {
+            ArenaArg::I => roost_core::Experiment::I,
+            ArenaArg::Ii => roost_core::Experiment::II,
+            ArenaArg::Iii => roost_core::Experiment::III,
+        }
+    }
 }
 
 /// Model variant flag values.
@@ -1061,7 +1098,13 @@ fn master_cmd(a: MasterArgs) -> Result<()> {
     let pools = pools_of(a.pool);
     let fsm = fsm_options(a.packing, a.seed);
     let t0 = std::time::Instant::now();
+    let arenas: Vec<roost_core::Experiment> = a.arena.iter().map(|&x| x.into()).collect();
     let Some(store) = &a.store else {
+        let arena = match arenas[..] {
+            [] => roost_core::Experiment::I,
+            [one] => one,
+            _ => bail!("--arena: one arena without --store, got {}", arenas.len()),
+        };
         let Some(profile) = roost_core::Profile::from_name(&a.profile) else {
             bail!(
                 "--profile {}: expected one of {}",
@@ -1070,7 +1113,7 @@ fn master_cmd(a: MasterArgs) -> Result<()> {
             );
         };
         let v = stochastic::forecast_scenario(
-            profile, a.robots, a.informed, a.duration, a.grid, &pools, &fsm,
+            arena, profile, a.robots, a.informed, a.duration, a.grid, &pools, &fsm,
         )
         .map_err(flag)?;
         if a.json {
@@ -1082,8 +1125,8 @@ fn master_cmd(a: MasterArgs) -> Result<()> {
             let num = |x: &serde_json::Value| x.as_f64().unwrap_or(f64::NAN);
             let sc = &v["scenario"];
             out!(
-                "Master equation of the FSM model: arena I, {}, N = {}, rho_I = {} ({} informed), {} s from an empty arena",
-                profile.name(), a.robots, a.informed, sc["informed_count"], a.duration
+                "Master equation of the FSM model: arena {}, {}, N = {}, rho_I = {} ({} informed), {} s from an empty arena",
+                arena.roman(), profile.name(), a.robots, a.informed, sc["informed_count"], a.duration
             );
             out!(
                 "{:>6} {:>7} {:>9} {:>9} {:>9} {:>9} {:>22}",
@@ -1130,6 +1173,12 @@ fn master_cmd(a: MasterArgs) -> Result<()> {
         seed: a.seed,
         fsm,
         measure_runs: a.measure,
+        arenas: if arenas.is_empty() {
+            roost_core::Experiment::ALL.to_vec()
+        } else {
+            arenas
+        },
+        max_states: a.max_states,
     };
     let solved = stochastic::master_against_store(store, &set)
         .with_context(|| format!("--store {}", store.display()))?;

@@ -135,15 +135,19 @@ fn a_store_without_arena_i_exits_2_and_says_so() {
         "arena = \"II\"\nrobots = 20\nticks = 300",
         "informed = [0.0]",
     );
-    for cmd in ["fit", "compare", "master"] {
-        let o = roost(&[
-            "ode",
-            cmd,
+    let cases: [&[&str]; 3] = [&["fit"], &["compare"], &["master", "--arena", "I"]];
+    for args in cases {
+        let cmd = args[0];
+        let out = d.join(cmd);
+        let mut all = vec!["ode"];
+        all.extend(args);
+        all.extend([
             "--store",
             s.to_str().unwrap(),
             "--out",
-            d.join(cmd).to_str().unwrap(),
+            out.to_str().unwrap(),
         ]);
+        let o = roost(&all);
         let e = text(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{cmd}: {e}");
         assert!(
@@ -354,6 +358,88 @@ fn master_sets_both_models_against_every_cell_and_writes_its_tables() {
     for f in ["master-cells.csv", "master-targets.csv", "master.json"] {
         assert!(out.join(f).is_file(), "{f}");
     }
+}
+
+#[test]
+fn master_solves_the_three_and_four_site_arenas_and_skips_chains_over_the_limit() {
+    let d = tmp("master-sites");
+    let s = store(
+        &d,
+        "robots = 20\nticks = 3000\nsample_every = 100",
+        "arena = [\"II\", \"III\"]\ninformed = [0.0, 0.5]",
+    );
+    let o = roost(&[
+        "ode",
+        "master",
+        "--store",
+        s.to_str().unwrap(),
+        "--out",
+        d.join("out").to_str().unwrap(),
+        "--bootstrap",
+        "100",
+        "--pool",
+        "exact",
+        "--max-states",
+        "5000",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let conds = v["conditions"].as_array().unwrap();
+    let names: Vec<&str> = conds
+        .iter()
+        .map(|c| c["condition"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        ["arena II, N = 20, paper", "arena III, N = 20, paper"],
+        "{v}"
+    );
+    // Arena II: one black site and two exchangeable white ones, solved;
+    // arena III at rho_I = 0.5 has about 66 · 1001 / 4 states: over 5,000.
+    let ii = &conds[0];
+    assert_eq!(ii["sites"].as_array().unwrap().len(), 3);
+    assert!(ii["unsolved"].is_null(), "{ii}");
+    assert_eq!(ii["cells"].as_array().unwrap().len(), 2);
+    let iii = &conds[1];
+    assert!(iii["cells"].as_array().unwrap().is_empty());
+    let why = iii["unsolved"].as_str().unwrap();
+    assert!(why.contains("states") && why.contains("5000"), "{why}");
+    let targets = std::fs::read_to_string(d.join("out/master-targets.csv")).unwrap();
+    assert!(targets.contains("not solved"), "{targets}");
+}
+
+#[test]
+fn master_forecasts_the_arenas_with_their_white_share() {
+    let p = |arena: &str| {
+        let o = roost(&[
+            "ode", "master", "--arena", arena, "--robots", "20", "--pool", "mixed", "--json",
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["scenario"]["arena"], arena);
+        let f = &v["forecasts"][0];
+        (
+            f["p_black"].as_f64().unwrap(),
+            f["p_white"].as_f64().unwrap(),
+            f["states"].as_u64().unwrap(),
+        )
+    };
+    // With no informed robot every site is alike: arena II's two white
+    // sites win about twice as often as its black one, arena III is even.
+    let (b2, w2, n2) = p("II");
+    assert!((w2 / b2 - 2.0).abs() < 0.05 && b2 > 0.2, "{b2} {w2}");
+    let (b3, w3, n3) = p("III");
+    assert!((w3 - b3).abs() < 1e-9 && b3 > 0.2, "{b3} {w3}");
+    // The lumped chains: C(23, 3) / 2 and C(24, 4) / 4, rounded up by the
+    // arrangements with equal counts.
+    assert!(
+        (886..1000).contains(&n2) && (2656..3400).contains(&n3),
+        "{n2} {n3}"
+    );
+    let o = roost(&["ode", "master", "--arena", "I,II"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("--arena"), "{}", text(&o.stderr));
 }
 
 #[test]
