@@ -1225,6 +1225,93 @@ impl System for FsmModel {
     }
 }
 
+/// The FSM model on the two-population variant of docs/ODE.md §2: the
+/// informed robots counted apart (state b_I, b_U, w_U), white recruiting
+/// only the free non-informed robots instead of the share 1 − ρ of every
+/// free robot (A6). Its drift is that of the exact-pool master equation
+/// (`master::Pool::Exact`), of which it is the mean-field limit.
+#[derive(Clone, Copy, Debug)]
+pub struct TwoPopulationFsm<'a>(pub &'a FsmModel);
+
+impl System for TwoPopulationFsm<'_> {
+    fn dim(&self) -> usize {
+        3
+    }
+
+    fn rhs(&self, u: &State, rho: f64) -> State {
+        let m = self.0;
+        let (bi, bu, w) = (u[0], u[1], u[2]);
+        let f = 1.0 - rho - bu - w;
+        let (jx, lx) = m.rates(bi + bu);
+        let (jw, lw) = m.rates(w);
+        [
+            m.nu * jx * (rho - bi) - bi * lx,
+            m.nu * jx * f - bu * lx,
+            m.nu * jw * f - w * lw,
+        ]
+    }
+
+    fn jacobian(&self, u: &State, rho: f64) -> Mat {
+        let m = self.0;
+        let (bi, bu, w) = (u[0], u[1], u[2]);
+        let f = 1.0 - rho - bu - w;
+        let (jx, djx, lx, dlx) = m.rates_d(bi + bu);
+        let (jw, djw, lw, dlw) = m.rates_d(w);
+        let nu = m.nu;
+        // Rows: d/d(b_I, b_U, w_U); p_J and ℓ of black depend on b_I + b_U.
+        let r0 = nu * djx * (rho - bi) - bi * dlx;
+        let r1 = nu * djx * f - bu * dlx;
+        [
+            [r0 - nu * jx - lx, r0, 0.0],
+            [r1, r1 - nu * jx - lx, -nu * jx],
+            [0.0, -nu * jw, nu * (djw * f - jw) - lw - w * dlw],
+        ]
+    }
+
+    fn d_rho(&self, u: &State, _rho: f64) -> State {
+        let m = self.0;
+        let (jx, _) = m.rates(u[0] + u[1]);
+        let (jw, _) = m.rates(u[2]);
+        [m.nu * jx, -m.nu * jx, -m.nu * jw]
+    }
+
+    fn x_range(&self) -> (f64, f64) {
+        self.0.x_range()
+    }
+
+    fn reduce<T: Scalar>(&self, x: T) -> Reduction<T> {
+        let m = self.0;
+        let one = T::cst(1.0);
+        let nu = T::cst(m.nu);
+        let (jx, lx) = m.rates(x);
+        // K: joins per free robot over leaves per member, on black.
+        let k = nu * jx / lx;
+        // Black balances with ω = x / K free robots in all.
+        let om = x / k;
+        let w = one - x - om;
+        let (jw, lw) = m.rates(w);
+        // White balances with H free non-informed robots; the informed
+        // balance b_I = ρ K / (1 + K) then fixes ρ.
+        let h = w * lw / (nu * jw);
+        Reduction {
+            rho: (one + k) * (om - h),
+            slack: [w, one - x],
+        }
+    }
+
+    fn state_at(&self, x: f64, rho: f64) -> State {
+        let m = self.0;
+        let (jx, lx) = m.rates(x);
+        let k = m.nu * jx / lx;
+        let bi = rho * k / (1.0 + k);
+        [bi, x - bi, 1.0 - x - x / k]
+    }
+
+    fn phi(&self, u: &State) -> (f64, f64) {
+        (u[0] + u[1], u[2])
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1292,6 +1379,68 @@ mod tests {
             join_model: Vec::new(),
             leave_model: Vec::new(),
         }
+    }
+
+    #[test]
+    fn the_two_population_fsm_ode_is_the_exact_chains_drift_and_balances_on_its_graph() {
+        use crate::master::{Chain, Pool};
+        use crate::model::fd_jacobian;
+        let sc = Scenario::preset(Experiment::I, 20, 0.0, Profile::Paper).unwrap();
+        let m = derive(&sc, &Options::default()).unwrap();
+        let tp = TwoPopulationFsm(&m);
+        let n = 20.0;
+        for informed in [0u32, 6] {
+            let rho = f64::from(informed) / n;
+            let chain = Chain::new(&m, informed, Pool::Exact).unwrap();
+            for s in 0..chain.len() {
+                let v = chain.state(s);
+                let u = [0, 1, 2].map(|k| f64::from(v[k]) / n);
+                let (want, got) = (chain.drift(s), tp.rhs(&u, rho));
+                for k in 0..3 {
+                    assert!(
+                        (got[k] - want[k]).abs() < 1e-14,
+                        "state {v:?}: {got:?} {want:?}"
+                    );
+                }
+                if informed == 0 {
+                    // Without informed robots it is the FSM ODE in (b_U, w_U).
+                    let paper = m.rhs(&[u[1], u[2], 0.0], 0.0);
+                    assert!((got[1] - paper[0]).abs() < 1e-15 && (got[2] - paper[1]).abs() < 1e-15);
+                }
+                if s % 37 == 0 && u[1] + u[2] < 0.95 {
+                    let (a, b) = (tp.jacobian(&u, rho), fd_jacobian(&tp, &u, rho));
+                    for r in 0..3 {
+                        for c in 0..3 {
+                            assert!(
+                                (a[r][c] - b[r][c]).abs() < 1e-6 * (1.0 + a[r][c].abs()),
+                                "{v:?} [{r}][{c}]: {} {}",
+                                a[r][c],
+                                b[r][c]
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        // Every point of the graph rho = R(x) inside the simplex is an
+        // equilibrium.
+        let mut checked = 0;
+        for i in 1..200 {
+            let x = f64::from(i) / 200.0;
+            let r = tp.reduce(x);
+            if !(0.0..=1.0).contains(&r.rho) || r.slack.iter().any(|&s| s < 0.0) {
+                continue;
+            }
+            let u = tp.state_at(x, r.rho);
+            let f = tp.rhs(&u, r.rho);
+            assert!(f.iter().all(|v| v.abs() < 1e-12), "x {x}: {f:?}");
+            assert!(
+                u.iter().all(|&v| v >= -1e-12) && u[0] <= r.rho + 1e-12,
+                "{u:?}"
+            );
+            checked += 1;
+        }
+        assert!(checked > 20, "{checked}");
     }
 
     #[test]

@@ -551,7 +551,7 @@ pub fn fit_table(conds: &[Condition], fits: &[ConditionFit]) -> crate::Table {
 
 use roost_ode::bifurcation::panel_of;
 use roost_ode::fit::stable_states;
-use roost_ode::fsm::{derive, FsmModel, Options as FsmOptions};
+use roost_ode::fsm::{derive, FsmModel, Options as FsmOptions, TwoPopulationFsm};
 use roost_ode::integrate::{integrate, Tolerances};
 use roost_ode::System;
 
@@ -674,9 +674,25 @@ pub fn fsm_models(
 
 /// The FSM model's diagram, labelled.
 pub fn fsm_panel(c: &Condition, m: &FsmModel) -> Result<Panel, ReportError> {
+    fsm_panel_of(c, m, false)
+}
+
+/// [`fsm_panel`], or with `two_population` that of the FSM model on the
+/// two-population variant (white recruits only the free non-informed
+/// robots: [`TwoPopulationFsm`]).
+pub fn fsm_panel_of(
+    c: &Condition,
+    m: &FsmModel,
+    two_population: bool,
+) -> Result<Panel, ReportError> {
     let d = &m.derivation;
     let label = format!(
-        "FSM, {}: nu = {:.2e}/s, pJ(0) = {:.2}",
+        "FSM{}, {}: nu = {:.2e}/s, pJ(0) = {:.2}",
+        if two_population {
+            ", two-population"
+        } else {
+            ""
+        },
         c.label(),
         d.encounter_rate,
         d.join[0]
@@ -687,7 +703,19 @@ pub fn fsm_panel(c: &Condition, m: &FsmModel) -> Result<Panel, ReportError> {
         gamma: 0.0,
         sigma: 1.0,
     };
-    panel_of(m, "fsm", p, Some(label), 0.0, 1.0).map_err(|cause| ReportError::Ode {
+    let panel = if two_population {
+        panel_of(
+            &TwoPopulationFsm(m),
+            "fsm-two-population",
+            p,
+            Some(label),
+            0.0,
+            1.0,
+        )
+    } else {
+        panel_of(m, "fsm", p, Some(label), 0.0, 1.0)
+    };
+    panel.map_err(|cause| ReportError::Ode {
         context: format!("the FSM model's diagram, {}", c.label()),
         cause,
     })

@@ -5,7 +5,8 @@
 //! non-informed robots at the end, and how long it lasted (the first
 //! sample at half or fewer: a Kaplan–Meier median, censored at the run's
 //! end); per condition, the simulation's existence bracket beside the
-//! models': the FSM ODE's white fold (derived, and with measured rates) and
+//! models': the FSM ODE's white fold (derived, and with measured rates;
+//! with the paper's well-mixed pool and on the two-population variant) and
 //! the master equation started from the same state.
 
 use std::path::Path;
@@ -15,7 +16,7 @@ use roost_ode::master::Chain;
 use roost_ode::measured::semi_empirical;
 use serde::Serialize;
 
-use crate::confront::{fsm_panel, load_conditions, white_fold, Condition};
+use crate::confront::{fsm_panel_of, load_conditions, white_fold, Condition};
 use crate::equivalence::Survival;
 use crate::markup::Table;
 use crate::stats::Proportion;
@@ -247,14 +248,16 @@ pub fn existence(path: &Path, s: &Settings) -> Result<Vec<ConditionExistence>, R
         let mid = bracket.middle();
         let mut brackets = Vec::new();
         for (name, m) in &models {
-            let panel = fsm_panel(c, m)?;
-            let limit = white_fold(&panel);
-            brackets.push(ModelBracket {
-                model: format!("ODE, {name}"),
-                limit,
-                bracket: None,
-                error: limit.zip(mid).map(|(a, b)| a - b),
-            });
+            for (two_population, form) in [(false, ""), (true, ", two-population")] {
+                let panel = fsm_panel_of(c, m, two_population)?;
+                let limit = white_fold(&panel);
+                brackets.push(ModelBracket {
+                    model: format!("ODE{form}, {name}"),
+                    limit,
+                    bracket: None,
+                    error: limit.zip(mid).map(|(a, b)| a - b),
+                });
+            }
         }
         let names: Vec<String> = cells
             .first()

@@ -525,7 +525,14 @@ fn existence_reads_a_resting_start_store_and_refuses_any_other() {
         .iter()
         .map(|m| m["model"].as_str().unwrap())
         .collect();
-    assert_eq!(models, ["ODE, FSM, derived", "master, FSM, derived, exact"]);
+    assert_eq!(
+        models,
+        [
+            "ODE, FSM, derived",
+            "ODE, two-population, FSM, derived",
+            "master, FSM, derived, exact"
+        ]
+    );
     for f in [
         "existence-brackets.csv",
         "existence-cells.csv",
