@@ -1,7 +1,8 @@
 //! The stochastic version of the site models (docs/ODE.md §13): the master
-//! equation of the robot counts on the two sites of arena I, solved exactly
-//! by uniformisation, and a Gillespie simulation of the same chain that
-//! checks it.
+//! equation of the robot counts on the sites of an arena (arena I's two, or
+//! any number: [`Chain::on_sites`], with exchangeable sites lumped), solved
+//! exactly by uniformisation, and a Gillespie simulation of the same chain
+//! that checks it.
 //!
 //! A free robot joins a site that holds k robots at the rate `join(k)`, and
 //! each of the k leaves it at the rate `leave(k)`. These are the per-robot
@@ -1066,24 +1067,15 @@ mod tests {
         assert!(errors[2] < 0.01, "{errors:?}");
     }
 
-    #[test]
-    fn gillespie_paths_follow_the_exact_distribution() {
-        let a = Ame {
-            params: Params {
-                mu: 0.01,
-                eps: 0.05,
-                gamma: 400.0,
-                sigma: 2.0,
-            },
-            robots: 12,
-        };
-        let chain = Chain::new(&a, 3, Pool::Exact).unwrap();
-        let t = 2000.0;
-        let f = chain.forecast(t, 8).unwrap();
+    /// 20,000 Gillespie paths of `chain` against its exact distribution of
+    /// the final largest aggregate and of the time to 90 % on `grid`
+    /// times, each share within 4.5 standard errors.
+    fn gillespie_matches(chain: &Chain, t: f64, grid: usize, seed: u64) -> Forecast {
+        let f = chain.forecast(t, grid).unwrap();
         let runs = 20_000;
-        let mut rng = Pcg32::new(7, 1);
-        let mut largest = [0u32; 13];
-        let mut reached = [0u32; 8];
+        let mut rng = Pcg32::new(seed, 1);
+        let mut largest = vec![0u32; chain.robots as usize + 1];
+        let mut reached = vec![0u32; grid];
         for _ in 0..runs {
             let p = chain.gillespie(t, &mut rng);
             largest[p.black.max(p.white) as usize] += 1;
@@ -1109,7 +1101,24 @@ mod tests {
         for (g, &got) in reached.iter().enumerate() {
             check(&format!("reached by {}", f.times[g]), got, f.reached[g]);
         }
-        assert!(f.reached[7] > 0.2 && f.reached[7] < 0.95, "{:?}", f.reached);
+        let end = f.reached[grid - 1];
+        assert!(end > 0.2 && end < 0.95, "{:?}", f.reached);
+        f
+    }
+
+    #[test]
+    fn gillespie_paths_follow_the_exact_distribution() {
+        let a = Ame {
+            params: Params {
+                mu: 0.01,
+                eps: 0.05,
+                gamma: 400.0,
+                sigma: 2.0,
+            },
+            robots: 12,
+        };
+        let chain = Chain::new(&a, 3, Pool::Exact).unwrap();
+        gillespie_matches(&chain, 2000.0, 8, 7);
     }
 
     fn sites(kinds: &[(bool, usize)]) -> Vec<SiteSpec> {
@@ -1208,30 +1217,7 @@ mod tests {
     fn gillespie_paths_follow_the_exact_distribution_on_four_sites() {
         let arena_iii = sites(&[(true, 0), (true, 0), (false, 0), (false, 0)]);
         let chain = Chain::on_sites(&[sticky(10)], &arena_iii, 3, Pool::Exact).unwrap();
-        let t = 3000.0;
-        let f = chain.forecast(t, 1).unwrap();
-        let runs = 20_000;
-        let mut rng = Pcg32::new(11, 3);
-        let mut largest = [0u32; 11];
-        let mut reached = 0;
-        for _ in 0..runs {
-            let p = chain.gillespie(t, &mut rng);
-            largest[p.black.max(p.white) as usize] += 1;
-            reached += u32::from(p.reached.is_some());
-        }
-        let check = |what: &str, got: u32, p: f64| {
-            let sd = (p * (1.0 - p) / f64::from(runs)).sqrt();
-            let share = f64::from(got) / f64::from(runs);
-            assert!(
-                (share - p).abs() <= 4.5 * sd + 1e-9,
-                "{what}: {share} vs {p} (sd {sd})"
-            );
-        };
-        for (k, (&got, p)) in largest.iter().zip(f.largest()).enumerate() {
-            check(&format!("largest = {k}"), got, p);
-        }
-        check("reached", reached, f.reached[0]);
-        assert!(f.reached[0] > 0.2 && f.reached[0] < 0.95, "{:?}", f.reached);
+        gillespie_matches(&chain, 3000.0, 4, 11);
     }
 
     #[test]
