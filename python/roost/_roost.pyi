@@ -318,6 +318,7 @@ def _ode_fold_curve(
 ) -> Dict[str, Any]: ...
 def _ode_master(
     *,
+    arena: str = "I",
     profile: str = "paper",
     robots: int = 20,
     informed: float = 0.0,
@@ -336,6 +337,8 @@ def _ode_master_store(
     seed: int = 1,
     packing: str = "turnover",
     measure: int = 0,
+    arenas: Optional[List[str]] = None,
+    max_states: int = 3000000,
 ) -> Dict[str, Any]: ...
 def _ode_existence(
     store: _Path,

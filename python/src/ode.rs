@@ -387,10 +387,13 @@ fn _ode_master<'py>(
     crate::json_to_py(py, &v)
 }
 
+// The signature's default of `max_states` is the solver's limit.
+const _: () = assert!(roost_ode::master::MAX_STATES == 3_000_000);
+
 /// The FSM model's master equation against every cell of a store in the
 /// given arenas (`roost ode master --store`, as its master.json).
 #[pyfunction]
-#[pyo3(signature = (store, *, pool="both", grid=200, bootstrap=2000, seed=1, packing="turnover", measure=0, arenas=None, max_states=roost_ode::master::MAX_STATES))]
+#[pyo3(signature = (store, *, pool="both", grid=200, bootstrap=2000, seed=1, packing="turnover", measure=0, arenas=None, max_states=3_000_000))]
 #[allow(clippy::too_many_arguments)]
 fn _ode_master_store<'py>(
     py: Python<'py>,

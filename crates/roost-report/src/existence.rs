@@ -6,14 +6,17 @@
 //! sample at half or fewer: a Kaplan–Meier median, censored at the run's
 //! end); per condition, the simulation's existence bracket beside the
 //! models': the FSM ODE's white fold (derived, and with measured rates;
-//! with the paper's well-mixed pool and on the two-population variant) and
-//! the master equation started from the same state.
+//! with the paper's well-mixed pool and on the two-population variant), the
+//! same ODEs integrated from the runs' start for the runs' length, and the
+//! master equation started from the same state.
 
 use std::path::Path;
 
-use roost_ode::fsm::{derive, FsmModel};
+use roost_ode::fsm::{derive, FsmModel, TwoPopulationFsm};
+use roost_ode::integrate::{integrate, Tolerances};
 use roost_ode::master::Chain;
 use roost_ode::measured::semi_empirical;
+use roost_ode::model::{State, System};
 use serde::Serialize;
 
 use crate::confront::{fsm_panel_of, load_conditions, white_fold, Condition};
@@ -99,6 +102,28 @@ impl Bracket {
             (a, b) => a.or(b),
         }
     }
+}
+
+/// Per ρ_I: 1 if the ODE `s`, integrated from `start(ρ)` for `duration`
+/// seconds, still has more than half of the non-informed fraction 1 − ρ on
+/// white, else 0.
+fn ode_lasts<S: System>(
+    s: &S,
+    rhos: &[f64],
+    duration: f64,
+    start: impl Fn(f64) -> State,
+) -> Result<Vec<f64>, roost_ode::OdeError> {
+    rhos.iter()
+        .map(|&rho| {
+            let tr = integrate(s, &start(rho), rho, duration, &Tolerances::default())?;
+            let end = tr.u.last().copied().unwrap_or_else(|| start(rho));
+            Ok(if s.phi(&end).1 > (1.0 - rho) / 2.0 {
+                1.0
+            } else {
+                0.0
+            })
+        })
+        .collect()
 }
 
 /// One condition.
@@ -255,6 +280,33 @@ pub fn existence(path: &Path, s: &Settings) -> Result<Vec<ConditionExistence>, R
                     model: format!("ODE{form}, {name}"),
                     limit,
                     bracket: None,
+                    error: limit.zip(mid).map(|(a, b)| a - b),
+                });
+            }
+        }
+        // The same ODEs read as the runs are: started on white, does white
+        // still hold more than half of the non-informed at the run's end?
+        for (name, m) in &models {
+            for two_population in [false, true] {
+                let lasts = if two_population {
+                    ode_lasts(&TwoPopulationFsm(m), &rhos, c.duration, |r| {
+                        [0.0, 0.0, 1.0 - r]
+                    })
+                } else {
+                    ode_lasts(m, &rhos, c.duration, |r| [0.0, 1.0 - r, 0.0])
+                }
+                .map_err(ode)?;
+                let b = Bracket::of(&rhos, &lasts);
+                let limit = b.middle();
+                let form = if two_population {
+                    ", two-population"
+                } else {
+                    ""
+                };
+                brackets.push(ModelBracket {
+                    model: format!("ODE{form} at {} s, {name}", c.duration),
+                    limit,
+                    bracket: Some(b),
                     error: limit.zip(mid).map(|(a, b)| a - b),
                 });
             }

@@ -530,9 +530,17 @@ fn existence_reads_a_resting_start_store_and_refuses_any_other() {
         [
             "ODE, FSM, derived",
             "ODE, two-population, FSM, derived",
+            "ODE at 300 s, FSM, derived",
+            "ODE, two-population at 300 s, FSM, derived",
             "master, FSM, derived, exact"
         ]
     );
+    // Integrated from the start on white for the runs' 300 s, both ODEs
+    // still hold it at both cells, as the runs do.
+    for m in &c["models"].as_array().unwrap()[2..4] {
+        assert_eq!(m["bracket"]["last"], 0.6, "{m}");
+        assert!(m["bracket"]["next"].is_null(), "{m}");
+    }
     for f in [
         "existence-brackets.csv",
         "existence-cells.csv",
