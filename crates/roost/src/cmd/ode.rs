@@ -165,8 +165,7 @@ pub struct MasterArgs {
     #[arg(long, value_enum, value_delimiter = ',', value_name = "ARENA")]
     arena: Vec<ArenaArg>,
     /// With --store: a condition whose chain would have more states is
-    /// reported as not solved (a solve takes about a second per 10^5
-    /// states at N = 100).
+    /// reported as not solved (solve times: docs/ODE.md §13.6).
     #[arg(long, value_name = "STATES", default_value_t = roost_ode::master::MAX_STATES)]
     max_states: usize,
     /// Folder for the CSV tables and master.json (with --store).
