@@ -25,8 +25,8 @@
 
 use crate::control::{Command, Controller, Io, Sensors};
 use crate::params::{
-    ControllerParams, ObstacleReaction, OverSiteWalk, Params, Perception, RejectedSite,
-    StepCounter, TurnEnd, TurnExecution, Walk, WalkInLimit,
+    ControllerParams, MemoryScope, ObstacleReaction, OverSiteWalk, Params, Perception,
+    RejectedSite, StepCounter, TurnEnd, TurnExecution, Walk, WalkInLimit,
 };
 use crate::rng::{wrapped_cauchy, HighSays, Pcg32, Threshold};
 use crate::scenario::{KindMask, ALL_KINDS};
@@ -45,6 +45,12 @@ pub struct Aggregation {
     /// With ground noise: the probability that k sensors over a site all
     /// miss it, for k = 0..=4 (`None`: no noise, nothing is drawn).
     miss_all: Option<[f64; 5]>,
+    /// The largest n a count can give (after the cap): the limit of the
+    /// counts a remembering law needs in full.
+    n_max: u32,
+    /// Which robots leave by the count they remember, in this run
+    /// (`None`: none, and nothing is remembered).
+    remembering: Option<MemoryScope>,
 }
 
 impl Aggregation {
@@ -63,7 +69,38 @@ impl Aggregation {
             leave_table: probability_table(n_max, |n| c.p_leave(n), |n| c.leave_settled(n)),
             turn_per_tick: params.robot.turn_per_tick(),
             miss_all,
+            n_max,
+            remembering: c.law.remembers(),
             params: c,
+        }
+    }
+
+    /// The controller of `scenario`'s runs: [`Aggregation::new`], with the
+    /// run's informed robots known to a law whose scope depends on them.
+    pub fn for_scenario(scenario: &crate::scenario::Scenario) -> Aggregation {
+        let informed = scenario.group_counts().iter().any(|&n| n > 0);
+        Aggregation::new(&scenario.params, scenario.robots).with_informed(informed)
+    }
+
+    /// This controller in a run with informed robots (`informed`) or
+    /// without: under [`MemoryScope::UninformedIfInformed`], a run without
+    /// has no robot that remembers.
+    pub fn with_informed(mut self, informed: bool) -> Aggregation {
+        if self.remembering == Some(MemoryScope::UninformedIfInformed) && !informed {
+            self.remembering = None;
+        }
+        self
+    }
+
+    /// Whether a robot accepting `accepts` leaves by the count it
+    /// remembers.
+    fn remembers_for(&self, accepts: KindMask) -> bool {
+        match self.remembering {
+            None => false,
+            Some(MemoryScope::All) => true,
+            Some(MemoryScope::Uninformed | MemoryScope::UninformedIfInformed) => {
+                accepts == ALL_KINDS
+            }
         }
     }
 
@@ -226,6 +263,9 @@ pub struct Brain {
     /// time a quiet runs its course, none after the neighbourhood cut one
     /// short (reading ahead pays only where the neighbourhood is stable).
     ahead: u8,
+    /// X, the neighbours it counted at its P_stay draw, for a law that
+    /// remembers it (the code's `numOfNeighboursWhileJoining`; −1: none).
+    remembered: i32,
 }
 
 impl PartialEq for Brain {
@@ -236,7 +276,7 @@ impl PartialEq for Brain {
                     &b.rng, b.state, b.wheels, b.avoid, b.counter, b.turn, b.step_len,
                 ),
                 (b.over_site, b.since_draw, b.walked, b.budget, b.border),
-                (b.rejoined, b.waited, b.grounded),
+                (b.rejoined, b.waited, b.grounded, b.remembered),
             )
         }
         behaviour(self) == behaviour(other)
@@ -269,6 +309,7 @@ impl Brain {
             quiet_since: NOT_QUIET,
             quiet_for: 0,
             ahead: 0,
+            remembered: -1,
         }
     }
 
@@ -413,6 +454,10 @@ impl Brain {
     /// messages counted than it needs.
     fn join_draw(&mut self, s: &mut Io<Aggregation>, cfg: &Aggregation) -> bool {
         let u = self.rng.uniform();
+        if cfg.remembering.is_some() && self.remembered < 0 {
+            // The code takes X in the P_stay computation, for every robot.
+            self.remembered = s.stay_messages(cfg.n_max) as i32;
+        }
         match cfg.join_threshold(u) {
             None => false,
             Some(0) => true,
@@ -423,6 +468,10 @@ impl Brain {
     /// The P_leave draw, likewise.
     fn leave_draw(&mut self, s: &mut Io<Aggregation>, cfg: &Aggregation) -> bool {
         let u = self.rng.uniform();
+        if cfg.remembers_for(s.accepts()) {
+            let n = s.stay_messages(cfg.n_max);
+            return u < cfg.params.p_leave_remembering(n, self.remembered);
+        }
         match cfg.leave_threshold(u) {
             None => true,
             Some(m) => s.stay_messages(m) < m,
@@ -593,6 +642,9 @@ impl Brain {
     fn leave(&mut self, s: &mut Io<Aggregation>, cfg: &Aggregation) {
         self.state = State::Leave;
         self.rejoined = true;
+        if cfg.params.law.forgets_on_leave() {
+            self.remembered = -1;
+        }
         self.move_step(s, cfg);
     }
 
@@ -629,7 +681,9 @@ impl Brain {
     /// stays as it is.
     fn certain_stays(&self, cfg: &Aggregation, io: &mut Io<Aggregation>) -> u32 {
         let ahead = usize::from(self.ahead);
-        if ahead == 0 {
+        // A remembered count makes P_leave rise with n as well as fall:
+        // no draw is certain.
+        if ahead == 0 || cfg.remembers_for(io.accepts()) {
             return 0;
         }
         let mut rng = self.rng.clone();
@@ -807,6 +861,7 @@ fn all_hit(miss: [f64; 5]) -> f64 {
 mod tests {
     use super::*;
     use crate::control::Script;
+    use crate::params::Law;
     use crate::scenario::KindId;
 
     /// Scripted ticks for the walk-in traces: two sites, 0 black and 1
@@ -1202,6 +1257,100 @@ mod tests {
             tick_as(&mut b, &cfg, ON_WHITE, false, BLACK_ONLY);
             assert_eq!(b.state, State::RandomWalk);
         }
+    }
+
+    /// One tick on `ground` hearing `messages` Stay messages.
+    fn tick_hearing(
+        brain: &mut Brain,
+        cfg: &Aggregation,
+        ground: [Option<u16>; 4],
+        messages: u32,
+        accepts: KindMask,
+    ) -> Motion {
+        let script = Script {
+            obstacle: false,
+            ground,
+            kinds: &KINDS,
+            readings: &READINGS,
+            stay_messages: messages,
+            tick: 0,
+            disturbed: true,
+            light: [0.0; 24],
+            blobs: &[],
+        };
+        brain.step(&mut Io::scripted(&script, accepts), cfg)
+    }
+
+    /// A robot of `law` (the authors' code otherwise) that joined black
+    /// hearing `x` messages and has walked in: standing, it remembers x.
+    fn standing_after_joining(
+        law: Law,
+        cfg_informed: bool,
+        x: u32,
+        accepts: KindMask,
+    ) -> (Aggregation, Brain) {
+        let mut params = Params::argos_2018();
+        params.controller.law = law;
+        let cfg = Aggregation::new(&params, 20).with_informed(cfg_informed);
+        let mut b = Brain::new(Pcg32::new(3, 3), &cfg);
+        tick_hearing(&mut b, &cfg, GREY, 0, accepts);
+        tick_hearing(&mut b, &cfg, ON_BLACK, x, accepts);
+        assert_eq!(b.state, State::Stay, "P_stay is 1");
+        assert_eq!(b.remembered, x as i32);
+        for _ in 0..cfg.fresh_budget() + 1 {
+            tick_hearing(&mut b, &cfg, ON_BLACK, x, accepts);
+        }
+        assert!(b.standing());
+        (cfg, b)
+    }
+
+    /// Ticks (at most 1,000) until the robot leaves, hearing `n`.
+    fn ticks_to_leave(b: &mut Brain, cfg: &Aggregation, n: u32, accepts: KindMask) -> Option<u32> {
+        (1..=1000).find(|_| {
+            tick_hearing(b, cfg, ON_BLACK, n, accepts);
+            b.state == State::Leave
+        })
+    }
+
+    #[test]
+    fn the_2019_laws_remember_the_count_heard_at_the_join_and_leave_by_its_distance() {
+        let scope = MemoryScope::All;
+        let band = Law::RememberedBand { k: 6, scope };
+        // X = 5: n = X + 7 is past the band's end (P_leave = 0); n = X
+        // leaves with P = e^(−13.2) a draw; n = X + K = 11 leaves at the
+        // first draw (P = 1), and the count is forgotten.
+        let (cfg, mut b) = standing_after_joining(band, true, 5, ALL_KINDS);
+        assert_eq!(ticks_to_leave(&mut b, &cfg, 12, ALL_KINDS), None);
+        assert_eq!(ticks_to_leave(&mut b, &cfg, 5, ALL_KINDS), None);
+        assert!(ticks_to_leave(&mut b, &cfg, 11, ALL_KINDS).unwrap() <= 2);
+        assert_eq!(b.remembered, -1);
+        // The table keeps X for the run: |n − X| ≥ 7 leaves at once.
+        let table = Law::RememberedTable { scope };
+        let (cfg, mut b) = standing_after_joining(table, true, 5, ALL_KINDS);
+        assert_eq!(ticks_to_leave(&mut b, &cfg, 5, ALL_KINDS), None);
+        assert!(ticks_to_leave(&mut b, &cfg, 12, ALL_KINDS).unwrap() <= 2);
+        assert_eq!(b.remembered, 5);
+        // Outside the scope, e^(−b n): an informed robot hearing 11 stays
+        // where an uninformed one leaves, and so does every robot of a run
+        // without informed robots under "uninformed-if-informed".
+        let uninformed = Law::RememberedBand {
+            k: 6,
+            scope: MemoryScope::Uninformed,
+        };
+        let (cfg, mut b) = standing_after_joining(uninformed, true, 5, BLACK_ONLY);
+        assert_eq!(ticks_to_leave(&mut b, &cfg, 11, BLACK_ONLY), None);
+        let (cfg, mut b) = standing_after_joining(uninformed, true, 5, ALL_KINDS);
+        assert!(ticks_to_leave(&mut b, &cfg, 11, ALL_KINDS).is_some());
+        let if_informed = Law::RememberedBand {
+            k: 6,
+            scope: MemoryScope::UninformedIfInformed,
+        };
+        let (cfg, mut b) = standing_after_joining(if_informed, true, 5, ALL_KINDS);
+        assert!(ticks_to_leave(&mut b, &cfg, 11, ALL_KINDS).is_some());
+        let mut params = Params::argos_2018();
+        params.controller.law = if_informed;
+        let cfg = Aggregation::new(&params, 20).with_informed(false);
+        assert_eq!(cfg.remembering, None);
     }
 
     #[test]

@@ -451,14 +451,17 @@ impl ControllerParams {
                 self.stay_base + self.stay_gain * (1.0 - libm::exp(-self.a * f64::from(n)))
             }
             Law::CorrellMartinoli => CORRELL_MARTINOLI_STAY[cm_index(n)],
-            Law::Campo { .. } => 1.0,
+            Law::Campo { .. } | Law::RememberedTable { .. } | Law::RememberedBand { .. } => 1.0,
         }
     }
 
-    /// P_leave for n Stay messages (n already capped).
+    /// P_leave for n Stay messages (n already capped); under the laws that
+    /// remember a count, that of the robots outside their scope.
     pub fn p_leave(&self, n: u32) -> f64 {
         match self.law {
-            Law::Exponential => libm::exp(-self.b * f64::from(n)),
+            Law::Exponential | Law::RememberedTable { .. } | Law::RememberedBand { .. } => {
+                libm::exp(-self.b * f64::from(n))
+            }
             Law::CorrellMartinoli => CORRELL_MARTINOLI_LEAVE[cm_index(n)],
             Law::Campo {
                 theta,
@@ -476,20 +479,44 @@ impl ControllerParams {
         }
     }
 
+    /// P_leave of a robot inside the scope of a law that remembers a count
+    /// ([`Law::remembers`]), for n Stay messages (n already capped) and the
+    /// count x it remembers (−1: none yet, as the code's initial value).
+    /// The laws' arithmetic is the code's: n unsigned, x an `int`.
+    pub fn p_leave_remembering(&self, n: u32, x: i32) -> f64 {
+        match self.law {
+            Law::RememberedTable { .. } => {
+                // `n == X - d || n == X + d` for d = 0..7, in the code's
+                // unsigned comparison: a negative X − d matches no n.
+                let d = (i64::from(n) - i64::from(x)).unsigned_abs();
+                REMEMBERED_TABLE_LEAVE[(d as usize).min(REMEMBERED_TABLE_LEAVE.len() - 1)]
+            }
+            Law::RememberedBand { k, .. } => {
+                // `Exp(-b * (K - Abs(n - X)))`: n − X and K − |…| in
+                // unsigned 32-bit integers (`Abs` of an unsigned is itself).
+                let e = k.wrapping_sub(n.wrapping_sub(x as u32));
+                libm::exp(-self.b * f64::from(e)).min(1.0)
+            }
+            _ => self.p_leave(n),
+        }
+    }
+
     /// Whether P_stay(n) and every P_stay beyond it equal P_stay(n − 1),
     /// so that a table of the law may end before n.
     pub fn stay_settled(&self, n: u32) -> bool {
         match self.law {
             Law::Exponential => self.a == 0.0 || libm::exp(-self.a * f64::from(n - 1)) == 0.0,
             Law::CorrellMartinoli => n as usize >= CORRELL_MARTINOLI_STAY.len(),
-            Law::Campo { .. } => true,
+            Law::Campo { .. } | Law::RememberedTable { .. } | Law::RememberedBand { .. } => true,
         }
     }
 
     /// The same for P_leave.
     pub fn leave_settled(&self, n: u32) -> bool {
         match self.law {
-            Law::Exponential => self.b == 0.0 || libm::exp(-self.b * f64::from(n - 1)) == 0.0,
+            Law::Exponential | Law::RememberedTable { .. } | Law::RememberedBand { .. } => {
+                self.b == 0.0 || libm::exp(-self.b * f64::from(n - 1)) == 0.0
+            }
             Law::CorrellMartinoli => n as usize >= CORRELL_MARTINOLI_LEAVE.len(),
             Law::Campo { theta, rho, .. } => theta == 0.0 || rho == 0.0,
         }
@@ -530,6 +557,46 @@ pub enum Law {
         /// divisor), or in reals, as from 1fdd25e.
         integer: bool,
     },
+    /// The authors' rule 2 as a table, January to February 2019 (9f14223
+    /// … 7433fcc): P_stay = 1; a robot in `scope` leaves with
+    /// [`REMEMBERED_TABLE_LEAVE`]\[|n − X|\] (1 beyond the table), where
+    /// X is the n it heard at its first P_stay draw of the run (the code
+    /// resets it only in a function it never calls); the others leave
+    /// with e^(−b n).
+    #[serde(rename = "remembered-table")]
+    RememberedTable {
+        /// Which robots use the table.
+        scope: MemoryScope,
+    },
+    /// The authors' rule 5, February to March 2019 (5229c9e … 3e7c3be):
+    /// P_stay = 1; a robot in `scope` leaves with min(1, e^(−b (K −
+    /// |n − X|))) in the code's unsigned arithmetic (e^(−b (K + X − n))
+    /// below X, 0 above X + K), where X is the n it heard at its P_stay
+    /// draw since it last left; the others leave with e^(−b n).
+    #[serde(rename = "remembered-band")]
+    RememberedBand {
+        /// K, in 0..=10^6 (5229c9e: 6; 2425be3: 15).
+        k: u32,
+        /// Which robots use the band.
+        scope: MemoryScope,
+    },
+}
+
+/// Which robots a law that remembers a count applies to; the rest leave
+/// with e^(−b n). Informed means in an informed group.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum MemoryScope {
+    /// The uninformed robots, in a run that has informed robots (in a run
+    /// without, none): `value >= numInformedRobot && numInformedRobot > 0`
+    /// (9f14223, 63983bf, 5229c9e).
+    #[serde(rename = "uninformed-if-informed")]
+    UninformedIfInformed,
+    /// The uninformed robots (db211c3, 22937ef).
+    #[serde(rename = "uninformed")]
+    Uninformed,
+    /// Every robot (7433fcc, 2425be3 … 3e7c3be).
+    #[serde(rename = "all")]
+    All,
 }
 
 impl Law {
@@ -538,7 +605,35 @@ impl Law {
     pub fn is_exponential(&self) -> bool {
         *self == Law::Exponential
     }
+
+    /// Whether P_leave depends on a count the robot remembers, and which
+    /// robots it applies to; `None` for the laws of n alone.
+    pub fn remembers(&self) -> Option<MemoryScope> {
+        match *self {
+            Law::RememberedTable { scope } | Law::RememberedBand { scope, .. } => Some(scope),
+            _ => None,
+        }
+    }
+
+    /// Whether the remembered count is forgotten when the robot leaves.
+    pub fn forgets_on_leave(&self) -> bool {
+        matches!(self, Law::RememberedBand { .. })
+    }
 }
+
+/// Rule 2's table of January 2019 (9f14223), P_leave by |n − X| for
+/// 0 … 7 (7 and beyond: 1). Its entries are e^(−2.2 (7 − d)) but for
+/// d = 1, which is e^(−2.2 · 7), as written.
+pub const REMEMBERED_TABLE_LEAVE: [f64; 8] = [
+    0.0,
+    0.000_000_205_1,
+    0.000_016_701_7,
+    0.000_150_733_1,
+    0.001_360_368,
+    0.012_277_339_9,
+    0.110_803_158_4,
+    1.0,
+];
 
 /// Rule 3's P_stay by n (the last entry for every larger n).
 pub const CORRELL_MARTINOLI_STAY: [f64; 5] = [0.03, 0.42, 0.5, 0.51, 0.51];
@@ -763,6 +858,82 @@ mod tests {
         // The default law keeps the exponential's values and is left out
         // of the canonical text.
         assert!(ControllerParams::default().law.is_exponential());
+    }
+
+    #[test]
+    // The values are the code's, as printed (%.17g).
+    #[allow(clippy::excessive_precision, clippy::unreadable_literal)]
+    fn the_authors_2019_laws_give_their_codes_values() {
+        // ComputeProba of 9f14223 (the table) and 5229c9e / 2425be3 (the
+        // band with K = 6, b = 2.2 and K = 15, b = 0.7), compiled with
+        // g++ from the code as written (`unsigned int n`, `int X`, the
+        // result returned as a float) and printed: (X, n, table, band 6,
+        // band 15). The float return is the only difference allowed.
+        let traced: [(i32, u32, f64, f64, f64); 12] = [
+            (
+                -1,
+                0,
+                2.0509999387741118e-07,
+                1.6701700587873347e-05,
+                5.5451600928790867e-05,
+            ),
+            (-1, 5, 0.11080315709114075, 1.0, 0.0018363047856837511),
+            (-1, 6, 1.0, 0.0, 0.0036978637799620628),
+            (0, 0, 0.0, 1.850601165642729e-06, 2.7536449124454521e-05),
+            (0, 13, 1.0, 0.0, 0.24659696221351624),
+            (
+                5,
+                0,
+                0.012277339585125446,
+                3.0908189202483172e-11,
+                8.3152872321079485e-07,
+            ),
+            (
+                5,
+                4,
+                2.0509999387741118e-07,
+                2.0505245856838883e-07,
+                1.3674196452484466e-05,
+            ),
+            (5, 5, 0.0, 1.850601165642729e-06, 2.7536449124454521e-05),
+            (
+                5,
+                7,
+                1.6701700587873347e-05,
+                0.0001507330744061619,
+                0.00011166580952703953,
+            ),
+            (5, 11, 0.11080315709114075, 1.0, 0.0018363047856837511),
+            (5, 12, 1.0, 0.0, 0.0036978637799620628),
+            (5, 13, 1.0, 0.0, 0.0074465828947722912),
+        ];
+        let with = |law, b| ControllerParams {
+            law,
+            b,
+            ..ControllerParams::default()
+        };
+        let scope = MemoryScope::All;
+        let table = with(Law::RememberedTable { scope }, 2.2);
+        let band6 = with(Law::RememberedBand { k: 6, scope }, 2.2);
+        let band15 = with(Law::RememberedBand { k: 15, scope }, 0.7);
+        let close = |ours: f64, theirs: f64| (ours - theirs).abs() <= 1e-7 * theirs;
+        for (x, n, t, b6, b15) in traced {
+            for (c, theirs) in [(&table, t), (&band6, b6), (&band15, b15)] {
+                let ours = c.p_leave_remembering(n, x);
+                assert!(
+                    close(ours, theirs),
+                    "{:?} X = {x}, n = {n}: {ours} against {theirs}",
+                    c.law
+                );
+            }
+        }
+        // Outside the scope, and for P_stay: the exponential rule 2 with
+        // P_stay = 1.
+        assert!((band6.p_leave(3) - (-6.6f64).exp()).abs() < 1e-15);
+        assert_eq!(table.p_stay(0), 1.0);
+        assert!(table.law.remembers().is_some() && !table.law.forgets_on_leave());
+        assert!(band6.law.forgets_on_leave());
+        assert_eq!(Law::Exponential.remembers(), None);
     }
 
     #[test]

@@ -1506,6 +1506,15 @@ impl Scenario {
             100.0,
             "a rate in [0, 100] per robot",
         )?;
+        if let crate::params::Law::RememberedBand { k, .. } = c.law {
+            if k > 1_000_000 {
+                return fail(
+                    "params.controller.law.k",
+                    k.to_string(),
+                    "a neighbour count in 0..=1000000",
+                );
+            }
+        }
         if let crate::params::Law::Campo { theta, rho, s, .. } = c.law {
             probability("params.controller.law.theta", theta)?;
             real(
@@ -1918,6 +1927,15 @@ mod tests {
                     }
                 },
                 "params.controller.law.s = 0: expected a neighbour count in 1..=1000000",
+            ),
+            (
+                |s| {
+                    s.params.controller.law = crate::params::Law::RememberedBand {
+                        k: 2_000_000,
+                        scope: crate::params::MemoryScope::All,
+                    }
+                },
+                "params.controller.law.k = 2000000: expected a neighbour count in 0..=1000000",
             ),
             (
                 |s| s.params.controller.border_budget_factor = 1e9,

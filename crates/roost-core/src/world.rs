@@ -350,7 +350,7 @@ impl World {
                 expected: "aggregation for World::new (run another controller with roost_core::run, or build its World::with_controller)".into(),
             });
         }
-        let controller = Aggregation::new(&scenario.params, scenario.robots);
+        let controller = Aggregation::for_scenario(scenario);
         World::with_controller(scenario, seed, controller, spatial)
     }
 

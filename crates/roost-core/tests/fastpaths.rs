@@ -18,7 +18,8 @@
 //!     ROOST_PROPTEST_LONG=1 cargo test -p roost-core --features counters --test fastpaths   # 25 times the cases
 //!
 //! A failure names its case seed; `ROOST_FASTPATH_CASE=<seed>` reruns that
-//! case alone.
+//! case alone, and with `ROOST_FASTPATH_MINIMISE=1` as well, drops paths
+//! one at a time while it still fails and names the smallest set left.
 
 use roost_core::control::{Command, Controller, Io, Sensors};
 use roost_core::fastpath::{Counters, FastPath, FastPaths, ALL_PATHS};
@@ -81,9 +82,15 @@ impl Controller for Resting {
             return Command::drive(Motion::TurnRight);
         }
         let on_site = io.ground().iter().any(Option::is_some);
-        if on_site && (io.stay_messages(1) > 0 || r.rng.chance(self.rest_chance)) {
+        let heard = on_site && io.stay_messages(1) > 0;
+        if on_site && (heard || r.rng.chance(self.rest_chance)) {
             let rest = r.rng.range_inclusive(2, self.longest_rest);
             r.rest_until = tick + u64::from(rest);
+            if !heard {
+                // Resting in silence, it leaves at its next step: a quiet
+                // promised on the neighbourhood would be broken.
+                return Command::drive(Motion::Still);
+            }
             return Command::quiet_until(r.rest_until).or_rab_change(tick);
         }
         Command::drive(Motion::Forward)
@@ -229,7 +236,7 @@ fn draw(case_seed: u64) -> Case {
     if versions.chance(0.2) {
         s.params.rab.counted = roost_core::params::RabCounted::EveryRobot;
     }
-    // The authors' rules 3 and 4 (docs/MODEL.md §8.1).
+    // The authors' rules 3, 4, 2 as a table and 5 (docs/MODEL.md §8.1).
     if s.controller.name != roost_core::flocking::FLOCKING {
         let integer = versions.coin();
         s.params.controller.law = pick(
@@ -244,6 +251,13 @@ fn draw(case_seed: u64) -> Case {
                     rho: 100.0,
                     s: 3,
                     integer,
+                },
+                roost_core::params::Law::RememberedTable {
+                    scope: roost_core::params::MemoryScope::All,
+                },
+                roost_core::params::Law::RememberedBand {
+                    k: 3,
+                    scope: roost_core::params::MemoryScope::UninformedIfInformed,
                 },
             ],
         );
@@ -274,7 +288,19 @@ fn draw(case_seed: u64) -> Case {
 /// Steps the case's world with its paths and with none; returns the
 /// counters of the fast world.
 fn check(case_seed: u64) -> Counters {
-    let case = draw(case_seed);
+    check_case(case_seed, None)
+}
+
+/// [`check`] with only `paths` on.
+fn check_with(case_seed: u64, paths: &[FastPath]) -> Counters {
+    check_case(case_seed, Some(paths))
+}
+
+fn check_case(case_seed: u64, paths: Option<&[FastPath]>) -> Counters {
+    let mut case = draw(case_seed);
+    if let Some(p) = paths {
+        case.paths = p.iter().fold(FastPaths::NONE, |f, &x| f.with(x, true));
+    }
     if let Err(e) = case.scenario.validate() {
         panic!("case {case_seed} drew an invalid scenario: {e}");
     }
@@ -289,13 +315,8 @@ fn check(case_seed: u64) -> Counters {
             World::with_controller(s, seed, c.clone(), spatial).unwrap()
         }),
         None => compare(&case, case_seed, |s, seed| {
-            World::with_controller(
-                s,
-                seed,
-                roost_core::Aggregation::new(&s.params, s.robots),
-                spatial,
-            )
-            .unwrap()
+            World::with_controller(s, seed, roost_core::Aggregation::for_scenario(s), spatial)
+                .unwrap()
         }),
     }
 }
@@ -411,6 +432,25 @@ fn every_subset_of_fast_paths_gives_the_plain_steppings_bits() {
         .ok()
         .and_then(|v| v.parse::<u64>().ok())
     {
+        if std::env::var("ROOST_FASTPATH_MINIMISE").is_ok() {
+            let mut on: Vec<FastPath> = draw(case).paths.list();
+            let fails =
+                |paths: &[FastPath]| std::panic::catch_unwind(|| check_with(case, paths)).is_err();
+            let mut i = 0;
+            while i < on.len() {
+                let mut fewer = on.clone();
+                fewer.remove(i);
+                if fails(&fewer) {
+                    on = fewer;
+                } else {
+                    i += 1;
+                }
+            }
+            panic!(
+                "case {case} fails with the paths {:?} on, and with any one of them off passes",
+                on.iter().map(|p| p.name()).collect::<Vec<_>>()
+            );
+        }
         check(case);
         return;
     }

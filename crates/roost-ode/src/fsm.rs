@@ -573,6 +573,15 @@ pub fn derive_site(scenario: &Scenario, opts: &Options, site: usize) -> Result<F
     let (sx, sy, r_site) = site_of(scenario, site)?;
     let p = &scenario.params;
     let c = &p.controller;
+    if c.law.remembers().is_some() {
+        return Err(OdeError::Invalid {
+            name: "params.controller.law",
+            value: format!("{:?}", c.law),
+            expected: "a law of the count alone: the FSM model has no robot's memory of the \
+                       count it joined with (docs/MODEL.md §8.1)"
+                .into(),
+        });
+    }
     let n = scenario.robots;
     let v = p.robot.step_length() / TICK; // m/s when driving
     let outline = Outline {
@@ -1329,6 +1338,20 @@ mod tests {
             serde_json::to_string(&derive(s, &Options::default()).unwrap().derivation).unwrap()
         };
         assert_eq!(json(&resting), json(&sc));
+    }
+
+    #[test]
+    fn a_law_that_remembers_a_count_is_refused_by_name() {
+        let mut sc = Scenario::preset(Experiment::I, 20, 0.3, Profile::Argos2018).unwrap();
+        sc.params.controller.law = roost_core::params::Law::RememberedBand {
+            k: 6,
+            scope: roost_core::params::MemoryScope::All,
+        };
+        let e = derive(&sc, &Options::default()).unwrap_err().to_string();
+        assert!(
+            e.starts_with("params.controller.law = RememberedBand"),
+            "{e}"
+        );
     }
 
     #[test]
