@@ -10,7 +10,8 @@ simulator is roost's Rust core; this package drives it from Python.
 - :func:`open_store` reads a store into DataFrames; :func:`report` builds the
   HTML report of one.
 - :func:`paper`, :func:`study`, :func:`calibrate` and :func:`compare` are the
-  commands of the same names, the same library calls.
+  commands of the same names, the same library calls; :func:`score_stores`
+  is ``roost calibrate --score``.
 - :mod:`roost.ode` analyses the macroscopic ODE model.
 
 Units: lengths in m, angles in rad, wheel speeds in m/s, time in ticks of
@@ -27,7 +28,7 @@ from ._roost import RobotIndexError, Snapshot, World, __version__, git_commit
 from .report import report
 from .result import RunResult, run, scenario_toml
 from .store import Store, open_store
-from .study import calibrate, compare, paper, study
+from .study import calibrate, compare, paper, score_stores, study
 from .sweeps import SweepSummary, plan_info, sweep
 
 #: The colours of a robot's beacon LED, by the index a Python controller's
@@ -44,6 +45,7 @@ __all__ = [
     "World",
     "__version__",
     "calibrate",
+    "score_stores",
     "compare",
     "git_commit",
     "ode",

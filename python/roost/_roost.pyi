@@ -21,6 +21,7 @@ __all__ = [
     "World",
     "__version__",
     "_calibrate",
+    "_score_stores",
     "_compare",
     "_ode_bifurcation",
     "_ode_equilibria",
@@ -261,6 +262,11 @@ def _calibrate(
     jobs: int = 0,
     observer: Optional[_Observer] = None,
     command: Optional[str] = None,
+) -> Dict[str, Any]: ...
+def _score_stores(
+    stores: List[_Path],
+    *,
+    target: Optional[_Path] = None,
 ) -> Dict[str, Any]: ...
 def _compare(
     store: _Path,

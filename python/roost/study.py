@@ -142,6 +142,23 @@ def calibrate(
     return _interrupted(dict(r))
 
 
+def score_stores(
+    stores: Sequence[PathLike],
+    *,
+    target: Optional[PathLike] = None,
+) -> Dict[str, Any]:
+    """Scores the configurations of stores already swept against the
+    published counts (or ``target``), in both readings with 90 % intervals,
+    as ``roost calibrate --score``; writes nothing.
+
+    Returns a dict: scores (one dict per configuration: store,
+    configuration, runs (fewest, most per scored cell), and per reading
+    "drawn" and "strict" its deviance, interval, reproduced and decided
+    claims) and text (the command's table).
+    """
+    return dict(_roost._score_stores([str(s) for s in stores], target=target))
+
+
 def compare(
     store: PathLike,
     references: Sequence[PathLike],

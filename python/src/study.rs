@@ -228,6 +228,45 @@ fn _calibrate<'py>(
     Ok(d)
 }
 
+/// `roost_pipeline::score_stores`, as `roost calibrate --score`: one dict
+/// per configuration.
+#[pyfunction]
+#[pyo3(signature = (stores, *, target=None))]
+fn _score_stores<'py>(
+    py: Python<'py>,
+    stores: Vec<Bound<'py, PyAny>>,
+    target: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let stores = stores
+        .iter()
+        .map(|s| args::path("stores", s))
+        .collect::<PyResult<Vec<_>>>()?;
+    let target = target.map(|t| args::path("target", t)).transpose()?;
+    let (scores, text) = py
+        .detach(|| roost_pipeline::score_stores(&stores, target.as_deref()))
+        .map_err(pipeline_err)?;
+    let rows = PyList::empty(py);
+    for s in &scores {
+        let row = PyDict::new(py);
+        row.set_item("store", s.store.display().to_string())?;
+        row.set_item("configuration", &s.variant)?;
+        row.set_item("runs", s.runs)?;
+        for (name, r) in [("drawn", &s.drawn), ("strict", &s.strict)] {
+            let d = PyDict::new(py);
+            d.set_item("deviance", r.deviance)?;
+            d.set_item("interval", r.interval)?;
+            d.set_item("reproduced", r.reproduced)?;
+            d.set_item("decided", r.decided)?;
+            row.set_item(name, d)?;
+        }
+        rows.append(row)?;
+    }
+    let d = PyDict::new(py);
+    d.set_item("scores", rows)?;
+    d.set_item("text", text)?;
+    Ok(d)
+}
+
 /// `roost_pipeline::compare`, as `roost compare`.
 #[pyfunction]
 #[pyo3(signature = (store, references, *, out=None, observer=None))]
@@ -263,6 +302,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_study, m)?)?;
     m.add_function(wrap_pyfunction!(_report, m)?)?;
     m.add_function(wrap_pyfunction!(_calibrate, m)?)?;
+    m.add_function(wrap_pyfunction!(_score_stores, m)?)?;
     m.add_function(wrap_pyfunction!(_compare, m)?)?;
     Ok(())
 }

@@ -142,3 +142,21 @@ def test_the_limits_are_the_command_lines(cli: Cli, tmp_path: Path) -> None:
         roost.sweep("quick", store=tmp_path / "s.sqlite", jobs=100000, progress=False)
     assert str(e.value) == msg and msg.startswith("jobs = 100000: expected at most")
     assert not (tmp_path / "s.sqlite").exists()
+
+
+def test_score_stores_is_the_command_lines(cli: Cli, tmp_path: Path) -> None:
+    store = tmp_path / "s.sqlite"
+    roost.sweep({"replicates": 3, "base": {"robots": 20, "ticks": 2000},
+                 "axes": {"informed": [0.0, 0.2]}}, store=store, progress=False)
+    p = cli.run("calibrate", "--score", str(store))
+    s = roost.score_stores([store])
+    assert s["text"] == p.stdout
+    (row,) = s["scores"]
+    assert row["runs"] == (3, 3) and row["store"] == str(store)
+    lo, hi = row["drawn"]["interval"]
+    assert lo <= row["drawn"]["deviance"] <= hi
+    # A store without the fit's cells (N = 30) is refused by name.
+    other = tmp_path / "n30.sqlite"
+    roost.sweep({"replicates": 1, "base": {"robots": 30, "ticks": 200}}, store=other, progress=False)
+    with pytest.raises(ValueError, match=r"^score = .*n30.sqlite: expected a store with the fit's cells"):
+        roost.score_stores([other])

@@ -26,7 +26,7 @@
 use crate::control::{Command, Controller, Io, Sensors};
 use crate::params::{
     ControllerParams, MemoryScope, ObstacleReaction, OverSiteWalk, Params, Perception,
-    RejectedSite, StepCounter, TurnEnd, TurnExecution, Walk, WalkInLimit,
+    RejectedSite, RememberAt, StepCounter, TurnEnd, TurnExecution, Walk, WalkInLimit,
 };
 use crate::rng::{wrapped_cauchy, HighSays, Pcg32, Threshold};
 use crate::scenario::{KindMask, ALL_KINDS};
@@ -51,6 +51,8 @@ pub struct Aggregation {
     /// Which robots leave by the count they remember, in this run
     /// (`None`: none, and nothing is remembered).
     remembering: Option<MemoryScope>,
+    /// When they take it.
+    remember_at: RememberAt,
 }
 
 impl Aggregation {
@@ -71,6 +73,7 @@ impl Aggregation {
             miss_all,
             n_max,
             remembering: c.law.remembers(),
+            remember_at: c.law.remembers_at().unwrap_or_default(),
             params: c,
         }
     }
@@ -454,7 +457,7 @@ impl Brain {
     /// messages counted than it needs.
     fn join_draw(&mut self, s: &mut Io<Aggregation>, cfg: &Aggregation) -> bool {
         let u = self.rng.uniform();
-        if cfg.remembering.is_some() && self.remembered < 0 {
+        if cfg.remembering.is_some() && self.remembered < 0 && cfg.remember_at == RememberAt::Join {
             // The code takes X in the P_stay computation, for every robot.
             self.remembered = s.stay_messages(cfg.n_max) as i32;
         }
@@ -468,6 +471,15 @@ impl Brain {
     /// The P_leave draw, likewise.
     fn leave_draw(&mut self, s: &mut Io<Aggregation>, cfg: &Aggregation) -> bool {
         let u = self.rng.uniform();
+        if cfg.remembering.is_some()
+            && self.remembered < 0
+            && cfg.remember_at == RememberAt::WalkInEnd
+        {
+            // The code's join draw at the walk-in's end (P = 1): it takes X
+            // and stays, for every robot.
+            self.remembered = s.stay_messages(cfg.n_max) as i32;
+            return false;
+        }
         if cfg.remembers_for(s.accepts()) {
             let n = s.stay_messages(cfg.n_max);
             return u < cfg.params.p_leave_remembering(n, self.remembered);
@@ -1315,7 +1327,11 @@ mod tests {
     #[test]
     fn the_2019_laws_remember_the_count_heard_at_the_join_and_leave_by_its_distance() {
         let scope = MemoryScope::All;
-        let band = Law::RememberedBand { k: 6, scope };
+        let band = Law::RememberedBand {
+            k: 6,
+            scope,
+            at: RememberAt::Join,
+        };
         // X = 5: n = X + 7 is past the band's end (P_leave = 0); n = X
         // leaves with P = e^(−13.2) a draw; n = X + K = 11 leaves at the
         // first draw (P = 1), and the count is forgotten.
@@ -1336,6 +1352,7 @@ mod tests {
         let uninformed = Law::RememberedBand {
             k: 6,
             scope: MemoryScope::Uninformed,
+            at: RememberAt::Join,
         };
         let (cfg, mut b) = standing_after_joining(uninformed, true, 5, BLACK_ONLY);
         assert_eq!(ticks_to_leave(&mut b, &cfg, 11, BLACK_ONLY), None);
@@ -1344,6 +1361,7 @@ mod tests {
         let if_informed = Law::RememberedBand {
             k: 6,
             scope: MemoryScope::UninformedIfInformed,
+            at: RememberAt::Join,
         };
         let (cfg, mut b) = standing_after_joining(if_informed, true, 5, ALL_KINDS);
         assert!(ticks_to_leave(&mut b, &cfg, 11, ALL_KINDS).is_some());
@@ -1351,6 +1369,29 @@ mod tests {
         params.controller.law = if_informed;
         let cfg = Aggregation::new(&params, 20).with_informed(false);
         assert_eq!(cfg.remembering, None);
+        // April 2019: X is taken at the first draw after the walk-in, which
+        // stays whatever it draws; the draws go on every tick after it.
+        params.controller.law = Law::RememberedBand {
+            k: 6,
+            scope,
+            at: RememberAt::WalkInEnd,
+        };
+        params.controller.leave_period = 1;
+        let cfg = Aggregation::new(&params, 20);
+        let mut b = Brain::new(Pcg32::new(3, 3), &cfg);
+        tick_hearing(&mut b, &cfg, GREY, 0, ALL_KINDS);
+        tick_hearing(&mut b, &cfg, ON_BLACK, 2, ALL_KINDS);
+        assert_eq!((b.state, b.remembered), (State::Stay, -1));
+        while !b.standing() {
+            tick_hearing(&mut b, &cfg, ON_BLACK, 2, ALL_KINDS);
+        }
+        // Hearing X + K = 11 then would leave at once; as the first draw
+        // it is remembered instead.
+        tick_hearing(&mut b, &cfg, ON_BLACK, 11, ALL_KINDS);
+        assert_eq!((b.state, b.remembered), (State::Stay, 11));
+        assert_eq!(ticks_to_leave(&mut b, &cfg, 11, ALL_KINDS), None);
+        assert_eq!(ticks_to_leave(&mut b, &cfg, 17, ALL_KINDS), Some(1));
+        assert_eq!(b.remembered, -1);
     }
 
     #[test]

@@ -568,18 +568,42 @@ pub enum Law {
         /// Which robots use the table.
         scope: MemoryScope,
     },
-    /// The authors' rule 5, February to March 2019 (5229c9e … 3e7c3be):
+    /// The authors' rule 5, February to April 2019 (5229c9e … fa256f8):
     /// P_stay = 1; a robot in `scope` leaves with min(1, e^(−b (K −
     /// |n − X|))) in the code's unsigned arithmetic (e^(−b (K + X − n))
     /// below X, 0 above X + K), where X is the n it heard at its P_stay
-    /// draw since it last left; the others leave with e^(−b n).
+    /// draw (or at the end of its walk-in) since it last left; the others
+    /// leave with e^(−b n).
     #[serde(rename = "remembered-band")]
     RememberedBand {
         /// K, in 0..=10^6 (5229c9e: 6; 2425be3: 15).
         k: u32,
         /// Which robots use the band.
         scope: MemoryScope,
+        /// When X is taken (default: at the P_stay draw).
+        #[serde(default, skip_serializing_if = "RememberAt::is_join")]
+        at: RememberAt,
     },
+}
+
+/// When a robot of [`Law::RememberedBand`] takes the count it remembers.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum RememberAt {
+    /// At its P_stay draw (5229c9e … 3e7c3be).
+    #[default]
+    #[serde(rename = "join")]
+    Join,
+    /// At the first P_leave draw after its walk-in, which then keeps it
+    /// whatever it draws (0ffdb08 … fa256f8, where a robot joins on
+    /// arrival and the draw at the walk-in's end is the join's).
+    #[serde(rename = "walk-in-end")]
+    WalkInEnd,
+}
+
+impl RememberAt {
+    fn is_join(&self) -> bool {
+        *self == RememberAt::Join
+    }
 }
 
 /// Which robots a law that remembers a count applies to; the rest leave
@@ -618,6 +642,15 @@ impl Law {
     /// Whether the remembered count is forgotten when the robot leaves.
     pub fn forgets_on_leave(&self) -> bool {
         matches!(self, Law::RememberedBand { .. })
+    }
+
+    /// When the remembered count is taken (`None`: nothing is remembered).
+    pub fn remembers_at(&self) -> Option<RememberAt> {
+        match *self {
+            Law::RememberedTable { .. } => Some(RememberAt::Join),
+            Law::RememberedBand { at, .. } => Some(at),
+            _ => None,
+        }
     }
 }
 
@@ -914,8 +947,22 @@ mod tests {
         };
         let scope = MemoryScope::All;
         let table = with(Law::RememberedTable { scope }, 2.2);
-        let band6 = with(Law::RememberedBand { k: 6, scope }, 2.2);
-        let band15 = with(Law::RememberedBand { k: 15, scope }, 0.7);
+        let band6 = with(
+            Law::RememberedBand {
+                k: 6,
+                scope,
+                at: RememberAt::Join,
+            },
+            2.2,
+        );
+        let band15 = with(
+            Law::RememberedBand {
+                k: 15,
+                scope,
+                at: RememberAt::Join,
+            },
+            0.7,
+        );
         let close = |ours: f64, theirs: f64| (ours - theirs).abs() <= 1e-7 * theirs;
         for (x, n, t, b6, b15) in traced {
             for (c, theirs) in [(&table, t), (&band6, b6), (&band15, b15)] {

@@ -1933,6 +1933,7 @@ mod tests {
                     s.params.controller.law = crate::params::Law::RememberedBand {
                         k: 2_000_000,
                         scope: crate::params::MemoryScope::All,
+                        at: crate::params::RememberAt::Join,
                     }
                 },
                 "params.controller.law.k = 2000000: expected a neighbour count in 0..=1000000",

@@ -258,6 +258,12 @@ fn draw(case_seed: u64) -> Case {
                 roost_core::params::Law::RememberedBand {
                     k: 3,
                     scope: roost_core::params::MemoryScope::UninformedIfInformed,
+                    at: roost_core::params::RememberAt::Join,
+                },
+                roost_core::params::Law::RememberedBand {
+                    k: 3,
+                    scope: roost_core::params::MemoryScope::All,
+                    at: roost_core::params::RememberAt::WalkInEnd,
                 },
             ],
         );

@@ -1346,6 +1346,7 @@ mod tests {
         sc.params.controller.law = roost_core::params::Law::RememberedBand {
             k: 6,
             scope: roost_core::params::MemoryScope::All,
+            at: roost_core::params::RememberAt::Join,
         };
         let e = derive(&sc, &Options::default()).unwrap_err().to_string();
         assert!(

@@ -24,8 +24,8 @@ use std::path::{Path, PathBuf};
 use roost_core::Experiment;
 use roost_input::plan::Plan;
 use roost_report::calibrate::{
-    claims_of, factors, full_factorial, main_effects, plan_table, score, screening_design, Effect,
-    Factor, GridCell, Levels, Reading, Score, Target,
+    claims_of, deviance_interval, factors, full_factorial, main_effects, plan_table, score,
+    screening_design, Effect, Factor, GridCell, Levels, Reading, Score, Target,
 };
 use roost_report::validate::Verdict;
 use roost_report::Study;
@@ -90,6 +90,124 @@ pub struct Calibration {
     /// Stopped by the stop token (rerun to resume); the summary is then
     /// empty.
     pub interrupted: bool,
+}
+
+/// One reading's score of a configuration in a store ([`score_stores`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScoreSummary {
+    /// The deviance (0 for a perfect fit).
+    pub deviance: f64,
+    /// Its 90 % interval under the configuration's own sampling noise
+    /// ([`deviance_interval`], 200 resamples).
+    pub interval: (f64, f64),
+    /// Fitted claims reproduced, of those decided.
+    pub reproduced: usize,
+    /// Fitted claims decided.
+    pub decided: usize,
+}
+
+/// One configuration (one variant of a store's plan), scored.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StoreScore {
+    /// The store.
+    pub store: PathBuf,
+    /// The variant's name ("" when the plan varies nothing but the grid).
+    pub variant: String,
+    /// The fewest and the most runs in a scored cell.
+    pub runs: (u32, u32),
+    /// The strict reading's score.
+    pub strict: ScoreSummary,
+    /// The drawn reading's score.
+    pub drawn: ScoreSummary,
+}
+
+/// Resamples behind each deviance interval of [`score_stores`].
+pub const SCORE_RESAMPLES: u32 = 200;
+
+/// Scores every configuration of stores already swept (any plan whose
+/// cells include the fit's arena I cells) against `target` (default: the
+/// published counts), in both readings, as the calibration scores its
+/// stages; with the table as text. Writes nothing.
+pub fn score_stores(
+    stores: &[PathBuf],
+    target: Option<&Path>,
+) -> Result<(Vec<StoreScore>, String)> {
+    let target = match target {
+        Some(path) => Target::read(path)?,
+        None => Target::published(),
+    };
+    let mut scores = Vec::new();
+    for store in stores {
+        let study = roost_report::load(store, Experiment::I, 100, &[])?;
+        let names = study.variants.clone();
+        for (v, part) in study.split().into_iter().enumerate() {
+            let summary = |reading: Reading| {
+                let s = score(&part, &target, reading);
+                let (reproduced, decided) = s.reproduced();
+                let interval = deviance_interval(&part, &target, reading, SCORE_RESAMPLES, 1)
+                    .unwrap_or((s.deviance, s.deviance));
+                let deviance = s.deviance;
+                (
+                    s,
+                    ScoreSummary {
+                        deviance,
+                        interval,
+                        reproduced,
+                        decided,
+                    },
+                )
+            };
+            let (strict_score, strict) = summary(Reading::Strict);
+            let (_, drawn) = summary(Reading::Drawn);
+            if strict_score.fits.is_empty() {
+                return Err(Error::invalid(
+                    "score",
+                    store.display(),
+                    "a store with the fit's cells: arena I at N = 20, 50 or 100 with ρ_I = 0, 0.1, 0.2, 0.3 or 0.6",
+                ));
+            }
+            let per_cell: Vec<u32> = strict_score.fits.iter().map(|f| f.ours.n as u32).collect();
+            scores.push(StoreScore {
+                store: store.clone(),
+                variant: names.get(v).cloned().unwrap_or_default(),
+                runs: (
+                    per_cell.iter().copied().min().unwrap_or(0),
+                    per_cell.iter().copied().max().unwrap_or(0),
+                ),
+                strict,
+                drawn,
+            });
+        }
+    }
+    let mut text = String::from(
+        "store | configuration | runs per cell | drawn deviance [90 %] | drawn claims | strict deviance [90 %] | strict claims\n",
+    );
+    for s in &scores {
+        let runs = if s.runs.0 == s.runs.1 {
+            s.runs.0.to_string()
+        } else {
+            format!("{}–{}", s.runs.0, s.runs.1)
+        };
+        let _ = write!(
+            text,
+            "{} | {} | {runs}",
+            s.store.display(),
+            if s.variant.is_empty() {
+                "–"
+            } else {
+                &s.variant
+            }
+        );
+        for r in [&s.drawn, &s.strict] {
+            let _ = write!(
+                text,
+                " | {:.1} [{:.1}, {:.1}] | {} / {}",
+                r.deviance, r.interval.0, r.interval.1, r.reproduced, r.decided
+            );
+        }
+        text.push('\n');
+    }
+    Ok((scores, text))
 }
 
 /// The arena I cells the fit is scored on.

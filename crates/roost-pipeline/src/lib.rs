@@ -34,7 +34,10 @@ use std::path::{Path, PathBuf};
 
 use roost_core::{Classify, ErrorClass};
 
-pub use calibrate::{calibrate, CalibrateOptions, Calibration};
+pub use calibrate::{
+    calibrate, score_stores, CalibrateOptions, Calibration, ScoreSummary, StoreScore,
+    SCORE_RESAMPLES,
+};
 pub use compare::{compare, CompareOptions, Comparisons};
 pub use report::{report, ReportRequest};
 pub use roost_report::ReportSummary;

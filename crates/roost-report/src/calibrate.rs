@@ -614,6 +614,59 @@ fn fit(id: String, count: u32, runs: u32, ours: Proportion) -> Fit {
 /// of `target` in one reading: the published counts whose cells the study
 /// has, and the fitted claims in that reading.
 pub fn score(study: &Study, target: &Target, reading: Reading) -> Score {
+    let fits = fits(study, target, reading);
+    let claims = claims_of(study, &reading.claim_ids(&target.claims.fit));
+    Score {
+        loglik: fits.iter().map(|f| f.loglik).sum(),
+        deviance: fits.iter().map(|f| f.deviance).sum(),
+        fits,
+        claims,
+    }
+}
+
+/// The 90 % interval of a configuration's deviance ([`score`]) under its
+/// own sampling noise: the runs of each cell drawn again with replacement,
+/// `replicates` times from a stream seeded with `seed`, and each
+/// resampled study scored as the study is (5th and 95th percentiles).
+/// `None` without replicates or runs.
+pub fn deviance_interval(
+    study: &Study,
+    target: &Target,
+    reading: Reading,
+    replicates: u32,
+    seed: u64,
+) -> Option<(f64, f64)> {
+    let cells = study.cells();
+    if replicates == 0 || cells.is_empty() {
+        return None;
+    }
+    let mut rng = roost_core::rng::Pcg32::new(seed, 0xca1b);
+    let mut deviances: Vec<f64> = (0..replicates)
+        .map(|_| {
+            let mut runs = Vec::with_capacity(study.runs.len());
+            for members in cells.values() {
+                let last = members.len() as u32 - 1;
+                for _ in members {
+                    runs.push(study.runs[members[rng.range_inclusive(0, last) as usize]].clone());
+                }
+            }
+            let resampled = Study {
+                runs,
+                ..Study::default()
+            };
+            fits(&resampled, target, reading)
+                .iter()
+                .map(|f| f.deviance)
+                .sum()
+        })
+        .collect();
+    deviances.sort_by(f64::total_cmp);
+    let at = |q: f64| deviances[((q * f64::from(replicates - 1)).round()) as usize];
+    Some((at(0.05), at(0.95)))
+}
+
+/// The fits of [`score`], without its claims.
+fn fits(study: &Study, target: &Target, reading: Reading) -> Vec<Fit> {
     let cells = study.cells();
     let runs_in = |k: &CellKey| {
         cells
@@ -679,13 +732,7 @@ pub fn score(study: &Study, target: &Target, reading: Reading) -> Score {
             });
         }
     }
-    let claims = claims_of(study, &reading.claim_ids(&target.claims.fit));
-    Score {
-        loglik: fits.iter().map(|f| f.loglik).sum(),
-        deviance: fits.iter().map(|f| f.deviance).sum(),
-        fits,
-        claims,
-    }
+    fits
 }
 
 /// The checks of docs/VALIDATION.md whose ids start with one of `prefixes`.
@@ -749,6 +796,51 @@ impl roost_core::Classify for TargetError {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_deviance_interval_holds_the_deviance_repeats_its_bits_and_stays_in_its_cells() {
+        let target = Target::published();
+        let study = |replicates| {
+            crate::synthetic::study(&crate::synthetic::Spec {
+                replicates,
+                ticks: 100_000,
+                sample_every: 100,
+                series: false,
+                seed: 3,
+            })
+        };
+        let (few, many) = (study(10), study(40));
+        for reading in [Reading::Strict, Reading::Drawn] {
+            // With few runs the predictive forgives more, so the interval
+            // need not narrow with runs; it holds the study's own score.
+            for s in [&few, &many] {
+                let d = score(s, &target, reading).deviance;
+                let (lo, hi) = deviance_interval(s, &target, reading, 50, 1).unwrap();
+                assert!(
+                    lo < hi && lo <= d && d <= hi,
+                    "{}: {lo} {d} {hi}",
+                    reading.name()
+                );
+            }
+            assert_eq!(
+                deviance_interval(&few, &target, reading, 50, 1),
+                deviance_interval(&few, &target, reading, 50, 1)
+            );
+            // Every run of a cell the same: nothing to resample, and runs
+            // never move between cells.
+            let mut same = few.clone();
+            for members in few.cells().values() {
+                for &i in members {
+                    same.runs[i] = few.runs[members[0]].clone();
+                }
+            }
+            let d = score(&same, &target, reading).deviance;
+            assert_eq!(
+                deviance_interval(&same, &target, reading, 20, 1),
+                Some((d, d))
+            );
+        }
+    }
 
     #[test]
     fn the_design_is_balanced_orthogonal_and_of_resolution_four() {

@@ -47,6 +47,11 @@ pub struct CalibrateArgs {
     /// No progress bar or log lines.
     #[arg(long)]
     pub quiet: bool,
+    /// Score the configurations of stores already swept (any plan with the
+    /// fit's arena I cells), both readings with 90 % intervals, instead of
+    /// calibrating; writes nothing.
+    #[arg(long, value_name = "STORE", num_args = 1.., conflicts_with_all = ["out", "screen_runs", "refine_runs", "confirm_runs", "refine_factors", "reading", "ticks", "jobs"])]
+    pub score: Vec<PathBuf>,
 }
 
 /// How the published claims are read (docs/VALIDATION.md §2).
@@ -60,6 +65,11 @@ pub enum ReadingArg {
 
 /// Runs `roost calibrate`.
 pub fn main(a: CalibrateArgs) -> Result<()> {
+    if !a.score.is_empty() {
+        let (_, text) = roost_pipeline::score_stores(&a.score, a.target.as_deref())?;
+        super::out_raw(&text)?;
+        return Ok(());
+    }
     let opts = CalibrateOptions {
         out: a.out,
         target: a.target,

@@ -163,3 +163,30 @@ fn paper_report_only_rebuilds_from_an_existing_store() {
     let html = std::fs::read_to_string(out.join("report/index.html")).unwrap();
     assert!(html.contains("saddle-node"));
 }
+
+#[test]
+fn calibrate_scores_stores_already_swept_in_both_readings_and_refuses_one_without_the_fit_cells() {
+    let store = fixture("small.sqlite", "score");
+    let o = roost(&["calibrate", "--score", store.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    let row = out.lines().nth(1).unwrap_or_default();
+    // The fixture has four runs in its one fit cell (arena I, N = 20,
+    // rho_I = 0): a row with two deviances and their intervals.
+    assert!(row.contains(" | 4 | "), "{out}");
+    assert_eq!(row.matches('[').count(), 2, "{out}");
+    // With another option of a calibration: refused, nothing run.
+    let o = roost(&[
+        "calibrate",
+        "--score",
+        store.to_str().unwrap(),
+        "--ticks",
+        "10",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    // An empty store has no fit cell.
+    let empty = fixture("empty.sqlite", "score-empty");
+    let o = roost(&["calibrate", "--score", empty.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    assert!(text(&o.stderr).contains("score"), "{}", text(&o.stderr));
+}
