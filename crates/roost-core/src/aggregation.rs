@@ -266,8 +266,9 @@ pub struct Brain {
     /// time a quiet runs its course, none after the neighbourhood cut one
     /// short (reading ahead pays only where the neighbourhood is stable).
     ahead: u8,
-    /// X, the neighbours it counted at its P_stay draw, for a law that
-    /// remembers it (the code's `numOfNeighboursWhileJoining`; −1: none).
+    /// X, the neighbours it counted at its P_stay draw (or at its
+    /// walk-in's end), for a law that remembers it (the code's
+    /// `numOfNeighboursWhileJoining`; −1: none).
     remembered: i32,
 }
 
@@ -913,12 +914,25 @@ mod tests {
         obstacle: bool,
         accepts: KindMask,
     ) -> Motion {
+        tick_with(brain, cfg, ground, obstacle, 1, accepts)
+    }
+
+    /// One scripted tick: `ground` under the sensors, an obstacle or not,
+    /// `messages` Stay messages heard.
+    fn tick_with(
+        brain: &mut Brain,
+        cfg: &Aggregation,
+        ground: [Option<u16>; 4],
+        obstacle: bool,
+        messages: u32,
+        accepts: KindMask,
+    ) -> Motion {
         let script = Script {
             obstacle,
             ground,
             kinds: &KINDS,
             readings: &READINGS,
-            stay_messages: 1,
+            stay_messages: messages,
             tick: 0,
             disturbed: true,
             light: [0.0; 24],
@@ -1271,7 +1285,7 @@ mod tests {
         }
     }
 
-    /// One tick on `ground` hearing `messages` Stay messages.
+    /// One tick on `ground`, no obstacle, hearing `messages` Stay messages.
     fn tick_hearing(
         brain: &mut Brain,
         cfg: &Aggregation,
@@ -1279,18 +1293,7 @@ mod tests {
         messages: u32,
         accepts: KindMask,
     ) -> Motion {
-        let script = Script {
-            obstacle: false,
-            ground,
-            kinds: &KINDS,
-            readings: &READINGS,
-            stay_messages: messages,
-            tick: 0,
-            disturbed: true,
-            light: [0.0; 24],
-            blobs: &[],
-        };
-        brain.step(&mut Io::scripted(&script, accepts), cfg)
+        tick_with(brain, cfg, ground, false, messages, accepts)
     }
 
     /// A robot of `law` (the authors' code otherwise) that joined black
