@@ -483,6 +483,9 @@ impl Brain {
         }
         if cfg.remembers_for(s.accepts()) {
             let n = s.stay_messages(cfg.n_max);
+            if n == 0 && s.accepts() == ALL_KINDS && cfg.params.law.lone_leaves() {
+                return true;
+            }
             return u < cfg.params.p_leave_remembering(n, self.remembered);
         }
         match cfg.leave_threshold(u) {
@@ -1334,6 +1337,7 @@ mod tests {
             k: 6,
             scope,
             at: RememberAt::Join,
+            lone_leaves: false,
         };
         // X = 5: n = X + 7 is past the band's end (P_leave = 0); n = X
         // leaves with P = e^(−13.2) a draw; n = X + K = 11 leaves at the
@@ -1356,6 +1360,7 @@ mod tests {
             k: 6,
             scope: MemoryScope::Uninformed,
             at: RememberAt::Join,
+            lone_leaves: false,
         };
         let (cfg, mut b) = standing_after_joining(uninformed, true, 5, BLACK_ONLY);
         assert_eq!(ticks_to_leave(&mut b, &cfg, 11, BLACK_ONLY), None);
@@ -1365,6 +1370,7 @@ mod tests {
             k: 6,
             scope: MemoryScope::UninformedIfInformed,
             at: RememberAt::Join,
+            lone_leaves: false,
         };
         let (cfg, mut b) = standing_after_joining(if_informed, true, 5, ALL_KINDS);
         assert!(ticks_to_leave(&mut b, &cfg, 11, ALL_KINDS).is_some());
@@ -1378,6 +1384,7 @@ mod tests {
             k: 6,
             scope,
             at: RememberAt::WalkInEnd,
+            lone_leaves: false,
         };
         params.controller.leave_period = 1;
         let cfg = Aggregation::new(&params, 20);
@@ -1395,6 +1402,25 @@ mod tests {
         assert_eq!(ticks_to_leave(&mut b, &cfg, 11, ALL_KINDS), None);
         assert_eq!(ticks_to_leave(&mut b, &cfg, 17, ALL_KINDS), Some(1));
         assert_eq!(b.remembered, -1);
+        // a1c87d3: an uninformed robot that hears no one leaves at its next
+        // draw, an informed one draws as before (X = 0, n = 0: e^(−13.2)).
+        params.controller.law = Law::RememberedBand {
+            k: 6,
+            scope,
+            at: RememberAt::WalkInEnd,
+            lone_leaves: true,
+        };
+        let cfg = Aggregation::new(&params, 20);
+        for (accepts, leaves) in [(ALL_KINDS, Some(1)), (BLACK_ONLY, None)] {
+            let mut b = Brain::new(Pcg32::new(3, 3), &cfg);
+            tick_hearing(&mut b, &cfg, GREY, 0, accepts);
+            while !b.standing() {
+                tick_hearing(&mut b, &cfg, ON_BLACK, 0, accepts);
+            }
+            tick_hearing(&mut b, &cfg, ON_BLACK, 0, accepts);
+            assert_eq!(b.remembered, 0);
+            assert_eq!(ticks_to_leave(&mut b, &cfg, 0, accepts), leaves);
+        }
     }
 
     #[test]

@@ -157,6 +157,12 @@ pub enum RabCounted {
     /// count.
     #[serde(rename = "every-robot")]
     EveryRobot,
+    /// The messages of robots that broadcast Stay and are informed (in an
+    /// informed group): the authors' code at a1c87d3 (20 April 2019),
+    /// whose `CountNeighbours` counts a message only with `Data[0] ==
+    /// STATE_STAY` and `Data[1] == 1`, the informed robots' flag.
+    #[serde(rename = "informed-stay")]
+    InformedStay,
 }
 
 impl RabCounted {
@@ -583,6 +589,10 @@ pub enum Law {
         /// When X is taken (default: at the P_stay draw).
         #[serde(default, skip_serializing_if = "RememberAt::is_join")]
         at: RememberAt,
+        /// An uninformed robot that hears no one leaves at its draw
+        /// (a1c87d3's `if (n > 0) … else return 1`). Default false.
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        lone_leaves: bool,
     },
 }
 
@@ -642,6 +652,18 @@ impl Law {
     /// Whether the remembered count is forgotten when the robot leaves.
     pub fn forgets_on_leave(&self) -> bool {
         matches!(self, Law::RememberedBand { .. })
+    }
+
+    /// Whether a lone uninformed robot leaves at its draw
+    /// ([`Law::RememberedBand`]'s `lone_leaves`).
+    pub fn lone_leaves(&self) -> bool {
+        matches!(
+            self,
+            Law::RememberedBand {
+                lone_leaves: true,
+                ..
+            }
+        )
     }
 
     /// When the remembered count is taken (`None`: nothing is remembered).
@@ -952,6 +974,7 @@ mod tests {
                 k: 6,
                 scope,
                 at: RememberAt::Join,
+                lone_leaves: false,
             },
             2.2,
         );
@@ -960,6 +983,7 @@ mod tests {
                 k: 15,
                 scope,
                 at: RememberAt::Join,
+                lone_leaves: false,
             },
             0.7,
         );

@@ -1934,6 +1934,7 @@ mod tests {
                         k: 2_000_000,
                         scope: crate::params::MemoryScope::All,
                         at: crate::params::RememberAt::Join,
+                        lone_leaves: false,
                     }
                 },
                 "params.controller.law.k = 2000000: expected a neighbour count in 0..=1000000",

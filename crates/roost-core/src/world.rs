@@ -557,6 +557,7 @@ impl<C: Controller> World<C> {
             hx: &sw.poses.hx,
             hy: &sw.poses.hy,
             broadcast: &sw.broadcast,
+            informed: &sw.informed,
             ids: &sw.ids,
             grid: &self.grid,
             seed: sw.seed,
@@ -693,6 +694,10 @@ impl<C: Controller> World<C> {
                 self.any_driven = self.driven.iter().any(Option::is_some);
             }
             Meddle::Informed(informed) => {
+                // Whether it counts may change for its neighbours' counts.
+                if let Some(stamps) = &mut self.stamps {
+                    stamps.flipped(i, tick);
+                }
                 self.swarm.informed[i] = informed;
                 self.swarm.accepts[i] = if informed {
                     self.swarm.scenario.informed_mask()

@@ -3,8 +3,9 @@
 //!
 //! Each case draws, from its own seed, a scenario (either profile or a mix
 //! of the two, P_leave and P_stay periods of 1 to 64 ticks, ground noise,
-//! message noise and drops, every robot counted as a neighbour, the
-//! authors' rules 3 and 4, one to 2,000 robots, best-of-n kinds and
+//! message noise and drops, every robot or only the informed counted as
+//! neighbours, the authors' rules 3, 4, 2 as a table and 5, one to 2,000
+//! robots, best-of-n kinds and
 //! informed groups, robots large enough to make the scan query a square,
 //! proximity reaches long enough to overflow its list of robots in front,
 //! the random-walk variants) and a controller (aggregation, or a second
@@ -235,6 +236,10 @@ fn draw(case_seed: u64) -> Case {
     let mut versions = Pcg32::new(case_seed, 29);
     if versions.chance(0.2) {
         s.params.rab.counted = roost_core::params::RabCounted::EveryRobot;
+    } else if versions.chance(0.15) {
+        // Informed robots in Stay only (a1c87d3): who counts changes when
+        // a robot is re-informed.
+        s.params.rab.counted = roost_core::params::RabCounted::InformedStay;
     }
     // The authors' rules 3, 4, 2 as a table and 5 (docs/MODEL.md §8.1).
     if s.controller.name != roost_core::flocking::FLOCKING {
@@ -259,11 +264,13 @@ fn draw(case_seed: u64) -> Case {
                     k: 3,
                     scope: roost_core::params::MemoryScope::UninformedIfInformed,
                     at: roost_core::params::RememberAt::Join,
+                    lone_leaves: false,
                 },
                 roost_core::params::Law::RememberedBand {
                     k: 3,
                     scope: roost_core::params::MemoryScope::All,
                     at: roost_core::params::RememberAt::WalkInEnd,
+                    lone_leaves: true,
                 },
             ],
         );

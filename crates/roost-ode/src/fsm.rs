@@ -1347,6 +1347,7 @@ mod tests {
             k: 6,
             scope: roost_core::params::MemoryScope::All,
             at: roost_core::params::RememberAt::Join,
+            lone_leaves: false,
         };
         let e = derive(&sc, &Options::default()).unwrap_err().to_string();
         assert!(

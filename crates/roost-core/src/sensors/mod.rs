@@ -75,6 +75,9 @@ pub struct SensorConfig {
     /// Every robot in range counts, not only those broadcasting Stay
     /// ([`crate::params::RabCounted::EveryRobot`]).
     pub(crate) count_every_robot: bool,
+    /// Only informed robots broadcasting Stay count
+    /// ([`crate::params::RabCounted::InformedStay`]).
+    pub(crate) count_informed_only: bool,
     /// Senders closer than this cannot be hidden by a third robot that
     /// overlaps neither end by more than [`crate::physics::OVERLAP_TOLERANCE`]
     /// (see [`unblockable_distance`]); at most [`NEAR_SENDERS`].
@@ -116,6 +119,7 @@ impl SensorConfig {
             rab_noise: params.rab.distance_noise,
             rab_drop: params.rab.packet_drop,
             count_every_robot: params.rab.counted == crate::params::RabCounted::EveryRobot,
+            count_informed_only: params.rab.counted == crate::params::RabCounted::InformedStay,
             unblockable: unblockable_distance(robot.body_radius).min(NEAR_SENDERS),
         }
     }
@@ -155,6 +159,8 @@ pub struct View<'a> {
     pub hy: &'a [f64],
     /// The state each robot broadcast on the previous tick.
     pub broadcast: &'a [State],
+    /// Whether each robot is informed (for `rab.counted = "informed-stay"`).
+    pub informed: &'a [bool],
     /// The identity of the robot in each slot (for order-free noise draws).
     pub ids: &'a [u32],
     /// Robots binned by position.
@@ -245,6 +251,7 @@ pub(crate) mod fixture {
         pub(crate) hx: Vec<f64>,
         pub(crate) hy: Vec<f64>,
         pub(crate) states: Vec<State>,
+        pub(crate) informed: Vec<bool>,
         pub(crate) ids: Vec<u32>,
         pub(crate) grid: Grid,
         pub(crate) sites: Vec<Site>,
@@ -265,6 +272,7 @@ pub(crate) mod fixture {
                 cfg: SensorConfig::new(&params),
                 hx: robots.iter().map(|r| r.2.cos()).collect(),
                 hy: robots.iter().map(|r| r.2.sin()).collect(),
+                informed: vec![false; x.len()],
                 ids: (0..x.len() as u32).collect(),
                 x,
                 y,
@@ -315,6 +323,7 @@ pub(crate) mod fixture {
                 hx: &self.hx,
                 hy: &self.hy,
                 broadcast: &self.states,
+                informed: &self.informed,
                 ids: &self.ids,
                 grid: &self.grid,
                 seed: 1,

@@ -47,10 +47,13 @@ impl View<'_> {
     }
 
     /// Whether robot j's message counts: it broadcast Stay on the previous
-    /// tick, or every robot counts.
+    /// tick (and is informed, where only the informed count), or every
+    /// robot counts.
     #[inline(always)]
     fn counts(&self, j: usize) -> bool {
-        self.cfg.count_every_robot || self.broadcast[j] == State::Stay
+        self.cfg.count_every_robot
+            || (self.broadcast[j] == State::Stay
+                && (!self.cfg.count_informed_only || self.informed[j]))
     }
 
     /// Whether robot k's body cuts the segment from robot i to robot j.
@@ -362,6 +365,14 @@ mod tests {
         assert_eq!(count(&f), 2);
         let f = Fixture::new(&robots, vec![RandomWalk; 5]);
         assert_eq!(count(&f), 0);
+        // Only informed robots in Stay (a1c87d3): 1 and 2 both rest, 2
+        // alone is informed.
+        let mut f = Fixture::new(&robots, vec![RandomWalk, Stay, Stay, RandomWalk, Leave]);
+        assert_eq!(count(&f), 2);
+        f.cfg.count_informed_only = true;
+        assert_eq!(count(&f), 0);
+        f.informed[2] = true;
+        assert_eq!(count(&f), 1);
     }
 
     #[test]
