@@ -652,7 +652,7 @@ mod tests {
             .to_string();
         assert_eq!(
             e,
-            "params.rab.counted = \"all\": expected `stay` or `every-robot`"
+            "params.rab.counted = \"all\": expected one of `stay`, `every-robot`, `informed-stay`"
         );
         set_parameter(
             &mut s,
