@@ -236,12 +236,8 @@ fn draw(case_seed: u64) -> Case {
     let mut versions = Pcg32::new(case_seed, 29);
     if versions.chance(0.2) {
         s.params.rab.counted = roost_core::params::RabCounted::EveryRobot;
-    } else if versions.chance(0.15) {
-        // Informed robots in Stay only (a1c87d3): who counts changes when
-        // a robot is re-informed.
-        s.params.rab.counted = roost_core::params::RabCounted::InformedStay;
     }
-    // The authors' rules 3, 4, 2 as a table and 5 (docs/MODEL.md §8.1).
+    // The authors' rules 3 and 4 (docs/MODEL.md §8.1).
     if s.controller.name != roost_core::flocking::FLOCKING {
         let integer = versions.coin();
         s.params.controller.law = pick(
@@ -257,19 +253,34 @@ fn draw(case_seed: u64) -> Case {
                     s: 3,
                     integer,
                 },
-                roost_core::params::Law::RememberedTable {
-                    scope: roost_core::params::MemoryScope::All,
+            ],
+        );
+    }
+    // The versions of 2019 (rule 2 as a table, rule 5, and only informed
+    // robots counted), from a stream of their own again.
+    let mut later = Pcg32::new(case_seed, 31);
+    if later.chance(0.1) {
+        // Who counts changes when a robot is re-informed.
+        s.params.rab.counted = roost_core::params::RabCounted::InformedStay;
+    }
+    if s.controller.name != roost_core::flocking::FLOCKING && later.chance(0.25) {
+        use roost_core::params::{Law, MemoryScope, RememberAt};
+        s.params.controller.law = pick(
+            &mut later,
+            &[
+                Law::RememberedTable {
+                    scope: MemoryScope::All,
                 },
-                roost_core::params::Law::RememberedBand {
+                Law::RememberedBand {
                     k: 3,
-                    scope: roost_core::params::MemoryScope::UninformedIfInformed,
-                    at: roost_core::params::RememberAt::Join,
+                    scope: MemoryScope::UninformedIfInformed,
+                    at: RememberAt::Join,
                     lone_leaves: false,
                 },
-                roost_core::params::Law::RememberedBand {
+                Law::RememberedBand {
                     k: 3,
-                    scope: roost_core::params::MemoryScope::All,
-                    at: roost_core::params::RememberAt::WalkInEnd,
+                    scope: MemoryScope::All,
+                    at: RememberAt::WalkInEnd,
                     lone_leaves: true,
                 },
             ],
