@@ -574,7 +574,7 @@ pub enum Law {
         /// Which robots use the table.
         scope: MemoryScope,
     },
-    /// The authors' rule 5, February to April 2019 (5229c9e … fa256f8):
+    /// The authors' rule 5, February to April 2019 (5229c9e … a1c87d3):
     /// P_stay = 1; a robot in `scope` leaves with min(1, e^(−b (K −
     /// |n − X|))) in the code's unsigned arithmetic (e^(−b (K + X − n))
     /// below X, 0 above X + K), where X is the n it heard at its P_stay
@@ -604,7 +604,7 @@ pub enum RememberAt {
     #[serde(rename = "join")]
     Join,
     /// At the first P_leave draw after its walk-in, which then keeps it
-    /// whatever it draws (0ffdb08 … fa256f8, where a robot joins on
+    /// whatever it draws (0ffdb08 … a1c87d3, where a robot joins on
     /// arrival and the draw at the walk-in's end is the join's).
     #[serde(rename = "walk-in-end")]
     WalkInEnd,
