@@ -141,24 +141,17 @@ pub fn score_stores(
         let study = roost_report::load(store, Experiment::I, 100, &[])?;
         let names = study.variants.clone();
         for (v, part) in study.split().into_iter().enumerate() {
-            let summary = |reading: Reading| {
-                let s = score(&part, &target, reading);
+            let summary = |reading: Reading, s: Score| {
                 let (reproduced, decided) = s.reproduced();
-                let interval = deviance_interval(&part, &target, reading, SCORE_RESAMPLES, 1)
-                    .unwrap_or((s.deviance, s.deviance));
-                let deviance = s.deviance;
-                (
-                    s,
-                    ScoreSummary {
-                        deviance,
-                        interval,
-                        reproduced,
-                        decided,
-                    },
-                )
+                ScoreSummary {
+                    deviance: s.deviance,
+                    interval: deviance_interval(&part, &target, reading, SCORE_RESAMPLES, 1)
+                        .unwrap_or((s.deviance, s.deviance)),
+                    reproduced,
+                    decided,
+                }
             };
-            let (strict_score, strict) = summary(Reading::Strict);
-            let (_, drawn) = summary(Reading::Drawn);
+            let strict_score = score(&part, &target, Reading::Strict);
             if strict_score.fits.is_empty() {
                 return Err(Error::invalid(
                     "score",
@@ -167,6 +160,8 @@ pub fn score_stores(
                 ));
             }
             let per_cell: Vec<u32> = strict_score.fits.iter().map(|f| f.ours.n as u32).collect();
+            let strict = summary(Reading::Strict, strict_score);
+            let drawn = summary(Reading::Drawn, score(&part, &target, Reading::Drawn));
             scores.push(StoreScore {
                 store: store.clone(),
                 variant: names.get(v).cloned().unwrap_or_default(),
