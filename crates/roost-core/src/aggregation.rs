@@ -472,26 +472,42 @@ impl Brain {
     /// The P_leave draw, likewise.
     fn leave_draw(&mut self, s: &mut Io<Aggregation>, cfg: &Aggregation) -> bool {
         let u = self.rng.uniform();
-        if cfg.remembering.is_some()
-            && self.remembered < 0
-            && cfg.remember_at == RememberAt::WalkInEnd
-        {
-            // The code's join draw at the walk-in's end (P = 1): it takes X
-            // and stays, for every robot.
-            self.remembered = s.stay_messages(cfg.n_max) as i32;
-            return false;
-        }
-        if cfg.remembers_for(s.accepts()) {
-            let n = s.stay_messages(cfg.n_max);
-            if n == 0 && s.accepts() == ALL_KINDS && cfg.params.law.lone_leaves() {
-                return true;
+        // One test on the hot path; the laws that remember, out of line.
+        if cfg.remembering.is_some() {
+            if let Some(leaves) = self.remembering_leave(s, cfg, u) {
+                return leaves;
             }
-            return u < cfg.params.p_leave_remembering(n, self.remembered);
         }
         match cfg.leave_threshold(u) {
             None => true,
             Some(m) => s.stay_messages(m) < m,
         }
+    }
+
+    /// The P_leave draw u under a law that remembers X: the decision, or
+    /// `None` for a robot outside its scope (which draws e^(−b n)).
+    #[cold]
+    #[inline(never)]
+    fn remembering_leave(
+        &mut self,
+        s: &mut Io<Aggregation>,
+        cfg: &Aggregation,
+        u: f64,
+    ) -> Option<bool> {
+        if self.remembered < 0 && cfg.remember_at == RememberAt::WalkInEnd {
+            // The code's join draw at the walk-in's end (P = 1): it takes X
+            // and stays, for every robot.
+            self.remembered = s.stay_messages(cfg.n_max) as i32;
+            return Some(false);
+        }
+        if !cfg.remembers_for(s.accepts()) {
+            return None;
+        }
+        let n = s.stay_messages(cfg.n_max);
+        if n == 0 && s.accepts() == ALL_KINDS && cfg.params.law.lone_leaves() {
+            return Some(true);
+        }
+        Some(u < cfg.params.p_leave_remembering(n, self.remembered))
     }
 
     /// The turn of a walk other than the paper's, out of the hot loop's
