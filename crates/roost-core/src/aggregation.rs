@@ -270,6 +270,9 @@ pub struct Brain {
     /// walk-in's end), for a law that remembers it (the code's
     /// `numOfNeighboursWhileJoining`; −1: none).
     remembered: i32,
+    /// Its promise at `quiet_since` was to cruise ([`Brain::cruise`]), not
+    /// to stand quiet.
+    cruising: bool,
 }
 
 impl PartialEq for Brain {
@@ -314,7 +317,16 @@ impl Brain {
             quiet_for: 0,
             ahead: 0,
             remembered: -1,
+            cruising: false,
         }
+    }
+
+    /// Whether its variables are sure to be those of the last tick: false
+    /// from a promise (quiet or cruising) to its next step, since the
+    /// world may skip it meanwhile and it brings itself up to date only
+    /// then.
+    pub fn is_current(&self) -> bool {
+        self.quiet_since == NOT_QUIET
     }
 
     /// Whether the robot is standing still in Stay (its walk-in is over).
@@ -771,6 +783,62 @@ impl Brain {
         certain as u32
     }
 
+    /// The ticks ahead whose steps are known now, which the world may skip
+    /// ([`Command::cruise_until`]): the rest of an avoidance turn, which
+    /// reads nothing; the rest of a random walk's straight step, while the
+    /// floor is grey and there is no obstacle; the rest of its turn, while
+    /// the floor is grey.
+    #[inline(always)]
+    fn cruise(&mut self, tick: u64, wheels: Motion) -> Command {
+        const STRAIGHT: Sensors = Sensors::PROXIMITY.and(Sensors::GROUND);
+        let (ahead, clear) = if self.avoid > 0 {
+            debug_assert_eq!(wheels, self.wheels);
+            (self.avoid, Sensors::NONE)
+        } else if self.state != State::RandomWalk {
+            return Command::drive(wheels);
+        } else {
+            match self.turn {
+                None if wheels == Motion::Forward => {
+                    (self.step_len.saturating_sub(self.counter), STRAIGHT)
+                }
+                Some((left, ticks)) if wheels == turn_motion(left) => {
+                    (ticks.saturating_sub(self.counter), Sensors::GROUND)
+                }
+                _ => return Command::drive(wheels),
+            }
+        };
+        if ahead == 0 || wheels == Motion::Still {
+            return Command::drive(wheels);
+        }
+        self.quiet_since = tick;
+        self.cruising = true;
+        Command::cruise_until(wheels, tick + u64::from(ahead) + 1, clear)
+    }
+
+    /// Brings a robot that promised at tick `since` to cruise up to tick
+    /// `now` (before its step there), as if it had been stepped on every
+    /// tick between: each was a tick of its avoidance turn, or a walk's
+    /// tick on the grey floor (which resets the walk-in's variables) with
+    /// the straight step or the turn going on.
+    fn catch_up_cruise(&mut self, cfg: &Aggregation, since: u64, now: u64) {
+        let gap = now.saturating_sub(since + 1) as u32;
+        if gap == 0 {
+            return;
+        }
+        self.grounded = false;
+        if self.avoid > 0 {
+            self.avoid -= gap;
+            return;
+        }
+        self.counter += gap;
+        self.walked = 0;
+        self.waited = 0;
+        self.border = 0;
+        self.rejoined = false;
+        self.budget = cfg.fresh_budget();
+        self.over_site = false;
+    }
+
     /// Brings a robot that promised quiet at tick `since` up to tick `now`
     /// (before its step there), as if it had been stepped on every tick
     /// between: each was a waiting tick, and each P_leave draw among them
@@ -820,18 +888,23 @@ impl Controller for Aggregation {
     fn step(&self, robot: &mut Brain, io: &mut Io<'_, '_, Self>) -> Command {
         let tick = io.tick();
         if robot.quiet_since != NOT_QUIET {
-            robot.catch_up(self, robot.quiet_since, tick);
-            let ran_its_course = tick >= robot.quiet_since + u64::from(robot.quiet_for);
-            robot.quiet_since = NOT_QUIET;
-            robot.ahead = if ran_its_course {
-                (2 * robot.ahead).clamp(1, LOOKAHEAD as u8)
+            if robot.cruising {
+                robot.catch_up_cruise(self, robot.quiet_since, tick);
+                robot.cruising = false;
             } else {
-                0
-            };
+                robot.catch_up(self, robot.quiet_since, tick);
+                let ran_its_course = tick >= robot.quiet_since + u64::from(robot.quiet_for);
+                robot.ahead = if ran_its_course {
+                    (2 * robot.ahead).clamp(1, LOOKAHEAD as u8)
+                } else {
+                    0
+                };
+            }
+            robot.quiet_since = NOT_QUIET;
         }
         let wheels = robot.step(io, self);
         if !robot.settled(self) {
-            return Command::drive(wheels);
+            return robot.cruise(tick, wheels);
         }
         debug_assert_eq!(wheels, Motion::Still);
         let period = u64::from(self.params.leave_period);
@@ -1494,5 +1567,79 @@ mod tests {
         assert!(Aggregation::new(&Params::argos_2018(), 20)
             .miss_all
             .is_none());
+    }
+
+    /// What the world does with a cruise, done by hand: a robot stepped
+    /// only when its promise may have ended (at its end, or at the first
+    /// tick on which a sensor it named does not read clear) ends each of
+    /// its steps as the same robot stepped on every tick, and that robot
+    /// commands the promised wheels on every tick it skipped. Straight
+    /// steps, random-walk turns and avoidance turns, on grey floor with
+    /// obstacles and on a site (joins, walk-ins, leaves), in both
+    /// profiles.
+    #[test]
+    fn a_skipped_cruise_catches_up_to_the_robot_stepped_every_tick() {
+        for mut params in [Params::paper(), Params::argos_2018()] {
+            // No neighbours: a standing robot leaves at its first draw.
+            params.controller.leave_period = 5;
+            let cfg = certain(params);
+            let mut every = Brain::new(Pcg32::new(3, 9), &cfg);
+            let mut skipping = every.clone();
+            let mut promise: Option<Command> = None;
+            let (mut skipped, mut kinds) = (0, [0; 3]);
+            for tick in 0..20_000u64 {
+                let obstacle = tick % 97 < 2 || tick % 233 == 0;
+                let ground = if (5_000..5_400).contains(&(tick % 8_000)) {
+                    ON_BLACK
+                } else {
+                    GREY
+                };
+                let script = Script {
+                    obstacle,
+                    ground,
+                    kinds: &KINDS,
+                    readings: &READINGS,
+                    stay_messages: 0,
+                    tick,
+                    disturbed: false,
+                    light: [0.0; 24],
+                    blobs: &[],
+                };
+                let a = cfg.step(&mut every, &mut Io::scripted(&script, ALL_KINDS));
+                let holds = promise.is_some_and(|p| {
+                    tick < p.until
+                        && !(p.clear.contains(Sensors::PROXIMITY) && obstacle)
+                        && !(p.clear.contains(Sensors::GROUND) && ground != GREY)
+                });
+                if holds {
+                    let p = promise.unwrap();
+                    assert_eq!(a.wheels, p.wheels, "tick {tick}: the promise broken");
+                    skipped += 1;
+                    continue;
+                }
+                let b = cfg.step(&mut skipping, &mut Io::scripted(&script, ALL_KINDS));
+                assert_eq!(a.wheels, b.wheels, "tick {tick}");
+                assert!(
+                    every == skipping,
+                    "tick {tick}: {every:?} against {skipping:?}"
+                );
+                promise = (b.until > tick + 1 && b.wheels != Motion::Still).then_some(b);
+                if let Some(p) = promise {
+                    let kind = if p.clear == Sensors::NONE {
+                        0
+                    } else if p.clear.contains(Sensors::PROXIMITY) {
+                        1
+                    } else {
+                        2
+                    };
+                    kinds[kind] += 1;
+                }
+            }
+            // Avoidance turns, straight steps and turns each cruised.
+            assert!(
+                skipped > 5_000 && kinds.iter().all(|&k| k > 3),
+                "{skipped} {kinds:?}"
+            );
+        }
     }
 }

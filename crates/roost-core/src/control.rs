@@ -23,10 +23,23 @@
 //! that reads its receiver only every P ticks needs only those checked).
 //! The world may always step a
 //! robot earlier than `t`: a quiet controller reads the time from
-//! [`Io::tick`], never assumes it is stepped every tick. That is the
+//! [`Io::tick`], never assumes it is stepped every tick, and brings its
+//! own state up to date when it is stepped again (a counter of waiting
+//! ticks, a stream it would have drawn from). That is the
 //! whole of what a controller knows about skipping: the world's calendar,
 //! its skipping loops and its reuse of message counts are built on this
 //! contract alone, and any controller that honours it gets them.
+//!
+//! **Cruising.** A moving robot can promise the same of a stretch of
+//! ticks whose steps are known in advance ([`Command::cruise_until`]): on
+//! every tick before `t` it would command the same wheels and change
+//! nothing else, as long as the sensors it names read *clear*. Clear is,
+//! for [`Sensors::PROXIMITY`], no obstacle ([`Io::obstacle`] false); for
+//! [`Sensors::GROUND`], the grey floor under every ground sensor
+//! ([`Io::ground`] all `None`). It reads no other sensor in those ticks.
+//! The world moves it by its wheels and steps it again at `t`, at the
+//! first disturbance, or at the first tick on which a clear sensor might
+//! no longer read clear (it bounds how far any robot can have moved).
 //!
 //! Built-in controllers are type parameters of the world
 //! ([`crate::World`]), so a step is a direct, inlinable call: no dynamic
@@ -171,6 +184,9 @@ pub struct Command {
     /// The wheel speeds (left, right), m/s, of [`Motion::Wheels`] (unused
     /// otherwise).
     pub speeds: [f32; 2],
+    /// The sensors a cruise's promise depends on reading clear
+    /// ([`Command::cruise_until`]; [`Sensors::NONE`] otherwise).
+    pub clear: Sensors,
 }
 
 impl Command {
@@ -183,6 +199,7 @@ impl Command {
             rab_first: 0,
             rab_every: 0,
             speeds: [0.0; 2],
+            clear: Sensors::NONE,
         }
     }
 
@@ -206,6 +223,23 @@ impl Command {
             rab_first: 0,
             rab_every: 0,
             speeds: [0.0; 2],
+            clear: Sensors::NONE,
+        }
+    }
+
+    /// Drive with `wheels` (not [`Motion::Still`]: a still robot promises
+    /// [`Command::quiet_until`]), and promise to command the same, and
+    /// change nothing else, on every tick before `tick`, while the sensors
+    /// in `clear` read clear and nothing disturbs the robot (the module's
+    /// contract, "cruising"). Wheel speeds ([`Motion::Wheels`]) are those
+    /// of [`Command::wheels`]: set [`Command::speeds`].
+    #[inline]
+    pub fn cruise_until(wheels: Motion, tick: u64, clear: Sensors) -> Command {
+        debug_assert_ne!(wheels, Motion::Still, "a still robot promises quiet");
+        Command {
+            until: tick,
+            clear,
+            ..Command::drive(wheels)
         }
     }
 

@@ -62,10 +62,14 @@ pub enum FastPath {
     /// The camera looks at the robots the grid gathers within its range,
     /// not every robot, without an occlusion test (none can occlude).
     CameraGrid,
+    /// A moving robot whose controller promised its command while its
+    /// sensors read clear is not stepped until its promise ends or a
+    /// sensor might no longer read clear.
+    Cruise,
 }
 
 /// Every fast path, in order.
-pub const ALL_PATHS: [FastPath; 18] = [
+pub const ALL_PATHS: [FastPath; 19] = [
     FastPath::ScanGrid,
     FastPath::ScanFront,
     FastPath::ScanClear,
@@ -84,6 +88,7 @@ pub const ALL_PATHS: [FastPath; 18] = [
     FastPath::ContactsGrid,
     FastPath::LightGrid,
     FastPath::CameraGrid,
+    FastPath::Cruise,
 ];
 
 impl FastPath {
@@ -108,6 +113,7 @@ impl FastPath {
             FastPath::ContactsGrid => "contacts-grid",
             FastPath::LightGrid => "light-grid",
             FastPath::CameraGrid => "camera-grid",
+            FastPath::Cruise => "cruise",
         }
     }
 

@@ -22,7 +22,7 @@ use rayon::prelude::*;
 
 use crate::aggregation::Aggregation;
 use crate::calendar::Calendar;
-use crate::control::{rab_changed, Controller, Fault, Io, Misstep};
+use crate::control::{rab_changed, Command, Controller, Fault, Io, Misstep, Sensors};
 use crate::error::ScenarioError;
 use crate::fastpath::{Counters, FastPath, FastPaths};
 use crate::params::StartArea;
@@ -946,15 +946,23 @@ impl<C: Controller> World<C> {
     ) {
         let tick = view.tick;
         if slot.wake > tick {
-            // Quiet: look only at the checks of its neighbourhood it asked
-            // for, and step it if one finds a change.
-            let check = slot.rab_every != 0 && tick >= slot.next_check;
-            if !check || !rab_changed(view, i, slot.since, near) {
-                if check {
-                    slot.next_check += u64::from(slot.rab_every);
+            if slot.motion != Motion::Still {
+                // Cruising: on, while its clear sensors cannot have changed.
+                if view.travel < slot.limit {
+                    slot.skipped = true;
+                    return;
                 }
-                slot.skipped = true;
-                return;
+            } else {
+                // Quiet: look only at the checks of its neighbourhood it
+                // asked for, and step it if one finds a change.
+                let check = slot.rab_every != 0 && tick >= slot.next_check;
+                if !check || !rab_changed(view, i, slot.since, near) {
+                    if check {
+                        slot.next_check += u64::from(slot.rab_every);
+                    }
+                    slot.skipped = true;
+                    return;
+                }
             }
         }
         slot.skipped = false;
@@ -988,10 +996,14 @@ impl<C: Controller> World<C> {
         slot.motion = command.wheels;
         slot.disturbed = false;
         slot.wake = 0;
-        if command.until > tick + 1
-            && command.wheels == Motion::Still
-            && view.fast(FastPath::Quiescence)
-        {
+        if command.until <= tick + 1 {
+            return;
+        }
+        if command.wheels != Motion::Still {
+            if view.fast(FastPath::Cruise) {
+                grant_cruise(view, i, slot, &command, near);
+            }
+        } else if command.clear == Sensors::NONE && view.fast(FastPath::Quiescence) {
             near.counters.hit(FastPath::Quiescence);
             // No look further apart than the calendar's ring: a later
             // check or wake comes earlier, which the contract allows.
@@ -1071,7 +1083,7 @@ impl<C: Controller> World<C> {
                 let pairs = robots.iter_mut().zip(slots.iter_mut());
                 for (k, ((robot, slot), &accepts)) in pairs.zip(&accepts[offset..]).enumerate() {
                     if COUNT {
-                        due += usize::from(slot.wake <= tick);
+                        due += usize::from(slot.wake_for_calendar() <= tick);
                     }
                     let i = offset + k;
                     World::control_one(&view, controller, longest, accepts, i, robot, slot, near);
@@ -1255,6 +1267,7 @@ impl<C: Controller> World<C> {
             self.travel = 0.0;
             for slot in &mut self.slots {
                 slot.clear = f64::NEG_INFINITY;
+                slot.limit = f64::NEG_INFINITY;
             }
         }
         self.swarm.tick += 1;
@@ -1453,6 +1466,38 @@ struct Slot {
     /// The world's travel up to which its last scan holds
     /// ([`View::scan_kept`]).
     clear: f64,
+    /// The world's travel up to which its cruise holds (while `wake` is
+    /// ahead and it moves).
+    limit: f64,
+}
+
+/// Grants robot i's promise to cruise ([`Command::cruise_until`]) as
+/// far as its clear sensors allow: until the travel reaches the room
+/// its last scan kept (proximity) and the room to the nearest site
+/// (ground). A sensor the world cannot bound, or no room, and the robot
+/// is stepped as usual.
+#[inline(always)]
+fn grant_cruise(view: &View, i: usize, slot: &mut Slot, command: &Command, near: &mut Near) {
+    let clear = command.clear;
+    if !Sensors::PROXIMITY.and(Sensors::GROUND).contains(clear) {
+        return;
+    }
+    let mut limit = f64::INFINITY;
+    if clear.contains(Sensors::PROXIMITY) {
+        limit = slot.clear;
+    }
+    if clear.contains(Sensors::GROUND) {
+        limit = limit.min(view.travel + view.ground_room(i));
+    }
+    if limit <= view.travel {
+        return;
+    }
+    near.counters.hit(FastPath::Cruise);
+    // Without the scan's room the robot may come near another while
+    // it cruises: contacts must look at it.
+    slot.crowded |= !clear.contains(Sensors::PROXIMITY);
+    slot.limit = limit;
+    slot.wake = command.until;
 }
 
 impl Slot {
@@ -1460,7 +1505,10 @@ impl Slot {
     /// next check if that comes first.
     #[inline(always)]
     fn wake_for_calendar(&self) -> u64 {
-        if self.rab_every != 0 {
+        if self.motion != Motion::Still {
+            // Moving, cruising or not: actuated on every tick.
+            0
+        } else if self.rab_every != 0 {
             self.wake.min(self.next_check)
         } else {
             self.wake
@@ -1482,6 +1530,7 @@ impl Default for Slot {
             count: CountCache::default(),
             speeds: [0.0; 2],
             clear: f64::NEG_INFINITY,
+            limit: f64::NEG_INFINITY,
         }
     }
 }

@@ -34,7 +34,8 @@ use roost_core::{Experiment, Meddle, Motion, Profile, Scenario, State, World};
 /// from obstacles, and on a site with a Stay neighbour in earshot (or by
 /// chance), rest for a random time, quiet; a resting robot whose
 /// neighbours all fall silent leaves at once, so its quiet subscribes to
-/// its RAB neighbourhood.
+/// its RAB neighbourhood. It cruises through its turns (reading nothing)
+/// and over the grey floor (while nothing is in its way).
 #[derive(Clone, Debug)]
 struct Resting {
     rest_chance: f64,
@@ -44,7 +45,8 @@ struct Resting {
 #[derive(Clone, Debug, PartialEq)]
 struct Rester {
     rng: Pcg32,
-    turning: u32,
+    /// Turning away from an obstacle until this tick.
+    turn_until: u64,
     rest_until: u64,
 }
 
@@ -59,7 +61,7 @@ impl Controller for Resting {
     fn robot(&self, _id: u32, rng: Pcg32) -> Rester {
         Rester {
             rng,
-            turning: 0,
+            turn_until: 0,
             rest_until: 0,
         }
     }
@@ -74,15 +76,18 @@ impl Controller for Resting {
             }
             return Command::quiet_until(r.rest_until).or_rab_change(tick);
         }
-        if r.turning > 0 {
-            r.turning -= 1;
-            return Command::drive(Motion::TurnLeft);
+        if r.turn_until > tick {
+            return Command::cruise_until(Motion::TurnLeft, r.turn_until, Sensors::NONE);
         }
         if io.obstacle() {
-            r.turning = r.rng.range_inclusive(3, 12);
+            r.turn_until = tick + 1 + u64::from(r.rng.range_inclusive(3, 12));
             return Command::drive(Motion::TurnRight);
         }
         let on_site = io.ground().iter().any(Option::is_some);
+        if !on_site {
+            let clear = Sensors::PROXIMITY.and(Sensors::GROUND);
+            return Command::cruise_until(Motion::Forward, u64::MAX, clear);
+        }
         let heard = on_site && io.stay_messages(1) > 0;
         if on_site && (heard || r.rng.chance(self.rest_chance)) {
             let rest = r.rng.range_inclusive(2, self.longest_rest);
@@ -290,9 +295,16 @@ fn draw(case_seed: u64) -> Case {
     let budget = 3.0e7 / f64::from(n.max(10)).powi(2);
     s.ticks = (budget as u64).clamp(20, 6000);
     s.sample_every = 1;
-    let paths = ALL_PATHS.into_iter().fold(FastPaths::NONE, |p, path| {
-        p.with(path, rng.coin() || rng.coin())
-    });
+    // Cruising, the path added last, from a stream of its own, so that
+    // the other draws of each case stay as they were.
+    let mut cruise = Pcg32::new(case_seed, 37);
+    let paths = ALL_PATHS
+        .into_iter()
+        .filter(|&path| path != FastPath::Cruise)
+        .fold(FastPaths::NONE, |p, path| {
+            p.with(path, rng.coin() || rng.coin())
+        })
+        .with(FastPath::Cruise, cruise.coin() || cruise.coin());
     let resting = rng.chance(0.25).then(|| Resting {
         rest_chance: pick(&mut rng, &[0.01, 0.1]),
         longest_rest: pick(&mut rng, &[3, 40, 300]),

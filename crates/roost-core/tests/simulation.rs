@@ -255,15 +255,27 @@ fn assert_fast_equals_reference_with(
                     && fast.ys()[i].to_bits() == reference.ys()[i].to_bits()
                     && fast.heading(i).to_bits() == reference.heading(i).to_bits();
                 // A standing robot's brain is fast-forwarded to its next draw
-                // in the fast stepping, so brains compare only when moving.
-                let standing = fast.brains()[i].standing();
-                let same_brain = standing || fast.brains()[i] == reference.brains()[i];
+                // in the fast stepping, and a skipped robot's brings itself
+                // up to date at its next step: brains compare only when
+                // moving and current (and all of them at the end).
+                let current = !fast.brains()[i].standing() && fast.brains()[i].is_current();
+                let same_brain = !current || fast.brains()[i] == reference.brains()[i];
                 assert!(
                     same_pose && same_brain && fast.states()[i] == reference.states()[i],
                     "fast and reference stepping diverged at tick {tick}, robot {i} (seed {seed})"
                 );
             }
         }
+    }
+    // Every robot stepped once more, each brain brought up to date.
+    fast.set_reference(true);
+    fast.step();
+    reference.step();
+    for i in 0..fast.len() {
+        assert!(
+            fast.brains()[i] == reference.brains()[i],
+            "fast and reference brains differ at the end, robot {i} (seed {seed})"
+        );
     }
     let mut a = vec![0; scenario.arena.sites.len()];
     let mut b = a.clone();

@@ -65,6 +65,25 @@ impl View<'_> {
         self.ground_sites_each(i)
     }
 
+    /// How far robot i's centre can move with every ground sensor staying
+    /// on the grey floor: the gap between its sensors' reach and the
+    /// nearest site, less a margin far above rounding; 0 or less when a
+    /// sensor may be on a site now ([`FastPath::Cruise`]).
+    pub fn ground_room(&self, i: usize) -> f64 {
+        const MARGIN: f64 = 1e-7;
+        let (px, py) = (self.x[i], self.y[i]);
+        let reach = self.cfg.ground_reach;
+        let nearest = self
+            .sites
+            .iter()
+            .map(|site| {
+                let (dx, dy) = (px - site.x, py - site.y);
+                (dx * dx + dy * dy).sqrt() - site.radius
+            })
+            .fold(f64::INFINITY, f64::min);
+        nearest - reach - MARGIN
+    }
+
     /// Each sensor tested against every site.
     fn ground_sites_each(&self, i: usize) -> [Option<u16>; 4] {
         std::array::from_fn(|s| {
@@ -169,6 +188,65 @@ mod tests {
                 taken.get(p)
             );
         }
+    }
+
+    /// The room is what a cruise relies on: a robot moved by less than it,
+    /// in any direction and at any heading, still has every sensor on the
+    /// grey floor; one with a sensor on a site has none; and the room is
+    /// not far short (moved towards the nearest site by the room and two
+    /// sensor reaches more, every sensor is on it).
+    #[test]
+    fn the_ground_room_keeps_every_sensor_on_grey_and_is_not_far_short() {
+        let mut rng = Pcg32::new(5, 5);
+        let robots: Vec<(f64, f64, f64)> = (0..3000)
+            .map(|_| {
+                (
+                    7.6 * rng.uniform() - 3.8,
+                    7.6 * rng.uniform() - 3.8,
+                    7.0 * rng.uniform(),
+                )
+            })
+            .filter(|&(x, y, _)| x.hypot(y) < 3.8)
+            .collect();
+        let f = Fixture::new(&robots, vec![State::RandomWalk; robots.len()]);
+        let v = f.view();
+        let (mut roomy, mut on) = (0, 0);
+        for (i, &(x, y, _)) in robots.iter().enumerate() {
+            let room = v.ground_room(i);
+            if v.ground_sites_each(i).iter().any(Option::is_some) {
+                assert!(room <= 0.0, "robot {i} is on a site with room {room}");
+                on += 1;
+                continue;
+            }
+            if room <= 0.0 {
+                continue;
+            }
+            roomy += 1;
+            for _ in 0..8 {
+                let (a, d) = (7.0 * rng.uniform(), room * rng.uniform());
+                let moved = [(x + d * a.cos(), y + d * a.sin(), 7.0 * rng.uniform())];
+                let g = Fixture::new(&moved, vec![State::RandomWalk]);
+                let under = g.view().ground_sites_each(0);
+                assert_eq!(under, [None; 4], "robot {i} moved {d} of {room}");
+            }
+            // Towards the nearest site by the room and two reaches: on it.
+            let site = f
+                .sites
+                .iter()
+                .min_by(|a, b| {
+                    let da = (x - a.x).hypot(y - a.y) - a.radius;
+                    let db = (x - b.x).hypot(y - b.y) - b.radius;
+                    da.total_cmp(&db)
+                })
+                .unwrap();
+            let (dx, dy) = (site.x - x, site.y - y);
+            let step = (room + 3.0 * f.cfg.ground_reach) / dx.hypot(dy);
+            let moved = [(x + step * dx, y + step * dy, 7.0 * rng.uniform())];
+            let g = Fixture::new(&moved, vec![State::RandomWalk]);
+            let under = g.view().ground_sites_each(0);
+            assert!(under.iter().all(Option::is_some), "robot {i}: {under:?}");
+        }
+        assert!(roomy > 500 && on > 200, "{roomy} with room, {on} on a site");
     }
 
     #[test]
