@@ -18,7 +18,10 @@
 //! being moved or turned other than by its own wheels (a push, a drag, a
 //! new heading), driven or released by tele-operation, re-informed, and,
 //! if the command subscribed to it ([`Command::or_rab_change`]), a change
-//! in its range-and-bearing neighbourhood, checked on every tick or on a
+//! in its range-and-bearing neighbourhood that could change what its step
+//! read of its receiver (each count of Stay messages up to the limit it
+//! asked for: a count that reached its limit among senders no third robot
+//! can hide holds while they stay), checked on every tick or on a
 //! schedule the controller gives ([`Command::or_rab_change_at`]: a robot
 //! that reads its receiver only every P ticks needs only those checked).
 //! The world may always step a
@@ -45,6 +48,7 @@
 //! ([`crate::World`]), so a step is a direct, inlinable call: no dynamic
 //! dispatch per robot-tick.
 
+use crate::fastpath::FastPath;
 use crate::rng::Pcg32;
 use crate::scenario::{KindId, KindMask};
 use crate::sensors::camera::{Blob, Led};
@@ -245,7 +249,8 @@ impl Command {
 
     /// The same quiet, ended also by a change in the robot's RAB
     /// neighbourhood (a robot moving in, out or within it, or starting or
-    /// stopping broadcasting Stay) on any tick: the robot is stepped on the
+    /// stopping broadcasting Stay) that could change a count of Stay
+    /// messages its step read, on any tick: the robot is stepped on the
     /// first tick that sees one.
     #[inline]
     pub fn or_rab_change(self, now: u64) -> Command {
@@ -304,6 +309,8 @@ pub struct Io<'v, 'a, C> {
     ground: Option<[Option<u16>; 4]>,
     /// The first undeclared sensor read this step.
     undeclared: Sensors,
+    /// The largest count of Stay messages asked for this step.
+    rab_most: u32,
     accepts: KindMask,
     tick: u64,
     disturbed: bool,
@@ -372,6 +379,7 @@ impl<'v, 'a, C: Controller> Io<'v, 'a, C> {
             scan: None,
             ground: None,
             undeclared: Sensors::NONE,
+            rab_most: 0,
             accepts,
             disturbed,
             controller: std::marker::PhantomData,
@@ -386,6 +394,7 @@ impl<'v, 'a, C: Controller> Io<'v, 'a, C> {
             scan: None,
             ground: None,
             undeclared: Sensors::NONE,
+            rab_most: 0,
             accepts,
             disturbed: script.disturbed,
             controller: std::marker::PhantomData,
@@ -422,6 +431,12 @@ impl<'v, 'a, C: Controller> Io<'v, 'a, C> {
             self.undeclared = sensor;
         }
         false
+    }
+
+    /// The largest limit of this step's counts of Stay messages: what the
+    /// step read of its receiver is min(n, that limit) at most.
+    pub(crate) fn rab_most(&self) -> u32 {
+        self.rab_most
     }
 
     /// The first sensor read this step that the controller did not declare.
@@ -525,6 +540,7 @@ impl<'v, 'a, C: Controller> Io<'v, 'a, C> {
         if !self.has(Sensors::RAB) {
             return 0;
         }
+        self.rab_most = self.rab_most.max(limit);
         match &mut self.source {
             Source::World {
                 view,
@@ -576,11 +592,26 @@ impl<C: Controller> Io<'_, '_, C> {
 }
 
 /// The messages of a quiet robot that subscribed to its RAB
-/// neighbourhood: whether anything in it changed since `since`.
-#[inline]
-pub(crate) fn rab_changed(view: &View, i: usize, since: u64, near: &mut Near) -> bool {
-    match view.stamps {
-        Some(stamps) => view.newest_stamp_around(stamps, i, near) > since,
-        None => true,
+/// neighbourhood: whether anything in it changed since `since` that could
+/// change what its step read of its receiver. `anchored`: what it read was
+/// at most min(n, `count.n`), and `count`, its kept count, reached that
+/// among its anchors ([`View::anchored`]): then only they, or the robot
+/// itself, changing can change it.
+#[inline(always)]
+pub(crate) fn rab_changed(
+    view: &View,
+    i: usize,
+    since: u64,
+    count: &CountCache,
+    anchored: bool,
+    near: &mut Near,
+) -> bool {
+    let Some(stamps) = view.stamps else {
+        return true;
+    };
+    if anchored && view.anchored(stamps, i, count) {
+        near.counters.hit(FastPath::CountAnchors);
+        return false;
     }
+    view.newest_stamp_around(stamps, i, near) > since
 }

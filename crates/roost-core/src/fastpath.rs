@@ -66,10 +66,15 @@ pub enum FastPath {
     /// sensors read clear is not stepped until its promise ends or a
     /// sensor might no longer read clear.
     Cruise,
+    /// A kept count that reached its limit among unblockable senders holds
+    /// while neither they nor the receiver changed, whatever changed
+    /// around them: reused, and a quiet subscribed to the neighbourhood
+    /// goes on.
+    CountAnchors,
 }
 
 /// Every fast path, in order.
-pub const ALL_PATHS: [FastPath; 19] = [
+pub const ALL_PATHS: [FastPath; 20] = [
     FastPath::ScanGrid,
     FastPath::ScanFront,
     FastPath::ScanClear,
@@ -89,6 +94,7 @@ pub const ALL_PATHS: [FastPath; 19] = [
     FastPath::LightGrid,
     FastPath::CameraGrid,
     FastPath::Cruise,
+    FastPath::CountAnchors,
 ];
 
 impl FastPath {
@@ -114,6 +120,7 @@ impl FastPath {
             FastPath::LightGrid => "light-grid",
             FastPath::CameraGrid => "camera-grid",
             FastPath::Cruise => "cruise",
+            FastPath::CountAnchors => "count-anchors",
         }
     }
 

@@ -17,7 +17,7 @@ pub const DEFAULT_TICKS: u64 = 100_000;
 /// Default metric sampling period, ticks.
 pub const DEFAULT_SAMPLE_EVERY: u64 = 100;
 
-/// The largest swarm a scenario may have: 50 million robots, about 12 GiB
+/// The largest swarm a scenario may have: 50 million robots, about 15 GiB
 /// of memory at [`BYTES_PER_ROBOT`]. The binary also refuses a swarm that
 /// needs more memory than the machine has (see `roost run`).
 pub const MAX_ROBOTS: u32 = 50_000_000;
@@ -31,9 +31,9 @@ pub const MAX_TICKS: u64 = 1_000_000_000_000;
 /// bytes: its columns (poses, brain, broadcast state, control slot), its
 /// share of the neighbour grid (at most 8 cells per robot) and of the
 /// contact solver, and the scratch of the initial placement. Measured from
-/// `World::heap_bytes` (272 bytes per robot at N = 1,000 in arena III;
+/// `World::heap_bytes` (312 bytes per robot at N = 1,000 in arena III;
 /// a test keeps this bound above it).
-pub const BYTES_PER_ROBOT: u64 = 288;
+pub const BYTES_PER_ROBOT: u64 = 320;
 
 /// Memory a world needs regardless of its size (the grid's minimum of 4,096
 /// cells and small buffers), bytes.
@@ -1991,12 +1991,12 @@ mod tests {
             .to_string();
         assert!(
             e.starts_with("robots = 1000000000: expected at most 50000000 robots")
-                && e.contains("288 bytes")
-                && e.contains("268.2 GiB"),
+                && e.contains("320 bytes")
+                && e.contains("298.0 GiB"),
             "{e}"
         );
         let s = Scenario::preset(Experiment::I, MAX_ROBOTS, 0.0, Profile::Paper).unwrap();
-        assert!(s.memory_bytes() < 15 << 30);
+        assert!(s.memory_bytes() < 16 << 30);
     }
 
     #[test]

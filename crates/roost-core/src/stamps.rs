@@ -24,6 +24,50 @@ pub struct CountCache {
     pub n: u32,
     /// Whether `n` is n itself (the count stopped below its limit).
     pub exact: bool,
+    /// The senders that made up `n` when the count reached its limit
+    /// among senders nearer than the unblockable distance (none
+    /// otherwise): while neither they nor the receiver change, the
+    /// receiver still hears at least `n` ([`FastPath::CountAnchors`]).
+    ///
+    /// [`FastPath::CountAnchors`]: crate::fastpath::FastPath::CountAnchors
+    pub anchors: Anchors,
+}
+
+/// The most senders a kept count names as its anchors.
+pub const ANCHORS: usize = 2;
+
+/// Up to [`ANCHORS`] robots (by slot) that a count relied on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct Anchors {
+    len: u8,
+    robots: [u32; ANCHORS],
+}
+
+impl Anchors {
+    /// None.
+    pub const NONE: Anchors = Anchors {
+        len: 0,
+        robots: [0; ANCHORS],
+    };
+
+    /// Adds robot j, if there is room; returns whether there was.
+    #[inline(always)]
+    pub fn push(&mut self, j: u32) -> bool {
+        let k = usize::from(self.len);
+        if k < ANCHORS {
+            self.robots[k] = j;
+            self.len += 1;
+            true
+        } else {
+            false
+        }
+    }
+
+    /// The robots, in the order they were added.
+    #[inline(always)]
+    pub fn robots(&self) -> &[u32] {
+        &self.robots[..usize::from(self.len)]
+    }
 }
 
 /// No count kept.
@@ -56,6 +100,7 @@ impl Default for CountCache {
             at: NEVER,
             n: 0,
             exact: false,
+            anchors: Anchors::NONE,
         }
     }
 }
@@ -79,6 +124,9 @@ pub struct Stamps {
     of_grid: Vec<u32>,
     tick: Vec<u64>,
     cell_of: Vec<u32>,
+    /// Per robot, the first control tick that sees its last change (a
+    /// move, or a start or stop of broadcasting Stay).
+    changed: Vec<u64>,
 }
 
 /// Which stamp cell holds a grid cell, apart from the stamps, so that
@@ -109,6 +157,7 @@ impl Stamps {
             of_grid: (0..grid.side()).map(|g| (g / k) as u32).collect(),
             tick: vec![0; stride * stride],
             cell_of: Vec::with_capacity(x.len()),
+            changed: vec![0; x.len()],
         };
         for (&px, &py) in x.iter().zip(y) {
             let (gx, gy) = grid.coords(px, py);
@@ -153,6 +202,7 @@ impl Stamps {
     pub fn moved_to(&mut self, i: usize, c: u32, tick: u64) {
         let old = self.cell_of[i];
         self.stamp(c, tick);
+        self.changed[i] = tick;
         if old != c {
             self.stamp(old, tick);
             self.cell_of[i] = c;
@@ -163,6 +213,18 @@ impl Stamps {
     #[inline]
     pub fn flipped(&mut self, i: usize, tick: u64) {
         self.stamp(self.cell_of[i], tick);
+        self.changed[i] = tick;
+    }
+
+    /// Whether robot i and every robot of `anchors` are unchanged as seen
+    /// by control after tick `at` (nothing stamped for them since).
+    #[inline(always)]
+    pub fn unchanged_since(&self, i: usize, anchors: &Anchors, at: u64) -> bool {
+        self.changed[i] <= at
+            && anchors
+                .robots()
+                .iter()
+                .all(|&j| self.changed[j as usize] <= at)
     }
 
     /// `Stamps::newest_around` through `memo`, during control tick `tick`.
@@ -213,7 +275,7 @@ impl Stamps {
 
     /// Bytes held.
     pub fn heap_bytes(&self) -> usize {
-        8 * self.tick.len() + 4 * (self.cell_of.len() + self.of_grid.len())
+        8 * (self.tick.len() + self.changed.len()) + 4 * (self.cell_of.len() + self.of_grid.len())
     }
 }
 

@@ -956,7 +956,7 @@ impl<C: Controller> World<C> {
                 // Quiet: look only at the checks of its neighbourhood it
                 // asked for, and step it if one finds a change.
                 let check = slot.rab_every != 0 && tick >= slot.next_check;
-                if !check || !rab_changed(view, i, slot.since, near) {
+                if !check || !rab_changed(view, i, slot.since, &slot.count, slot.anchored, near) {
                     if check {
                         slot.next_check += u64::from(slot.rab_every);
                     }
@@ -978,6 +978,7 @@ impl<C: Controller> World<C> {
         );
         let command = controller.step(robot, &mut io);
         slot.crowded = io.crowded();
+        let most = io.rab_most();
         if let Some(sensor) = io.undeclared() {
             near.fault.get_or_insert((i, Misstep::Undeclared(sensor)));
         }
@@ -1009,6 +1010,8 @@ impl<C: Controller> World<C> {
             // check or wake comes earlier, which the contract allows.
             let horizon = tick.saturating_add(longest_quiet);
             slot.since = tick;
+            let c = &slot.count;
+            slot.anchored = most > 0 && c.n >= most && c.anchors.robots().len() == c.n as usize;
             slot.rab_every = command
                 .rab_every
                 .min(longest_quiet.min(u64::from(u32::MAX)) as u32);
@@ -1459,6 +1462,9 @@ struct Slot {
     next_check: u64,
     /// The tick it went quiet.
     since: u64,
+    /// What its last step read of its receiver is settled by its kept
+    /// count's anchors (`rab_changed`).
+    anchored: bool,
     /// Its last count of Stay messages, for reuse.
     count: CountCache,
     /// The wheel speeds of [`Motion::Wheels`], m/s.
@@ -1527,6 +1533,7 @@ impl Default for Slot {
             wake: 0,
             next_check: 0,
             since: 0,
+            anchored: false,
             count: CountCache::default(),
             speeds: [0.0; 2],
             clear: f64::NEG_INFINITY,

@@ -295,16 +295,19 @@ fn draw(case_seed: u64) -> Case {
     let budget = 3.0e7 / f64::from(n.max(10)).powi(2);
     s.ticks = (budget as u64).clamp(20, 6000);
     s.sample_every = 1;
-    // Cruising, the path added last, from a stream of its own, so that
-    // the other draws of each case stay as they were.
-    let mut cruise = Pcg32::new(case_seed, 37);
+    // The paths added last (cruising and anchored counts) from a stream of
+    // their own, so that the other draws of each case stay as they were.
+    let added = [FastPath::Cruise, FastPath::CountAnchors];
+    let mut later_paths = Pcg32::new(case_seed, 37);
     let paths = ALL_PATHS
         .into_iter()
-        .filter(|&path| path != FastPath::Cruise)
+        .filter(|path| !added.contains(path))
         .fold(FastPaths::NONE, |p, path| {
             p.with(path, rng.coin() || rng.coin())
-        })
-        .with(FastPath::Cruise, cruise.coin() || cruise.coin());
+        });
+    let paths = added.into_iter().fold(paths, |p, path| {
+        p.with(path, later_paths.coin() || later_paths.coin())
+    });
     let resting = rng.chance(0.25).then(|| Resting {
         rest_chance: pick(&mut rng, &[0.01, 0.1]),
         longest_rest: pick(&mut rng, &[3, 40, 300]),

@@ -217,6 +217,9 @@ impl View<'_> {
 #[derive(Clone, Debug, Default)]
 pub struct Near {
     robots: Vec<(f64, u32)>,
+    /// The senders of the last count, when it reached its limit among the
+    /// unblockable ones ([`crate::stamps::CountCache::anchors`]).
+    anchors: crate::stamps::Anchors,
     /// For [`crate::stamps::CountCache::holds`].
     pub around: AroundMemo,
     /// The fast paths taken on this thread since they were last collected.

@@ -10,7 +10,7 @@ use std::f64::consts::PI;
 use super::{Near, View};
 use crate::fastpath::FastPath;
 use crate::rng::mix64;
-use crate::stamps::CountCache;
+use crate::stamps::{Anchors, CountCache};
 use crate::state::State;
 
 impl View<'_> {
@@ -96,10 +96,11 @@ impl View<'_> {
             (u32::MAX, false)
         };
         let range = self.cfg.rab_range;
+        near.anchors = Anchors::NONE;
         if range > NEAR_SENDERS && self.fast(FastPath::RabUnblockable) {
             let n = if self.separated && self.cfg.line_of_sight {
                 near.counters.hit(FastPath::RabUnblockable);
-                self.count_unblockable(i, count_to)
+                self.count_unblockable(i, count_to, &mut near.anchors)
             } else {
                 self.count_stay(i, count_to, NEAR_SENDERS, &mut near.robots)
             };
@@ -107,6 +108,7 @@ impl View<'_> {
                 near.counters.hit(FastPath::RabLimit);
                 return n;
             }
+            near.anchors = Anchors::NONE;
         }
         let n = self.count_stay(i, count_to, range, &mut near.robots);
         if rab_limit && n >= limit {
@@ -130,20 +132,44 @@ impl View<'_> {
             return self.stay_messages(i, limit, near);
         };
         let kept = *count;
-        if (kept.exact || kept.n >= limit)
-            && kept.at != crate::stamps::NEVER
-            && self.newest_stamp_around(stamps, i, near) <= kept.at
-        {
-            near.counters.hit(FastPath::CountReuse);
-            return kept.n.min(limit);
+        if (kept.exact || kept.n >= limit) && kept.at != crate::stamps::NEVER {
+            if self.newest_stamp_around(stamps, i, near) <= kept.at {
+                near.counters.hit(FastPath::CountReuse);
+                return kept.n.min(limit);
+            }
+            if kept.n >= limit && self.anchored(stamps, i, &kept) {
+                near.counters.hit(FastPath::CountAnchors);
+                return limit;
+            }
         }
         let n = self.stay_messages(i, limit, near);
         *count = CountCache {
             at: self.tick,
             n,
             exact: n < limit,
+            anchors: if n >= limit {
+                near.anchors
+            } else {
+                Anchors::NONE
+            },
         };
         n
+    }
+
+    /// Whether robot i still hears at least the `n` of its kept count,
+    /// whatever changed around it: the count reached `n` among senders
+    /// nearer than the unblockable distance (its anchors), and neither
+    /// they nor the receiver have moved or changed their broadcast since.
+    /// With robots separated, no third robot can come between such a
+    /// pair ([`FastPath::CountAnchors`]).
+    #[inline]
+    pub fn anchored(&self, stamps: &crate::stamps::Stamps, i: usize, kept: &CountCache) -> bool {
+        self.fast(FastPath::CountAnchors)
+            && self.separated
+            && kept.n > 0
+            && kept.anchors.robots().len() == kept.n as usize
+            && kept.at != crate::stamps::NEVER
+            && stamps.unchanged_since(i, &kept.anchors, kept.at)
     }
 
     /// The newest change stamp in the cells around robot i: through the
@@ -165,17 +191,19 @@ impl View<'_> {
     /// min(n, limit) for the senders closer than the unblockable distance:
     /// no gathering, no sorting, no line-of-sight test, and it stops at the
     /// limit. Exact only while robots are separated ([`View::separated`]).
-    fn count_unblockable(&self, i: usize, limit: u32) -> u32 {
+    /// The senders counted are kept in `anchors` (as many as fit).
+    fn count_unblockable(&self, i: usize, limit: u32, anchors: &mut Anchors) -> u32 {
         let reach = self.cfg.unblockable;
         let (px, py) = (self.x[i], self.y[i]);
         let mut n = 0;
         self.grid.for_each_near(px, py, reach, |j| {
-            let j = j as usize;
-            let dx = self.x[j] - px;
-            let dy = self.y[j] - py;
+            let k = j as usize;
+            let dx = self.x[k] - px;
+            let dy = self.y[k] - py;
             let d2 = dx * dx + dy * dy;
-            if j != i && d2 < reach * reach && self.counts(j) && self.survives_noise(i, j, d2) {
+            if k != i && d2 < reach * reach && self.counts(k) && self.survives_noise(i, k, d2) {
                 n += 1;
+                anchors.push(j);
             }
             n < limit
         });
@@ -491,5 +519,74 @@ mod tests {
         let a = f.view().stay_messages(0, 12, &mut Near::new());
         assert_eq!(a, f.view().stay_messages(0, 12, &mut Near::new()));
         assert!(a <= 1);
+    }
+
+    /// A count that reached its limit among unblockable senders is reused
+    /// while neither they nor the receiver changed, however much changed
+    /// around them (another robot moving, a far sender's broadcast); it is
+    /// not once one of them or the receiver moved, nor for a larger limit,
+    /// nor when the count needed more senders than it keeps as anchors or
+    /// any beyond the unblockable distance.
+    #[test]
+    fn an_anchored_count_holds_while_its_senders_and_receiver_hold() {
+        use crate::stamps::ANCHORS;
+        // The receiver, one more Stay neighbour within 0.28 m than a count
+        // keeps as anchors, a Stay robot at 0.6 m and a walker.
+        let l = ANCHORS as u32;
+        let mut robots = vec![(0.0, 0.0, 0.0)];
+        for k in 0..=ANCHORS {
+            let a = std::f64::consts::TAU * k as f64 / (ANCHORS + 1) as f64;
+            robots.push((0.2 * a.cos(), 0.2 * a.sin(), 0.0));
+        }
+        let (far, walker) = (robots.len(), robots.len() + 1);
+        robots.push((0.0, -0.6, 0.0));
+        robots.push((0.7, 0.7, 0.0));
+        let mut states = vec![State::Stay; walker];
+        states.push(State::RandomWalk);
+        let f = Fixture::new(&robots, states);
+        let mut stamps = crate::stamps::Stamps::on_grid(&f.grid, 2, &f.x, &f.y);
+        let at = |stamps: &crate::stamps::Stamps, tick: u64, limit: u32, count: &mut CountCache| {
+            let v = View {
+                stamps: Some(stamps),
+                tick,
+                ..f.view()
+            };
+            let mut near = Near::new();
+            let n = v.stay_messages_kept(0, limit, &mut near, count);
+            (n, near.counters.get(FastPath::CountAnchors))
+        };
+        let mut count = CountCache::default();
+        assert_eq!(at(&stamps, 1, l, &mut count), (l, 0));
+        assert_eq!(count.anchors.robots().len(), ANCHORS);
+        // The walker and the far sender change: the stamps around are
+        // newer, the anchors hold, for the limit and any below it.
+        stamps.moved(walker, f.grid.coords(0.75, 0.7), 2);
+        stamps.flipped(far, 2);
+        assert_eq!(at(&stamps, 3, l, &mut count), (l, 1));
+        assert_eq!(at(&stamps, 3, 1, &mut count), (1, 1));
+        assert_eq!(count.at, 1, "kept from tick 1");
+        // One more sender than it keeps as anchors: counted in the near
+        // pass, but not anchored.
+        let mut more = count;
+        assert_eq!(at(&stamps, 3, l + 1, &mut more), (l + 1, 0));
+        stamps.flipped(far, 4);
+        assert_eq!(at(&stamps, 5, l + 1, &mut more), (l + 1, 0));
+        assert_eq!(more.at, 5, "counted anew");
+        // Beyond the near pass (the far sender): no anchors at all.
+        let mut farther = count;
+        assert_eq!(at(&stamps, 5, l + 2, &mut farther), (l + 2, 0));
+        assert!(farther.anchors.robots().is_empty());
+        // An anchor moves: counted again.
+        let mut moved = count;
+        let anchor = count.anchors.robots()[0] as usize;
+        let (ax, ay) = (f.x[anchor], f.y[anchor]);
+        stamps.moved(anchor, f.grid.coords(ax * 1.01, ay * 1.01), 6);
+        assert_eq!(at(&stamps, 7, l, &mut moved), (l, 0));
+        assert_eq!(moved.at, 7, "counted anew");
+        // The receiver moves: counted again.
+        let mut own = moved;
+        stamps.moved(0, f.grid.coords(0.01, 0.0), 8);
+        assert_eq!(at(&stamps, 9, l, &mut own), (l, 0));
+        assert_eq!(own.at, 9);
     }
 }
