@@ -258,7 +258,9 @@ impl View<'_> {
         // blockers (nearer than it plus a body radius) are a prefix of the
         // list. min(n, limit) does not depend on the order: n counts a set.
         if los {
-            near.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+            // Squared distances are finite and not negative, so their bits
+            // order as they do: an integer sort.
+            near.sort_unstable_by_key(|a| a.0.to_bits());
         }
         let mut n = 0;
         for &(d2, j) in near.iter() {
