@@ -442,12 +442,7 @@ impl Brain {
             Found::Rejected => p.rejected_site == RejectedSite::DrawAndLeave,
         };
         if !over {
-            self.walked = 0;
-            self.waited = 0;
-            self.border = 0;
-            self.rejoined = false;
-            self.budget = cfg.fresh_budget();
-            self.over_site = false;
+            self.off_site(cfg);
             self.walk_motion(s, cfg);
             return;
         }
@@ -831,6 +826,12 @@ impl Brain {
             return;
         }
         self.counter += gap;
+        self.off_site(cfg);
+    }
+
+    /// A random-walk tick off every site: the walk-in's variables reset.
+    #[inline(always)]
+    fn off_site(&mut self, cfg: &Aggregation) {
         self.walked = 0;
         self.waited = 0;
         self.border = 0;

@@ -131,14 +131,10 @@ mod tests {
     use crate::sensors::fixture::Fixture;
     use crate::state::State;
 
-    /// The twin: every sensor against every site gives the sites of each
-    /// combination of the ground's fast paths, for robots anywhere (on
-    /// grey, inside sites and on their borders), and each path is taken.
-    #[test]
-    fn the_fast_ground_test_is_its_brute_force_twin() {
-        let paths = [FastPath::GroundFarCell, FastPath::GroundInside];
-        let mut rng = Pcg32::new(3, 3);
-        let robots: Vec<(f64, f64, f64)> = (0..4000)
+    /// Up to `n` robots at uniform poses in the fixture's 3.8 m disc:
+    /// on grey, inside sites and on their borders.
+    fn scattered(rng: &mut Pcg32, n: usize) -> Vec<(f64, f64, f64)> {
+        (0..n)
             .map(|_| {
                 (
                     7.6 * rng.uniform() - 3.8,
@@ -147,7 +143,16 @@ mod tests {
                 )
             })
             .filter(|&(x, y, _)| x.hypot(y) < 3.8)
-            .collect();
+            .collect()
+    }
+
+    /// The twin: every sensor against every site gives the sites of each
+    /// combination of the ground's fast paths, for robots anywhere (on
+    /// grey, inside sites and on their borders), and each path is taken.
+    #[test]
+    fn the_fast_ground_test_is_its_brute_force_twin() {
+        let paths = [FastPath::GroundFarCell, FastPath::GroundInside];
+        let robots = scattered(&mut Pcg32::new(3, 3), 4000);
         let mut f = Fixture::new(&robots, vec![State::RandomWalk; robots.len()]);
         let reach = f.cfg.ground_reach;
         let discs: Vec<_> = f
@@ -198,16 +203,7 @@ mod tests {
     #[test]
     fn the_ground_room_keeps_every_sensor_on_grey_and_is_not_far_short() {
         let mut rng = Pcg32::new(5, 5);
-        let robots: Vec<(f64, f64, f64)> = (0..3000)
-            .map(|_| {
-                (
-                    7.6 * rng.uniform() - 3.8,
-                    7.6 * rng.uniform() - 3.8,
-                    7.0 * rng.uniform(),
-                )
-            })
-            .filter(|&(x, y, _)| x.hypot(y) < 3.8)
-            .collect();
+        let robots = scattered(&mut rng, 3000);
         let f = Fixture::new(&robots, vec![State::RandomWalk; robots.len()]);
         let v = f.view();
         let (mut roomy, mut on) = (0, 0);
