@@ -147,14 +147,14 @@ mod tests {
 
     #[test]
     fn a_world_larger_than_the_available_memory_is_refused_with_the_numbers() {
-        // 40 million robots need about 10.7 GiB: more than 7.8 GiB available.
+        // 40 million robots need about 11.9 GiB: more than 7.8 GiB available.
         let s = Scenario::preset(Experiment::I, 40_000_000, 0.0, Profile::Paper).unwrap();
         let e = check_memory_against(&s, 1, Some(MEMINFO))
             .unwrap_err()
             .to_string();
         assert!(
             e.starts_with("robots = 40000000: expected a swarm that fits")
-                && e.contains("10.7 GiB")
+                && e.contains("11.9 GiB")
                 && e.contains("7.8 GiB")
                 && e.contains("MemAvailable"),
             "{e}"
@@ -165,7 +165,7 @@ mod tests {
         let small = Scenario::preset(Experiment::I, 1_000_000, 0.0, Profile::Paper).unwrap();
         check_memory_against(&small, 1, Some(MEMINFO)).unwrap();
         // A sweep's workers each hold a world: 1,000,000 robots fit once
-        // (about 0.27 GiB) but not 40 times at once.
+        // (about 0.30 GiB) but not 40 times at once.
         let e = check_memory_against(&small, 40, Some(MEMINFO))
             .unwrap_err()
             .to_string();
