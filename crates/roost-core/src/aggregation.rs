@@ -270,9 +270,6 @@ pub struct Brain {
     /// walk-in's end), for a law that remembers it (the code's
     /// `numOfNeighboursWhileJoining`; −1: none).
     remembered: i32,
-    /// Its promise at `quiet_since` was to cruise ([`Brain::cruise`]), not
-    /// to stand quiet.
-    cruising: bool,
 }
 
 impl PartialEq for Brain {
@@ -317,7 +314,6 @@ impl Brain {
             quiet_for: 0,
             ahead: 0,
             remembered: -1,
-            cruising: false,
         }
     }
 
@@ -806,7 +802,6 @@ impl Brain {
             return Command::drive(wheels);
         }
         self.quiet_since = tick;
-        self.cruising = true;
         Command::cruise_until(wheels, tick + u64::from(ahead) + 1, clear)
     }
 
@@ -889,9 +884,10 @@ impl Controller for Aggregation {
     fn step(&self, robot: &mut Brain, io: &mut Io<'_, '_, Self>) -> Command {
         let tick = io.tick();
         if robot.quiet_since != NOT_QUIET {
-            if robot.cruising {
+            // A quiet is still, a cruise moves, and a skipped robot's
+            // wheels stay as they were.
+            if robot.wheels != Motion::Still {
                 robot.catch_up_cruise(self, robot.quiet_since, tick);
-                robot.cruising = false;
             } else {
                 robot.catch_up(self, robot.quiet_since, tick);
                 let ran_its_course = tick >= robot.quiet_since + u64::from(robot.quiet_for);
